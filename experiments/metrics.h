@@ -1,0 +1,55 @@
+// The metrics of PROTOCOL.md, per estimate and aggregated over a sweep level.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "solvers/solver.h"
+#include "synth/problem.h"
+
+namespace pnpbench {
+
+struct PoseErrors {
+  double err3d = 0;      // mean over keypoints of ||R^ p + t^ - (R p + t)||, over the diameter (the paper's)
+  double err2d_px = 0;   // mean reprojection error of the keypoints, px
+  double rot_deg = 0;    // geodesic rotation error
+  double trans_pct = 0;  // ||t^ - t|| / ||t||, in %
+};
+
+PoseErrors pose_errors(const Problem& problem, const Pose& estimate);
+
+// How a failed solve enters the aggregates. kExclude: left out of every error statistic, counted in
+// `failures`, and a miss for ADD-0.1d and REP-5px. kFallback: the reference implementation's substitute
+// pose R = I, t = (0, 0, 1) is scored like any estimate (still counted in `failures`).
+enum class FailurePolicy { kExclude, kFallback };
+FailurePolicy parse_failure_policy(const std::string& s);
+std::string to_string(FailurePolicy policy);
+Pose fallback_pose();
+
+// One solve of one problem, as a shard file stores it.
+struct SampleResult {
+  int64_t index = 0;
+  bool success = false;
+  PoseErrors errors;  // of the estimate, or of the fallback pose under kFallback; unset otherwise
+  int inliers = -1;
+  double ms = 0;
+};
+
+SampleResult score(const Problem& problem, const Estimate& estimate, int64_t index, FailurePolicy policy);
+
+struct LevelSummary {
+  int64_t samples = 0, failures = 0;
+  double err3d_mean = 0, err3d_median = 0, err3d_q25 = 0, err3d_q75 = 0;
+  double err2d_mean_px = 0, err2d_median_px = 0, rot_deg_median = 0, trans_pct_median = 0;
+  double add_01d = 0, rep_5px = 0, ms_per_solve = 0;
+};
+
+// `results` must be sorted by index; the sums run in that order so that the numbers do not depend on how
+// the work was split. Statistics with no contributing sample are NaN.
+LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy policy);
+
+// Linear-interpolation quantile (the default of numpy and R type 7) of unsorted values; NaN when empty.
+double quantile(std::vector<double> values, double q);
+
+}  // namespace pnpbench

@@ -1,0 +1,36 @@
+// Solvers by name. Each module registers its solvers in one function (register_classical_solvers here,
+// register_net_solvers in nets/); register_all_solvers() in the app calls them all.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solvers/solver.h"
+
+namespace pnpbench {
+
+struct SolverInfo {
+  std::string name;
+  std::string description;                // one line, for `pnpbench list`
+  std::vector<std::string> option_keys;   // the SolverParams keys it reads
+  std::function<std::unique_ptr<Solver>(const SolverParams&)> make;
+};
+
+class SolverRegistry {
+ public:
+  static SolverRegistry& instance();
+  void add(SolverInfo info);  // throws on a duplicate name
+  bool contains(const std::string& name) const;
+  // Throws std::invalid_argument naming the unknown solver (and the known ones) or the unknown option.
+  std::unique_ptr<Solver> make(const std::string& name, const SolverParams& params = {}) const;
+  std::vector<SolverInfo> list() const;  // sorted by name
+
+ private:
+  std::vector<SolverInfo> infos_;
+};
+
+void register_classical_solvers(SolverRegistry& registry);
+
+}  // namespace pnpbench

@@ -1,0 +1,169 @@
+#include "synth/generator.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "synth/rng.h"
+
+namespace pnpbench {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::Matrix3d uniform_rotation(Rng& rng) {
+  // A normalised 4D Gaussian is uniform on S^3, hence its quaternion uniform on SO(3).
+  Eigen::Vector4d q;
+  do {
+    for (int i = 0; i < 4; ++i) q[i] = rng.normal();
+  } while (q.norm() < 1e-9);
+  q.normalize();
+  return Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix();
+}
+
+Eigen::Matrix3d zxz_euler_rotation(Rng& rng) {
+  const double phi = rng.uniform(0, 2 * kPi), theta = rng.uniform(0, kPi), psi = rng.uniform(0, 2 * kPi);
+  return (Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+Eigen::Vector3d uniform_translation(Rng& rng) {
+  return {rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(4, 8)};
+}
+
+// Grid cell centres inside the projected silhouette of a sphere of radius 1 centred at `centre`.
+std::vector<Eigen::Vector2d> mask_cells(const Camera& cam, const Eigen::Vector3d& centre, int stride) {
+  std::vector<Eigen::Vector2d> cells;
+  const double c2 = centre.squaredNorm();
+  for (int v = stride / 2; v < cam.height; v += stride) {
+    for (int u = stride / 2; u < cam.width; u += stride) {
+      const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+      const double dc = d.dot(centre);
+      // The ray hits the sphere iff its distance to the centre is at most the radius.
+      if (dc > 0 && c2 - dc * dc / d.squaredNorm() <= 1.0) cells.emplace_back(u, v);
+    }
+  }
+  return cells;
+}
+
+// The first k entries of a uniformly shuffled 0..n-1 (partial Fisher-Yates): k distinct indices.
+std::vector<int> sample_without_replacement(Rng& rng, int n, int k) {
+  std::vector<int> idx(n);
+  std::iota(idx.begin(), idx.end(), 0);
+  for (int i = 0; i < k; ++i) std::swap(idx[i], idx[i + rng.index(n - i)]);
+  idx.resize(k);
+  return idx;
+}
+
+}  // namespace
+
+std::string GeneratorOptions::check() const {
+  if (cluster_size < 1) return "cluster_size (m) must be at least 1";
+  if (!(noise_px >= 0) || !std::isfinite(noise_px)) return "noise_px must be a finite value >= 0";
+  if (!(outlier_ratio >= 0 && outlier_ratio <= 1)) return "outlier_ratio must lie in [0, 1]";
+  if (grid_stride < 1) return "grid_stride must be at least 1";
+  if (max_redraws < 1) return "max_redraws must be at least 1";
+  if (preset == Preset::kReference && cluster_size > 640 * 480) return "cluster_size exceeds the image";
+  return "";
+}
+
+std::vector<Eigen::Vector3d> preset_keypoints(Preset preset) {
+  const double h = preset == Preset::kPaper ? 1.0 : 0.5;
+  std::vector<Eigen::Vector3d> kps;
+  for (int i = 0; i < 8; ++i)
+    kps.emplace_back((i & 4) ? h : -h, (i & 2) ? h : -h, (i & 1) ? h : -h);
+  return kps;
+}
+
+double preset_diameter(Preset preset) { return preset == Preset::kPaper ? 2.0 : std::sqrt(3.0); }
+
+Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_t level, uint64_t index) {
+  const std::string err = options.check();
+  if (!err.empty()) throw std::invalid_argument("generator: " + err);
+  const uint64_t problem_seed = derive_seed(seed, level, index);
+  Rng rng(problem_seed);
+
+  Problem p;
+  p.corr_type = options.corr_type;
+  p.keypoints_obj = preset_keypoints(options.preset);
+  p.diameter = preset_diameter(options.preset);
+  p.seed = mix64(problem_seed ^ 0x5eed50172e5ULL);
+  const Camera& cam = p.camera;
+  const int n = p.num_keypoints(), m = options.cluster_size;
+  const int W = cam.width, H = cam.height;
+
+  std::vector<Eigen::Vector2d> cells;
+  if (options.preset == Preset::kPaper) {
+    for (;;) {
+      p.cam_from_obj.R = uniform_rotation(rng);
+      p.cam_from_obj.t = uniform_translation(rng);
+      std::vector<Eigen::Vector2d> mask = mask_cells(cam, p.cam_from_obj.t, options.grid_stride);
+      if (static_cast<int>(mask.size()) >= m) {
+        for (int i : sample_without_replacement(rng, static_cast<int>(mask.size()), m)) cells.push_back(mask[i]);
+        break;
+      }
+      if (++p.mask_redraws >= options.max_redraws)
+        throw std::runtime_error("generator: no pose with at least " + std::to_string(m) +
+                                 " mask cells after " + std::to_string(options.max_redraws) + " draws");
+    }
+  } else {
+    p.cam_from_obj.R = zxz_euler_rotation(rng);
+    p.cam_from_obj.t = uniform_translation(rng);
+    for (int j = 0; j < m; ++j)
+      cells.emplace_back(static_cast<double>(rng.index(W)), static_cast<double>(rng.index(H)));
+  }
+
+  p.corrs.resize(static_cast<size_t>(n) * m);
+  p.cluster_begin.resize(n + 1);
+  for (int k = 0; k <= n; ++k) p.cluster_begin[k] = k * m;
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector2d uv = cam.project(p.cam_from_obj.apply(p.keypoints_obj[k]));
+    for (int j = 0; j < m; ++j) {
+      Correspondence& c = p.corrs[k * m + j];
+      c.x = cells[j].x();
+      c.y = cells[j].y();
+      c.dx = uv.x() - c.x;
+      c.dy = uv.y() - c.y;
+    }
+  }
+
+  const int total = n * m;
+  const int num_outliers = static_cast<int>(std::lround(options.outlier_ratio * total));
+  p.is_outlier.assign(total, 0);
+  for (int i : sample_without_replacement(rng, total, num_outliers)) {
+    p.is_outlier[i] = 1;
+    Correspondence& c = p.corrs[i];
+    if (options.preset == Preset::kPaper) {
+      c.dx = rng.uniform(0, W) - c.x;
+      c.dy = rng.uniform(0, H) - c.y;
+    } else {
+      c.x = static_cast<double>(rng.index(W));
+      c.y = static_cast<double>(rng.index(H));
+      c.dx = rng.uniform(0, W - 1);
+      c.dy = rng.uniform(0, H - 1);
+    }
+  }
+
+  if (options.noise_px > 0) {
+    for (Correspondence& c : p.corrs) {
+      c.dx += options.noise_px * rng.normal();
+      c.dy += options.noise_px * rng.normal();
+    }
+  }
+
+  if (options.corr_type == CorrType::kVector) {
+    for (Correspondence& c : p.corrs) {
+      const double norm = std::hypot(c.dx, c.dy);
+      // A cell exactly on the keypoint has no direction; (0, 0) says so and solvers skip it.
+      if (norm > 0) {
+        c.dx /= norm;
+        c.dy /= norm;
+      }
+    }
+  }
+  return p;
+}
+
+}  // namespace pnpbench
