@@ -196,6 +196,7 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
 
   const std::string err = c.check();
   if (!err.empty()) fail(source, err);
+  c.toml_text = text;
   return c;
 }
 

@@ -1,0 +1,12 @@
+# Warnings and sanitizers applied to every pnpbench target.
+function(pnpbench_target_defaults target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wno-unused-parameter)
+  if(PNPBENCH_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+  if(PNPBENCH_SANITIZE)
+    string(REPLACE ";" "," _san "${PNPBENCH_SANITIZE}")
+    target_compile_options(${target} PRIVATE -fsanitize=${_san} -fno-omit-frame-pointer)
+    target_link_options(${target} PRIVATE -fsanitize=${_san})
+  endif()
+endfunction()

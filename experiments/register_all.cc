@@ -1,0 +1,17 @@
+#include "experiments/register_all.h"
+
+#include <mutex>
+
+#include "solvers/registry.h"
+
+namespace pnpbench {
+
+void register_all_solvers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    SolverRegistry& registry = SolverRegistry::instance();
+    register_classical_solvers(registry);
+  });
+}
+
+}  // namespace pnpbench

@@ -1,0 +1,1 @@
+# LibTorch lives here only: the learned solvers, their training and benchmarks.

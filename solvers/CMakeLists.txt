@@ -1,0 +1,5 @@
+add_library(pnpbench_solvers
+  solver.cc registry.cc opencv_pnp.cc ransac_epnp.cc ransac_p3p.cc epnp_all.cc classical.cc)
+target_link_libraries(pnpbench_solvers PUBLIC pnpbench_synth PRIVATE ${OpenCV_LIBS} OpenMP::OpenMP_CXX)
+target_include_directories(pnpbench_solvers PRIVATE ${OpenCV_INCLUDE_DIRS})
+pnpbench_target_defaults(pnpbench_solvers)
