@@ -168,18 +168,21 @@ int main_impl(int argc, char** argv) {
   solve_cmd->add_option("--option", solve_options, "Solver option KEY=VALUE (repeatable)");
   solve_cmd->add_option("--threads", solve_threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
 
+  // Each subcommand's callback runs its command; modules add their own subcommands the same way.
+  int exit_code = 0;
+  app.get_subcommand("list")->callback([&] { exit_code = run_list(); });
+  sweep_cmd->callback([&] { exit_code = run_sweep_command(sweep); });
+  merge_cmd->callback([&] { exit_code = run_merge(merge_out, merge_parts_in); });
+  gen_cmd->callback([&] { exit_code = run_generate(gen); });
+  solve_cmd->callback(
+      [&] { exit_code = run_solve(solver_name, solve_in, solve_out, solve_options, solve_threads); });
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-
-  if (app.got_subcommand("list")) return run_list();
-  if (app.got_subcommand(sweep_cmd)) return run_sweep_command(sweep);
-  if (app.got_subcommand(merge_cmd)) return run_merge(merge_out, merge_parts_in);
-  if (app.got_subcommand(gen_cmd)) return run_generate(gen);
-  if (app.got_subcommand(solve_cmd)) return run_solve(solver_name, solve_in, solve_out, solve_options, solve_threads);
-  return 1;
+  return exit_code;
 }
 
 }  // namespace
