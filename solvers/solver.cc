@@ -37,6 +37,8 @@ Estimate timed_solve(const Solver& solver, const Problem& problem) {
   const auto start = std::chrono::steady_clock::now();
   Estimate est;
   try {
+    const std::string defect = problem.validate();
+    if (!defect.empty()) throw std::invalid_argument("invalid problem: " + defect);
     est = solver.solve(problem);
     if (est.success && (!est.R.allFinite() || !est.t.allFinite())) {
       est = Estimate{};

@@ -43,7 +43,8 @@ class Solver {
   virtual std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const;
 };
 
-// Times solve() and turns exceptions into failures, so one bad problem never ends a sweep.
+// Validates the problem, times solve() and turns exceptions and non-finite poses into failures, so one bad
+// problem never ends a sweep. Batched overrides of solve_batch must give the same guarantees.
 Estimate timed_solve(const Solver& solver, const Problem& problem);
 
 }  // namespace pnpbench

@@ -1,0 +1,193 @@
+// The property suite every registered solver must pass (STYLE.md): it recovers the pose on noiseless inlier
+// data, returns a proper rotation, reports failure instead of a made-up pose, and is deterministic.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "experiments/metrics.h"
+#include "experiments/register_all.h"
+#include "solvers/registry.h"
+#include "tests/test_problems.h"
+
+namespace pnpbench {
+namespace {
+
+using testing::make_problem;
+
+std::vector<std::string> registered_names() {
+  register_all_solvers();
+  std::vector<std::string> names;
+  for (const SolverInfo& info : SolverRegistry::instance().list()) names.push_back(info.name);
+  return names;
+}
+
+SolverInfo info_of(const std::string& name) {
+  for (const SolverInfo& info : SolverRegistry::instance().list())
+    if (info.name == name) return info;
+  throw std::logic_error("no solver " + name);
+}
+
+class SolverProperties : public ::testing::TestWithParam<std::string> {
+ protected:
+  void SetUp() override {
+    register_all_solvers();
+    solver_ = SolverRegistry::instance().make(GetParam());
+    for (CorrType t : {CorrType::kPoint, CorrType::kVector})
+      if (solver_->accepts(t)) types_.push_back(t);
+  }
+  std::unique_ptr<Solver> solver_;
+  std::vector<CorrType> types_;
+};
+
+TEST_P(SolverProperties, AcceptsSomeCorrespondenceTypeAndKnowsItsName) {
+  EXPECT_FALSE(types_.empty());
+  EXPECT_EQ(solver_->name(), GetParam());
+}
+
+TEST_P(SolverProperties, RecoversThePoseOnNoiselessInlierData) {
+  const double bound = info_of(GetParam()).noiseless_err3d_bound;
+  for (CorrType type : types_) {
+    for (uint64_t i = 0; i < 10; ++i) {
+      const Problem p = make_problem(0.0, 0.0, i, type);
+      const Estimate e = timed_solve(*solver_, p);
+      ASSERT_TRUE(e.success) << to_string(type) << " problem " << i << ": " << e.message;
+      Pose est;
+      est.R = e.R;
+      est.t = e.t;
+      EXPECT_LT(pose_errors(p, est).err3d, bound) << to_string(type) << " problem " << i;
+    }
+  }
+}
+
+TEST_P(SolverProperties, ReturnsAProperRotation) {
+  for (CorrType type : types_) {
+    for (uint64_t i = 0; i < 10; ++i) {
+      const Estimate e = timed_solve(*solver_, make_problem(8.0, 0.2, i, type));
+      if (!e.success) continue;
+      EXPECT_LT((e.R.transpose() * e.R - Eigen::Matrix3d::Identity()).norm(), 1e-6);
+      EXPECT_NEAR(e.R.determinant(), 1.0, 1e-6);
+      EXPECT_TRUE(e.t.allFinite());
+    }
+  }
+}
+
+TEST_P(SolverProperties, ReportsFailureInsteadOfAMadeUpPose) {
+  for (CorrType type : types_) {
+    Problem p = make_problem(1.0, 0.1, 0, type);
+    p.corrs[123].dy = std::numeric_limits<double>::quiet_NaN();
+    Estimate e = timed_solve(*solver_, p);
+    EXPECT_FALSE(e.success);
+    EXPECT_NE(e.message.find("NaN"), std::string::npos) << e.message;
+
+    Problem q = make_problem(1.0, 0.1, 0, type);
+    q.keypoints_obj.resize(3);
+    q.cluster_begin.resize(4);
+    q.corrs.resize(q.cluster_begin.back());
+    q.is_outlier.resize(q.corrs.size());
+    e = timed_solve(*solver_, q);
+    EXPECT_FALSE(e.success);
+    EXPECT_NE(e.message.find("at least 4 keypoints"), std::string::npos) << e.message;
+
+    // The batched path gives the same guarantee.
+    const std::vector<Estimate> batch = solver_->solve_batch({&p, &q}, 2);
+    ASSERT_EQ(batch.size(), 2u);
+    EXPECT_FALSE(batch[0].success);
+    EXPECT_FALSE(batch[1].success);
+  }
+}
+
+TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
+  for (CorrType type : types_) {
+    std::vector<Problem> problems;
+    for (uint64_t i = 0; i < 6; ++i) problems.push_back(make_problem(6.0, 0.3, i, type));
+    std::vector<const Problem*> ptrs;
+    for (const Problem& p : problems) ptrs.push_back(&p);
+    const std::vector<Estimate> batch = solver_->solve_batch(ptrs, 2);
+    ASSERT_EQ(batch.size(), problems.size());
+    for (size_t i = 0; i < problems.size(); ++i) {
+      const Estimate a = timed_solve(*solver_, problems[i]), b = timed_solve(*solver_, problems[i]);
+      ASSERT_EQ(a.success, b.success);
+      ASSERT_EQ(a.success, batch[i].success);
+      if (!a.success) continue;
+      EXPECT_EQ(a.R, b.R);
+      EXPECT_EQ(a.t, b.t);
+      // A batched network may round differently from a single pass; geometric solvers must be equal.
+      EXPECT_LT((a.R - batch[i].R).norm(), 1e-5);
+      EXPECT_LT((a.t - batch[i].t).norm(), 1e-5);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllRegistered, SolverProperties, ::testing::ValuesIn(registered_names()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           std::string s = info.param;
+                           for (char& c : s)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return s;
+                         });
+
+TEST(Registry, RejectsUnknownSolversAndOptions) {
+  register_all_solvers();
+  try {
+    SolverRegistry::instance().make("no-such-solver");
+    FAIL() << "no exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown solver 'no-such-solver'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("ransac-epnp"), std::string::npos) << "lists the known solvers";
+  }
+  SolverParams typo;
+  typo.values["iteratons"] = "5";
+  EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", typo), std::invalid_argument);
+  SolverParams bad;
+  bad.values["iterations"] = "many";
+  EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
+  bad.values["iterations"] = "0";
+  EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
+}
+
+// Accuracy regression bounds for the paper's baselines: err3d_mean (over the diameter) of 200 problems at
+// fixed (sigma, outlier ratio), seed kTestSeed. Each bound is about 1.25x the value measured when it was set
+// (the last field); at sigma = 0 the bound is the foundation issue's 1e-4.
+struct Regression {
+  const char* solver;
+  double noise_px, outlier_ratio, bound, measured;
+};
+
+void PrintTo(const Regression& r, std::ostream* os) {
+  *os << r.solver << " at sigma " << r.noise_px << " px, outlier ratio " << r.outlier_ratio;
+}
+
+class AccuracyRegression : public ::testing::TestWithParam<Regression> {};
+
+TEST_P(AccuracyRegression, Err3dMeanWithinBound) {
+  register_all_solvers();
+  const Regression r = GetParam();
+  const auto solver = SolverRegistry::instance().make(r.solver);
+  std::vector<SampleResult> results;
+  for (int i = 0; i < 200; ++i) {
+    const Problem p = make_problem(r.noise_px, r.outlier_ratio, 1000 + i);
+    results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
+  }
+  const LevelSummary s = summarize(results, FailurePolicy::kExclude);
+  EXPECT_EQ(s.failures, 0);
+  EXPECT_LT(s.err3d_mean, r.bound) << r.solver << " at sigma " << r.noise_px << ", r " << r.outlier_ratio
+                                   << " (measured " << r.measured << " when the bound was set)";
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Baselines, AccuracyRegression,
+    ::testing::Values(Regression{"ransac-epnp", 0, 0, 1e-4, 6.09e-8}, Regression{"ransac-p3p", 0, 0, 1e-4, 6.09e-8},
+                      Regression{"ransac-epnp", 5, 0.1, 0.0142, 0.01133}, Regression{"ransac-p3p", 5, 0.1, 0.0204, 0.01635},
+                      Regression{"ransac-epnp", 15, 0.1, 0.075, 0.05992}, Regression{"ransac-p3p", 15, 0.1, 0.103, 0.08242},
+                      Regression{"ransac-epnp", 5, 0.3, 0.018, 0.01445}, Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
+    [](const ::testing::TestParamInfo<Regression>& info) {
+      std::string s = std::string(info.param.solver) + "_s" + std::to_string(static_cast<int>(info.param.noise_px)) +
+                      "_r" + std::to_string(static_cast<int>(info.param.outlier_ratio * 100));
+      for (char& c : s)
+        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+      return s;
+    });
+
+}  // namespace
+}  // namespace pnpbench

@@ -1,0 +1,208 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include <Eigen/Geometry>
+
+#include "experiments/config.h"
+#include "experiments/metrics.h"
+#include "experiments/register_all.h"
+#include "experiments/sweep.h"
+
+namespace pnpbench {
+namespace {
+
+const char* kSmallSweep = R"(
+name = "small"
+seed = 99
+samples = 30
+solvers = ["ransac-epnp", "epnp-all"]
+[sweep]
+variable = "noise_px"
+values = [0, 10]
+outlier_ratio = 0.2
+)";
+
+std::string temp_path(const std::string& name) {
+  return (std::string(::testing::TempDir()) + "/pnpbench_" + name);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// The summary CSV without its timing column, which is the only one allowed to differ between runs.
+std::string without_timing(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string out, line;
+  int ms_col = -1;
+  while (std::getline(in, line)) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
+    if (ms_col < 0)
+      for (size_t i = 0; i < f.size(); ++i)
+        if (f[i] == "ms_per_solve") ms_col = static_cast<int>(i);
+    for (size_t i = 0; i < f.size(); ++i)
+      if (static_cast<int>(i) != ms_col) out += f[i] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+void expect_config_error(const std::string& text, const std::string& needle) {
+  try {
+    parse_sweep_config(text, "test.toml");
+    FAIL() << "no error for a config that should need: " << needle;
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("test.toml: ", 0), 0u) << "names the file";
+  }
+}
+
+TEST(SweepConfig, ParsesTheShippedConfigs) {
+  for (const char* name : {"noise_sweep", "outlier_sweep"}) {
+    const SweepConfig c = load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/" + name + ".toml");
+    EXPECT_EQ(c.samples, 2000);
+    EXPECT_EQ(c.name, name);
+  }
+  const SweepConfig noise = load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/noise_sweep.toml");
+  EXPECT_EQ(noise.num_levels(), 31);
+  EXPECT_DOUBLE_EQ(noise.outlier_ratio(30), 0.1);
+  EXPECT_DOUBLE_EQ(noise.noise_px(30), 30);
+}
+
+TEST(SweepConfig, RejectsMissingUnknownAndBadKeys) {
+  const std::string ok = kSmallSweep;
+  EXPECT_NO_THROW(parse_sweep_config(ok, "test.toml"));
+  std::string no_seed = ok;
+  no_seed.replace(no_seed.find("seed = 99"), 9, "");
+  expect_config_error(no_seed, "missing key 'seed'");
+  expect_config_error(ok + "colour = 3\n", "unknown key 'sweep.colour'");
+  expect_config_error("colour = 3\n" + ok, "unknown key 'colour'");
+  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise\"\nvalues=[1]\noutlier_ratio=0\n",
+                      "sweep.variable must be");
+  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[1]\n",
+                      "missing key 'sweep.outlier_ratio'");
+  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[-1]\noutlier_ratio=0\n",
+                      "noise_px");
+  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[1]\noutlier_ratio=2\n",
+                      "outlier_ratio");
+  expect_config_error("seed = [1\n", "TOML parse error at line 1");
+  expect_config_error(ok + "[solver_options.ransac-p3p]\niterations = 5\n", "not in solvers");
+}
+
+class SweepDeterminism : public ::testing::Test {
+ protected:
+  void SetUp() override { register_all_solvers(); }
+  SweepConfig config_ = parse_sweep_config(kSmallSweep, "small.toml");
+};
+
+TEST_F(SweepDeterminism, ThreadCountDoesNotChangeAnyNumber) {
+  SweepRunOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  one.progress = two.progress = false;
+  two.chunk = 7;  // a different split into chunks too
+  const SweepResults a = run_sweep(config_, one), b = run_sweep(config_, two);
+  for (size_t s = 0; s < a.results.size(); ++s)
+    for (size_t l = 0; l < a.results[s].size(); ++l) {
+      ASSERT_EQ(a.results[s][l].size(), 30u);
+      for (size_t i = 0; i < a.results[s][l].size(); ++i) {
+        const SampleResult &x = a.results[s][l][i], &y = b.results[s][l][i];
+        EXPECT_EQ(x.index, y.index);
+        EXPECT_EQ(x.success, y.success);
+        EXPECT_EQ(x.errors.err3d, y.errors.err3d);
+        EXPECT_EQ(x.errors.rot_deg, y.errors.rot_deg);
+        EXPECT_EQ(x.inliers, y.inliers);
+      }
+    }
+  write_summary_csv(a, temp_path("t1.csv"));
+  write_summary_csv(b, temp_path("t2.csv"));
+  EXPECT_EQ(without_timing(read_file(temp_path("t1.csv"))), without_timing(read_file(temp_path("t2.csv"))));
+}
+
+TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
+  SweepRunOptions opts;
+  opts.progress = false;
+  write_summary_csv(run_sweep(config_, opts), temp_path("full.csv"));
+  std::vector<std::string> parts;
+  for (int k = 3; k >= 1; --k) {  // any order
+    SweepRunOptions shard = opts;
+    shard.shard_index = k;
+    shard.shard_count = 3;
+    parts.push_back(temp_path("part" + std::to_string(k) + ".csv"));
+    write_part_csv(run_sweep(config_, shard), parts.back());
+  }
+  write_summary_csv(merge_parts(parts), temp_path("merged.csv"));
+  const std::string full = read_file(temp_path("full.csv"));
+  EXPECT_EQ(without_timing(full), without_timing(read_file(temp_path("merged.csv"))));
+  EXPECT_NE(full.find("ransac-epnp,point,paper,10,0.2,30,"), std::string::npos) << full;
+
+  // A missing, doubled or foreign part is an error, not a silently partial curve.
+  EXPECT_THROW(merge_parts({parts[0], parts[1]}), std::runtime_error);
+  EXPECT_THROW(merge_parts({parts[0], parts[1], parts[1]}), std::runtime_error);
+  SweepConfig other = config_;
+  other.seed = 100;
+  SweepRunOptions shard = opts;
+  shard.shard_index = 2;
+  shard.shard_count = 3;
+  write_part_csv(run_sweep(other, shard), temp_path("foreign.csv"));
+  try {
+    merge_parts({parts[0], temp_path("foreign.csv"), parts[2]});
+    FAIL() << "merged parts of different sweeps";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("different sweep"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Metrics, QuantileIsType7) {
+  EXPECT_DOUBLE_EQ(quantile({4, 1, 3, 2}, 0.25), 1.75);
+  EXPECT_DOUBLE_EQ(quantile({4, 1, 3, 2}, 0.5), 2.5);
+  EXPECT_DOUBLE_EQ(quantile({5}, 0.75), 5);
+  EXPECT_TRUE(std::isnan(quantile({}, 0.5)));
+}
+
+TEST(Metrics, FailuresAreExcludedOrScoredAsTheFallbackPose) {
+  std::vector<SampleResult> r(4);
+  for (int i = 0; i < 4; ++i) {
+    r[i].index = i;
+    r[i].success = i != 3;
+    r[i].errors.err3d = 0.01 * (i + 1);
+    r[i].errors.err2d_px = 1;
+  }
+  r[3].errors.err3d = 10;  // what the fallback pose scored
+  const LevelSummary ex = summarize(r, FailurePolicy::kExclude);
+  EXPECT_EQ(ex.samples, 4);
+  EXPECT_EQ(ex.failures, 1);
+  EXPECT_DOUBLE_EQ(ex.err3d_mean, 0.02);
+  EXPECT_DOUBLE_EQ(ex.add_01d, 0.75);  // the failure is a miss
+  const LevelSummary fb = summarize(r, FailurePolicy::kFallback);
+  EXPECT_DOUBLE_EQ(fb.err3d_mean, (0.01 + 0.02 + 0.03 + 10) / 4);
+  EXPECT_DOUBLE_EQ(fb.add_01d, 0.75);
+}
+
+TEST(Metrics, PoseErrorsOfKnownPerturbations) {
+  Problem p;
+  p.keypoints_obj = {{1, 1, 1}, {-1, 1, 1}, {1, -1, 1}, {1, 1, -1}};
+  p.diameter = 2;
+  p.cam_from_obj.t = {0, 0, 5};
+  Pose est = p.cam_from_obj;
+  est.t.x() += 0.2;
+  const PoseErrors e = pose_errors(p, est);
+  EXPECT_NEAR(e.err3d, 0.1, 1e-12);
+  EXPECT_NEAR(e.trans_pct, 4.0, 1e-12);
+  EXPECT_NEAR(e.rot_deg, 0.0, 1e-12);
+  est = p.cam_from_obj;
+  est.R = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  EXPECT_NEAR(pose_errors(p, est).rot_deg, 0.1 * 180 / M_PI, 1e-9);
+}
+
+}  // namespace
+}  // namespace pnpbench
