@@ -7,3 +7,4 @@ function(pnpbench_add_bench name)
 endfunction()
 
 pnpbench_add_bench(bench_classical bench_classical.cc LIBS ${OpenCV_LIBS})
+pnpbench_add_bench(bench_pvnet bench_pvnet.cc LIBS ${OpenCV_LIBS})

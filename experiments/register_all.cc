@@ -11,6 +11,7 @@ void register_all_solvers() {
   std::call_once(once, [] {
     SolverRegistry& registry = SolverRegistry::instance();
     register_classical_solvers(registry);
+    register_pvnet_solvers(registry);
   });
 }
 

@@ -35,5 +35,6 @@ class SolverRegistry {
 };
 
 void register_classical_solvers(SolverRegistry& registry);
+void register_pvnet_solvers(SolverRegistry& registry);
 
 }  // namespace pnpbench
