@@ -25,9 +25,12 @@ void BM_Solver(benchmark::State& state, const std::string& name, double noise_px
   state.SetItemsProcessed(state.iterations());
 }
 
-BENCHMARK_CAPTURE(BM_Solver, ransac_epnp_s5_r10, std::string("ransac-epnp"), 5.0, 0.1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Solver, ransac_p3p_s5_r10, std::string("ransac-p3p"), 5.0, 0.1)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Solver, epnp_all_s5_r10, std::string("epnp-all"), 5.0, 0.1)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Solver, ransac_epnp_s5_r10, std::string("ransac-epnp"), 5.0, 0.1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Solver, ransac_p3p_s5_r10, std::string("ransac-p3p"), 5.0, 0.1)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Solver, epnp_all_s5_r10, std::string("epnp-all"), 5.0, 0.1)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace pnpbench

@@ -1,11 +1,11 @@
 #include "experiments/config.h"
 
+#include <toml++/toml.h>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
 
 #include "synth/rng.h"
 
@@ -16,8 +16,8 @@ namespace {
   throw std::runtime_error(source + ": " + what);
 }
 
-void reject_unknown_keys(const toml::table& table, const std::set<std::string>& known, const std::string& where,
-                         const std::string& source) {
+void reject_unknown_keys(const toml::table& table, const std::set<std::string>& known,
+                         const std::string& where, const std::string& source) {
   for (const auto& kv : table) {
     const std::string key(kv.first.str());
     if (!known.count(key)) {
@@ -100,8 +100,8 @@ GeneratorOptions SweepConfig::level_options(int level) const {
 std::string SweepConfig::fingerprint() const {
   std::ostringstream os;
   os.precision(17);
-  os << to_string(preset) << '|' << to_string(corr_type) << '|' << cluster_size << '|' << samples << '|' << seed
-     << '|' << to_string(failure_policy) << '|' << static_cast<int>(variable) << '|' << fixed_value;
+  os << to_string(preset) << '|' << to_string(corr_type) << '|' << cluster_size << '|' << samples << '|'
+     << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(variable) << '|' << fixed_value;
   for (double v : values) os << '|' << v;
   for (const std::string& s : solvers) {
     os << '|' << s;
@@ -163,7 +163,8 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
       if (!kv.second.is_table()) fail(source, "'solver_options." + solver + "' must be a table");
       SolverParams params;
       for (const auto& o : *kv.second.as_table())
-        params.values[std::string(o.first.str())] = node_to_param(o.second, std::string(o.first.str()), source);
+        params.values[std::string(o.first.str())] =
+            node_to_param(o.second, std::string(o.first.str()), source);
       c.solver_options[solver] = params;
     }
   }
@@ -191,7 +192,8 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   if (!values->is_array()) fail(source, "key 'sweep.values' must be an array of numbers");
   for (const toml::node& v : *values->as_array()) c.values.push_back(get_number(&v, "sweep.values", source));
   const toml::node* fixed = sweep.get(fixed_key);
-  if (!fixed) fail(source, "missing key 'sweep." + fixed_key + "' (the fixed level while " + variable + " is swept)");
+  if (!fixed)
+    fail(source, "missing key 'sweep." + fixed_key + "' (the fixed level while " + variable + " is swept)");
   c.fixed_value = get_number(fixed, "sweep." + fixed_key, source);
 
   const std::string err = c.check();

@@ -15,19 +15,19 @@ namespace pnpbench {
 enum class SweepVariable { kNoise, kOutliers };
 
 struct SweepConfig {
-  std::string name;                     // defaults to the file's stem
+  std::string name;  // defaults to the file's stem
   Preset preset = Preset::kPaper;
   CorrType corr_type = CorrType::kPoint;
   int cluster_size = 200;
-  int64_t samples = 2000;               // per level
-  uint64_t seed = 0;                    // required in the file
+  int64_t samples = 2000;  // per level
+  uint64_t seed = 0;       // required in the file
   FailurePolicy failure_policy = FailurePolicy::kExclude;
   std::vector<std::string> solvers;
   std::map<std::string, SolverParams> solver_options;  // [solver_options."name"] tables
   SweepVariable variable = SweepVariable::kNoise;
-  std::vector<double> values;           // the swept levels
-  double fixed_value = 0;               // the other variable
-  std::string toml_text;                // the file as read, so that shard files can carry it to `merge`
+  std::vector<double> values;  // the swept levels
+  double fixed_value = 0;      // the other variable
+  std::string toml_text;       // the file as read, so that shard files can carry it to `merge`
   std::string check() const;
   int num_levels() const { return static_cast<int>(values.size()); }
   // Generator options of level `level`.

@@ -36,7 +36,9 @@ FailurePolicy parse_failure_policy(const std::string& s) {
   throw std::invalid_argument("unknown failure_policy '" + s + "' (expected 'exclude' or 'fallback')");
 }
 
-std::string to_string(FailurePolicy policy) { return policy == FailurePolicy::kExclude ? "exclude" : "fallback"; }
+std::string to_string(FailurePolicy policy) {
+  return policy == FailurePolicy::kExclude ? "exclude" : "fallback";
+}
 
 Pose fallback_pose() {
   Pose p;

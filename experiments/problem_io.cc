@@ -92,7 +92,8 @@ void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::s
         << exact(c.cy) << ',' << c.width << ',' << c.height << ',' << to_string(p.corr_type) << ','
         << exact(p.diameter) << '\n';
     if (r.level >= 0)
-      out << "level," << r.id << ',' << r.level << ',' << exact(r.noise_px) << ',' << exact(r.outlier_ratio) << '\n';
+      out << "level," << r.id << ',' << r.level << ',' << exact(r.noise_px) << ',' << exact(r.outlier_ratio)
+          << '\n';
     if (p.has_ground_truth) {
       out << "pose," << r.id;
       for (int i = 0; i < 3; ++i)
@@ -102,15 +103,15 @@ void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::s
     }
     for (int k = 0; k < p.num_keypoints(); ++k) {
       const Eigen::Vector3d& X = p.keypoints_obj[k];
-      out << "keypoint," << r.id << ',' << k << ',' << exact(X.x()) << ',' << exact(X.y()) << ',' << exact(X.z())
-          << '\n';
+      out << "keypoint," << r.id << ',' << k << ',' << exact(X.x()) << ',' << exact(X.y()) << ','
+          << exact(X.z()) << '\n';
     }
     for (int k = 0; k < p.num_keypoints(); ++k) {
       for (int j = 0; j < p.cluster_size(k); ++j) {
         const int i = p.cluster_begin[k] + j;
         const Correspondence& q = p.corrs[i];
-        out << "corr," << r.id << ',' << k << ',' << exact(q.x) << ',' << exact(q.y) << ',' << exact(q.dx) << ','
-            << exact(q.dy) << ',';
+        out << "corr," << r.id << ',' << k << ',' << exact(q.x) << ',' << exact(q.y) << ',' << exact(q.dx)
+            << ',' << exact(q.dy) << ',';
         if (!p.is_outlier.empty()) out << static_cast<int>(p.is_outlier[i]);
         out << '\n';
       }
@@ -136,8 +137,9 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
     p.cluster_begin.assign(n + 1, 0);
     for (int k : clusters) {
       if (k >= n)
-        throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) + ": corr record names cluster " +
-                                 std::to_string(k) + " but the problem has " + std::to_string(n) + " keypoints");
+        throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) +
+                                 ": corr record names cluster " + std::to_string(k) +
+                                 " but the problem has " + std::to_string(n) + " keypoints");
       ++p.cluster_begin[k + 1];
     }
     for (int k = 0; k < n; ++k) p.cluster_begin[k + 1] += p.cluster_begin[k];
@@ -146,7 +148,8 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
                                ": is_outlier is given for some correspondences but not all");
     if (!have_outlier_flags) p.is_outlier.clear();
     const std::string err = p.validate();
-    if (!err.empty()) throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) + ": " + err);
+    if (!err.empty())
+      throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) + ": " + err);
     (void)where;
   };
 
@@ -205,7 +208,8 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       f.expect_fields(6, "keypoint,PROBLEM,K,X,Y,Z");
       const long long k = f.integer(2, "keypoint index");
       if (k != p.num_keypoints())
-        f.fail("keypoint " + std::to_string(k) + " out of order (expected " + std::to_string(p.num_keypoints()) + ")");
+        f.fail("keypoint " + std::to_string(k) + " out of order (expected " +
+               std::to_string(p.num_keypoints()) + ")");
       if (!clusters.empty()) f.fail("keypoint records must come before the problem's corr records");
       p.keypoints_obj.emplace_back(f.number(3, "X"), f.number(4, "Y"), f.number(5, "Z"));
     } else {
@@ -236,11 +240,13 @@ void write_estimates_csv(const std::vector<ProblemRecord>& problems, const std::
                          const std::vector<Estimate>& estimates, const std::string& path) {
   std::ofstream out(path);
   if (!out) throw std::runtime_error(path + ": cannot open for writing");
-  out << "problem,solver,success,inliers,ms,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2,err3d,err2d_px,rot_deg,"
+  out << "problem,solver,success,inliers,ms,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2,err3d,err2d_px,rot_"
+         "deg,"
          "trans_pct,message\n";
   for (size_t i = 0; i < problems.size(); ++i) {
     const Estimate& e = estimates[i];
-    out << problems[i].id << ',' << solver << ',' << (e.success ? 1 : 0) << ',' << e.inliers << ',' << exact(e.ms);
+    out << problems[i].id << ',' << solver << ',' << (e.success ? 1 : 0) << ',' << e.inliers << ','
+        << exact(e.ms);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) out << ',' << (e.success ? exact(e.R(r, c)) : "");
     for (int r = 0; r < 3; ++r) out << ',' << (e.success ? exact(e.t[r]) : "");

@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -13,7 +14,6 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
-#include <unistd.h>
 
 #include "solvers/registry.h"
 #include "synth/generator.h"
@@ -99,7 +99,8 @@ std::vector<std::string> split(const std::string& line, char sep) {
 }
 
 constexpr const char* kPartMagic = "# pnpbench sweep part v1";
-constexpr const char* kPartColumns = "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms";
+constexpr const char* kPartColumns =
+    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms";
 
 }  // namespace
 
@@ -113,7 +114,9 @@ std::string SweepRunOptions::check() const {
 
 void parse_shard(const std::string& text, int* index, int* count) {
   const size_t slash = text.find('/');
-  auto bad = [&]() { return std::invalid_argument("--shard must be K/N with 1 <= K <= N, got '" + text + "'"); };
+  auto bad = [&]() {
+    return std::invalid_argument("--shard must be K/N with 1 <= K <= N, got '" + text + "'");
+  };
   if (slash == std::string::npos) throw bad();
   try {
     size_t used_k = 0, used_n = 0;
@@ -141,8 +144,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   std::vector<std::unique_ptr<Solver>> solvers;
   for (const std::string& name : config.solvers) {
     auto it = config.solver_options.find(name);
-    solvers.push_back(SolverRegistry::instance().make(name, it == config.solver_options.end() ? SolverParams{}
-                                                                                              : it->second));
+    solvers.push_back(SolverRegistry::instance().make(
+        name, it == config.solver_options.end() ? SolverParams{} : it->second));
     if (!solvers.back()->accepts(config.corr_type))
       throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.corr_type) +
                                   " correspondences");
@@ -164,7 +167,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   int64_t done = 0;
   for (int level = 0; level < config.num_levels(); ++level) {
     const GeneratorOptions gen = config.level_options(level);
-    const std::string level_text = "noise_px=" + fmt(gen.noise_px, 6) + ", outlier_ratio=" + fmt(gen.outlier_ratio, 6);
+    const std::string level_text =
+        "noise_px=" + fmt(gen.noise_px, 6) + ", outlier_ratio=" + fmt(gen.outlier_ratio, 6);
     for (int64_t begin = 0; begin < per_level; begin += options.chunk) {
       const int64_t end = std::min(per_level, begin + options.chunk);
       std::vector<Problem> problems(end - begin);
@@ -186,7 +190,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
         if (est.size() != ptrs.size())
           throw std::logic_error("solver '" + config.solvers[s] + "' returned the wrong number of estimates");
         for (size_t i = 0; i < est.size(); ++i)
-          out.results[s][level].push_back(score(problems[i], est[i], indices[begin + i], config.failure_policy));
+          out.results[s][level].push_back(
+              score(problems[i], est[i], indices[begin + i], config.failure_policy));
       }
       done += end - begin;
       progress.update(level, config.num_levels(), level_text, end, per_level, done, end == per_level);
@@ -197,7 +202,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
 }
 
 std::string summary_csv_header() {
-  return "solver,corr_type,preset,noise_px,outlier_ratio,samples,failures,failure_rate,err3d_mean,err3d_median,"
+  return "solver,corr_type,preset,noise_px,outlier_ratio,samples,failures,failure_rate,err3d_mean,err3d_"
+         "median,"
          "err3d_q25,err3d_q75,err2d_mean_px,err2d_median_px,rot_deg_median,trans_pct_median,add_01d,rep_5px,"
          "ms_per_solve,seed";
 }
@@ -212,11 +218,12 @@ void write_summary_csv(const SweepResults& r, const std::string& path) {
       const LevelSummary m = summarize(r.results[s][l], c.failure_policy);
       const double failure_rate = m.samples > 0 ? static_cast<double>(m.failures) / m.samples : NAN;
       out << c.solvers[s] << ',' << to_string(c.corr_type) << ',' << to_string(c.preset) << ','
-          << fmt(c.noise_px(l)) << ',' << fmt(c.outlier_ratio(l)) << ',' << m.samples << ',' << m.failures << ','
-          << fmt(failure_rate) << ',' << fmt(m.err3d_mean) << ',' << fmt(m.err3d_median) << ','
+          << fmt(c.noise_px(l)) << ',' << fmt(c.outlier_ratio(l)) << ',' << m.samples << ',' << m.failures
+          << ',' << fmt(failure_rate) << ',' << fmt(m.err3d_mean) << ',' << fmt(m.err3d_median) << ','
           << fmt(m.err3d_q25) << ',' << fmt(m.err3d_q75) << ',' << fmt(m.err2d_mean_px) << ','
           << fmt(m.err2d_median_px) << ',' << fmt(m.rot_deg_median) << ',' << fmt(m.trans_pct_median) << ','
-          << fmt(m.add_01d) << ',' << fmt(m.rep_5px) << ',' << fmt(m.ms_per_solve, 4) << ',' << c.seed << '\n';
+          << fmt(m.add_01d) << ',' << fmt(m.rep_5px) << ',' << fmt(m.ms_per_solve, 4) << ',' << c.seed
+          << '\n';
     }
   }
   if (!out) throw std::runtime_error(path + ": write failed");
@@ -238,9 +245,9 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
   for (size_t s = 0; s < r.results.size(); ++s)
     for (size_t l = 0; l < r.results[s].size(); ++l)
       for (const SampleResult& x : r.results[s][l])
-        out << s << ',' << l << ',' << x.index << ',' << (x.success ? 1 : 0) << ',' << exact(x.errors.err3d) << ','
-            << exact(x.errors.err2d_px) << ',' << exact(x.errors.rot_deg) << ',' << exact(x.errors.trans_pct)
-            << ',' << x.inliers << ',' << exact(x.ms) << '\n';
+        out << s << ',' << l << ',' << x.index << ',' << (x.success ? 1 : 0) << ',' << exact(x.errors.err3d)
+            << ',' << exact(x.errors.err2d_px) << ',' << exact(x.errors.rot_deg) << ','
+            << exact(x.errors.trans_pct) << ',' << x.inliers << ',' << exact(x.ms) << '\n';
   if (!out) throw std::runtime_error(path + ": write failed");
 }
 
@@ -255,7 +262,9 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     if (!in) throw std::runtime_error(path + ": cannot open part file");
     std::string line;
     int line_no = 0;
-    auto fail = [&](const std::string& what) { return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what); };
+    auto fail = [&](const std::string& what) {
+      return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
+    };
     if (!std::getline(in, line) || line != kPartMagic) {
       line_no = 1;
       throw fail("not a pnpbench sweep part file (written by `pnpbench sweep --shard K/N`)");
@@ -299,9 +308,11 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       fingerprint = header["fingerprint"];
       shard_count = n;
       merged.config = config;
-      merged.results.assign(config.solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
+      merged.results.assign(config.solvers.size(),
+                            std::vector<std::vector<SampleResult>>(config.num_levels()));
     } else if (header["fingerprint"] != fingerprint) {
-      throw fail("part of a different sweep (fingerprint " + header["fingerprint"] + ", expected " + fingerprint + ")");
+      throw fail("part of a different sweep (fingerprint " + header["fingerprint"] + ", expected " +
+                 fingerprint + ")");
     } else if (n != shard_count) {
       throw fail("shard " + header["shard"] + " does not match the other parts' shard count " +
                  std::to_string(shard_count));
@@ -343,12 +354,14 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
   }
   for (auto& per_solver : merged.results)
     for (auto& v : per_solver) {
-      std::sort(v.begin(), v.end(), [](const SampleResult& a, const SampleResult& b) { return a.index < b.index; });
+      std::sort(v.begin(), v.end(),
+                [](const SampleResult& a, const SampleResult& b) { return a.index < b.index; });
       for (int64_t i = 0; i < static_cast<int64_t>(v.size()); ++i)
-        if (v[i].index != i) throw std::runtime_error("merge: problem " + std::to_string(i) + " missing or doubled");
+        if (v[i].index != i)
+          throw std::runtime_error("merge: problem " + std::to_string(i) + " missing or doubled");
       if (static_cast<int64_t>(v.size()) != merged.config.samples)
-        throw std::runtime_error("merge: a solver and level holds " + std::to_string(v.size()) + " problems, expected " +
-                                 std::to_string(merged.config.samples));
+        throw std::runtime_error("merge: a solver and level holds " + std::to_string(v.size()) +
+                                 " problems, expected " + std::to_string(merged.config.samples));
     }
   return merged;
 }

@@ -13,11 +13,11 @@
 namespace pnpbench {
 
 struct SweepRunOptions {
-  int threads = 0;        // 0: all cores
-  int shard_index = 1;    // K of --shard K/N, 1-based
-  int shard_count = 1;    // N
-  int64_t chunk = 256;    // problems generated and solved together (bounds memory; batch size for nets)
-  bool progress = true;   // a progress line on stderr
+  int threads = 0;       // 0: all cores
+  int shard_index = 1;   // K of --shard K/N, 1-based
+  int shard_count = 1;   // N
+  int64_t chunk = 256;   // problems generated and solved together (bounds memory; batch size for nets)
+  bool progress = true;  // a progress line on stderr
   std::string check() const;
 };
 

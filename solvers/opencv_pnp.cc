@@ -60,8 +60,8 @@ Estimate opencv_ransac_pnp(const Problem& problem, int flag, const OpenCvRansacO
   point_pairs(problem, &obj, &img);
   cv::Mat rvec, tvec;
   std::vector<int> inliers;
-  const bool ok = cv::solvePnPRansac(obj, img, camera_matrix(problem.camera), cv::noArray(), rvec, tvec, false,
-                                     options.iterations, static_cast<float>(options.reprojection_px),
+  const bool ok = cv::solvePnPRansac(obj, img, camera_matrix(problem.camera), cv::noArray(), rvec, tvec,
+                                     false, options.iterations, static_cast<float>(options.reprojection_px),
                                      options.confidence, inliers, flag);
   if (!ok || rvec.empty() || tvec.empty()) {
     Estimate est;

@@ -11,7 +11,7 @@
 namespace pnpbench {
 
 struct OpenCvRansacOptions {
-  int iterations = 100;            // solvePnPRansac's defaults
+  int iterations = 100;  // solvePnPRansac's defaults
   double reprojection_px = 8.0;
   double confidence = 0.99;
   std::string check() const;

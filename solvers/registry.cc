@@ -30,8 +30,8 @@ std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const Solv
     if (std::find(it->option_keys.begin(), it->option_keys.end(), kv.first) == it->option_keys.end()) {
       std::string keys;
       for (const std::string& k : it->option_keys) keys += (keys.empty() ? "" : ", ") + k;
-      throw std::invalid_argument("solver '" + name + "' has no option '" + kv.first + "' (options: " +
-                                  (keys.empty() ? "none" : keys) + ")");
+      throw std::invalid_argument("solver '" + name + "' has no option '" + kv.first +
+                                  "' (options: " + (keys.empty() ? "none" : keys) + ")");
     }
   }
   return it->make(params);

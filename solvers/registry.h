@@ -13,8 +13,8 @@ namespace pnpbench {
 
 struct SolverInfo {
   std::string name;
-  std::string description;                // one line, for `pnpbench list`
-  std::vector<std::string> option_keys;   // the SolverParams keys it reads
+  std::string description;               // one line, for `pnpbench list`
+  std::vector<std::string> option_keys;  // the SolverParams keys it reads
   std::function<std::unique_ptr<Solver>(const SolverParams&)> make;
   // The largest err3d (over the diameter) it may show on noiseless inlier data: ~0 for a geometric solver,
   // the accuracy it was trained to for a learned one. The shared property suite asserts it.

@@ -29,7 +29,8 @@ int SolverParams::get_int(const std::string& key, int fallback) const {
   if (!has(key)) return fallback;
   const double v = get_double(key, fallback);
   if (v != static_cast<int>(v))
-    throw std::invalid_argument("solver option '" + key + "' must be an integer, got '" + values.at(key) + "'");
+    throw std::invalid_argument("solver option '" + key + "' must be an integer, got '" + values.at(key) +
+                                "'");
   return static_cast<int>(v);
 }
 

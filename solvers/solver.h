@@ -16,9 +16,9 @@ struct Estimate {
   bool success = false;  // false: no pose; R and t are then unset and must not be read
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // cam_from_obj
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  int inliers = -1;      // consensus size where the method has one, else -1
-  double ms = 0.0;       // wall time of this solve (for a batch: its share of the batch)
-  std::string message;   // why it failed, when it did
+  int inliers = -1;     // consensus size where the method has one, else -1
+  double ms = 0.0;      // wall time of this solve (for a batch: its share of the batch)
+  std::string message;  // why it failed, when it did
 };
 
 // Solver options as strings from a config table; each solver reads what it knows. The registry rejects
@@ -28,7 +28,7 @@ struct SolverParams {
   bool has(const std::string& key) const { return values.count(key) > 0; }
   std::string get_string(const std::string& key, const std::string& fallback) const;
   double get_double(const std::string& key, double fallback) const;  // throws on a non-number
-  int get_int(const std::string& key, int fallback) const;            // throws on a non-integer
+  int get_int(const std::string& key, int fallback) const;           // throws on a non-integer
 };
 
 class Solver {

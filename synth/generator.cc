@@ -24,7 +24,8 @@ Eigen::Matrix3d uniform_rotation(Rng& rng) {
 
 Eigen::Matrix3d zxz_euler_rotation(Rng& rng) {
   const double phi = rng.uniform(0, 2 * kPi), theta = rng.uniform(0, kPi), psi = rng.uniform(0, 2 * kPi);
-  return (Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitX()) *
+  return (Eigen::AngleAxisd(phi, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitX()) *
           Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()))
       .toRotationMatrix();
 }
@@ -72,8 +73,7 @@ std::string GeneratorOptions::check() const {
 std::vector<Eigen::Vector3d> preset_keypoints(Preset preset) {
   const double h = preset == Preset::kPaper ? 1.0 : 0.5;
   std::vector<Eigen::Vector3d> kps;
-  for (int i = 0; i < 8; ++i)
-    kps.emplace_back((i & 4) ? h : -h, (i & 2) ? h : -h, (i & 1) ? h : -h);
+  for (int i = 0; i < 8; ++i) kps.emplace_back((i & 4) ? h : -h, (i & 2) ? h : -h, (i & 1) ? h : -h);
   return kps;
 }
 
@@ -101,7 +101,8 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
       p.cam_from_obj.t = uniform_translation(rng);
       std::vector<Eigen::Vector2d> mask = mask_cells(cam, p.cam_from_obj.t, options.grid_stride);
       if (static_cast<int>(mask.size()) >= m) {
-        for (int i : sample_without_replacement(rng, static_cast<int>(mask.size()), m)) cells.push_back(mask[i]);
+        for (int i : sample_without_replacement(rng, static_cast<int>(mask.size()), m))
+          cells.push_back(mask[i]);
         break;
       }
       if (++p.mask_redraws >= options.max_redraws)

@@ -13,11 +13,11 @@ namespace pnpbench {
 struct GeneratorOptions {
   Preset preset = Preset::kPaper;
   CorrType corr_type = CorrType::kPoint;
-  int cluster_size = 200;       // m, candidates per keypoint
-  double noise_px = 0.0;        // sigma of the Gaussian noise on dx, dy
-  double outlier_ratio = 0.0;   // fraction of all n * m correspondences made outliers
-  int grid_stride = 8;          // paper preset: cell centres at stride * i + stride / 2
-  int max_redraws = 10000;      // paper preset: give up (throw) after this many rejected poses
+  int cluster_size = 200;      // m, candidates per keypoint
+  double noise_px = 0.0;       // sigma of the Gaussian noise on dx, dy
+  double outlier_ratio = 0.0;  // fraction of all n * m correspondences made outliers
+  int grid_stride = 8;         // paper preset: cell centres at stride * i + stride / 2
+  int max_redraws = 10000;     // paper preset: give up (throw) after this many rejected poses
   // Empty when valid, else what is wrong.
   std::string check() const;
 };

@@ -41,16 +41,16 @@ struct Correspondence {
 struct Problem {
   Camera camera;
   CorrType corr_type = CorrType::kPoint;
-  Pose cam_from_obj;          // ground truth; meaningless when has_ground_truth is false
+  Pose cam_from_obj;  // ground truth; meaningless when has_ground_truth is false
   bool has_ground_truth = true;
   std::vector<Eigen::Vector3d> keypoints_obj;  // n keypoints, the cluster order
   // Flat storage, cluster-major: cluster k holds corrs[cluster_begin[k] .. cluster_begin[k + 1]).
   std::vector<Correspondence> corrs;
-  std::vector<int> cluster_begin;  // n + 1 offsets
+  std::vector<int> cluster_begin;   // n + 1 offsets
   std::vector<uint8_t> is_outlier;  // per correspondence; analysis only, never read by a solver
   double diameter = 2.0;
-  uint64_t seed = 0;      // derived seed of this problem, for solvers that draw random numbers
-  int mask_redraws = 0;   // poses rejected because the visible mask held fewer than m cells
+  uint64_t seed = 0;     // derived seed of this problem, for solvers that draw random numbers
+  int mask_redraws = 0;  // poses rejected because the visible mask held fewer than m cells
 
   int num_keypoints() const { return static_cast<int>(keypoints_obj.size()); }
   int cluster_size(int k) const { return cluster_begin[k + 1] - cluster_begin[k]; }

@@ -26,7 +26,9 @@ Result run(const std::string& args) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
 
-std::string tmp(const std::string& name) { return std::string(::testing::TempDir()) + "/pnpbench_cli_" + name; }
+std::string tmp(const std::string& name) {
+  return std::string(::testing::TempDir()) + "/pnpbench_cli_" + name;
+}
 
 void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
@@ -55,7 +57,8 @@ void expect_error(const Result& r, const std::string& needle) {
 TEST(Cli, ListsEverySolverWithADescription) {
   const Result r = run("list");
   EXPECT_EQ(r.rc, 0);
-  for (const char* name : {"ransac-epnp", "ransac-p3p", "epnp-all"}) EXPECT_NE(r.out.find(name), std::string::npos);
+  for (const char* name : {"ransac-epnp", "ransac-p3p", "epnp-all"})
+    EXPECT_NE(r.out.find(name), std::string::npos);
   EXPECT_NE(r.out.find("solvePnPRansac"), std::string::npos);
 }
 
@@ -70,9 +73,11 @@ TEST(Cli, UnknownSolverIsNamed) {
   std::string text = kConfig;
   text.replace(text.find("\"ransac-p3p\""), 12, "\"ransac-p4p\"");
   write(tmp("badsolver.toml"), text);
-  expect_error(run("sweep --config " + tmp("badsolver.toml") + " --out " + tmp("x.csv")), "unknown solver 'ransac-p4p'");
+  expect_error(run("sweep --config " + tmp("badsolver.toml") + " --out " + tmp("x.csv")),
+               "unknown solver 'ransac-p4p'");
   write(tmp("one.csv"), "camera,0,800,800,320,240,640,480,point,2\n");
-  expect_error(run("solve --solver nope --in " + tmp("one.csv") + " --out " + tmp("e.csv")), "unknown solver 'nope'");
+  expect_error(run("solve --solver nope --in " + tmp("one.csv") + " --out " + tmp("e.csv")),
+               "unknown solver 'nope'");
 }
 
 TEST(Cli, WrongFlagsAreRejected) {
@@ -90,7 +95,8 @@ class ProblemFiles : public ::testing::Test {
  protected:
   void SetUp() override {
     write(tmp("gen.toml"), kConfig);
-    const Result r = run("generate --config " + tmp("gen.toml") + " --samples 3 --out " + tmp("problems.csv"));
+    const Result r =
+        run("generate --config " + tmp("gen.toml") + " --samples 3 --out " + tmp("problems.csv"));
     ASSERT_EQ(r.rc, 0) << r.out;
     problems_ = read(tmp("problems.csv"));
   }
@@ -135,12 +141,14 @@ TEST_F(ProblemFiles, MalformedFileNamesTheLine) {
   const Result r = run("solve --solver ransac-epnp --in " + tmp("bad.csv") + " --out " + tmp("e.csv"));
   EXPECT_NE(r.out.find(tmp("bad.csv") + ":"), std::string::npos) << "names file and line: " << r.out;
   write(tmp("short.csv"), edited("corr,0,0,", "corr,0,0,12"));
-  expect_error(run("solve --solver ransac-epnp --in " + tmp("short.csv") + " --out " + tmp("e.csv")), "needs 8 fields");
+  expect_error(run("solve --solver ransac-epnp --in " + tmp("short.csv") + " --out " + tmp("e.csv")),
+               "needs 8 fields");
   write(tmp("kind.csv"), edited("corr,0,0,", "cor,0,0,1,1,1,1,0"));
   expect_error(run("solve --solver ransac-epnp --in " + tmp("kind.csv") + " --out " + tmp("e.csv")),
                "unknown record 'cor'");
   write(tmp("empty.csv"), "# nothing\n");
-  expect_error(run("solve --solver ransac-epnp --in " + tmp("empty.csv") + " --out " + tmp("e.csv")), "no problems");
+  expect_error(run("solve --solver ransac-epnp --in " + tmp("empty.csv") + " --out " + tmp("e.csv")),
+               "no problems");
 }
 
 TEST_F(ProblemFiles, NanInACorrespondenceIsNamed) {
@@ -195,10 +203,13 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   const Result m = run("merge --out " + tmp("merged.csv") + parts);
   ASSERT_EQ(m.rc, 0) << m.out;
   const std::string t1 = read(tmp("t1.csv"));
-  EXPECT_EQ(t1.rfind("solver,corr_type,preset,noise_px,outlier_ratio,samples,failures,failure_rate,err3d_mean", 0), 0u);
+  EXPECT_EQ(
+      t1.rfind("solver,corr_type,preset,noise_px,outlier_ratio,samples,failures,failure_rate,err3d_mean", 0),
+      0u);
   EXPECT_EQ(without_timing(t1), without_timing(read(tmp("t2.csv"))));
   EXPECT_EQ(without_timing(t1), without_timing(read(tmp("merged.csv"))));
-  expect_error(run("merge --out " + tmp("m2.csv") + " " + tmp("p1.csv") + " " + tmp("p2.csv")), "missing shard(s) 3");
+  expect_error(run("merge --out " + tmp("m2.csv") + " " + tmp("p1.csv") + " " + tmp("p2.csv")),
+               "missing shard(s) 3");
   expect_error(run("merge --out " + tmp("m3.csv") + " " + tmp("t1.csv")), "not a pnpbench sweep part file");
 }
 

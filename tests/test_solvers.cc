@@ -175,19 +175,23 @@ TEST_P(AccuracyRegression, Err3dMeanWithinBound) {
                                    << " (measured " << r.measured << " when the bound was set)";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Baselines, AccuracyRegression,
-    ::testing::Values(Regression{"ransac-epnp", 0, 0, 1e-4, 6.09e-8}, Regression{"ransac-p3p", 0, 0, 1e-4, 6.09e-8},
-                      Regression{"ransac-epnp", 5, 0.1, 0.0142, 0.01133}, Regression{"ransac-p3p", 5, 0.1, 0.0204, 0.01635},
-                      Regression{"ransac-epnp", 15, 0.1, 0.075, 0.05992}, Regression{"ransac-p3p", 15, 0.1, 0.103, 0.08242},
-                      Regression{"ransac-epnp", 5, 0.3, 0.018, 0.01445}, Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
-    [](const ::testing::TestParamInfo<Regression>& info) {
-      std::string s = std::string(info.param.solver) + "_s" + std::to_string(static_cast<int>(info.param.noise_px)) +
-                      "_r" + std::to_string(static_cast<int>(info.param.outlier_ratio * 100));
-      for (char& c : s)
-        if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-      return s;
-    });
+INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
+                         ::testing::Values(Regression{"ransac-epnp", 0, 0, 1e-4, 6.09e-8},
+                                           Regression{"ransac-p3p", 0, 0, 1e-4, 6.09e-8},
+                                           Regression{"ransac-epnp", 5, 0.1, 0.0142, 0.01133},
+                                           Regression{"ransac-p3p", 5, 0.1, 0.0204, 0.01635},
+                                           Regression{"ransac-epnp", 15, 0.1, 0.075, 0.05992},
+                                           Regression{"ransac-p3p", 15, 0.1, 0.103, 0.08242},
+                                           Regression{"ransac-epnp", 5, 0.3, 0.018, 0.01445},
+                                           Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
+                         [](const ::testing::TestParamInfo<Regression>& info) {
+                           std::string s = std::string(info.param.solver) + "_s" +
+                                           std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
+                                           std::to_string(static_cast<int>(info.param.outlier_ratio * 100));
+                           for (char& c : s)
+                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+                           return s;
+                         });
 
 }  // namespace
 }  // namespace pnpbench

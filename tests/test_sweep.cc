@@ -68,11 +68,13 @@ void expect_config_error(const std::string& text, const std::string& needle) {
 
 TEST(SweepConfig, ParsesTheShippedConfigs) {
   for (const char* name : {"noise_sweep", "outlier_sweep"}) {
-    const SweepConfig c = load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/" + name + ".toml");
+    const SweepConfig c =
+        load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/" + name + ".toml");
     EXPECT_EQ(c.samples, 2000);
     EXPECT_EQ(c.name, name);
   }
-  const SweepConfig noise = load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/noise_sweep.toml");
+  const SweepConfig noise =
+      load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/noise_sweep.toml");
   EXPECT_EQ(noise.num_levels(), 31);
   EXPECT_DOUBLE_EQ(noise.outlier_ratio(30), 0.1);
   EXPECT_DOUBLE_EQ(noise.noise_px(30), 30);
@@ -86,14 +88,17 @@ TEST(SweepConfig, RejectsMissingUnknownAndBadKeys) {
   expect_config_error(no_seed, "missing key 'seed'");
   expect_config_error(ok + "colour = 3\n", "unknown key 'sweep.colour'");
   expect_config_error("colour = 3\n" + ok, "unknown key 'colour'");
-  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise\"\nvalues=[1]\noutlier_ratio=0\n",
-                      "sweep.variable must be");
+  expect_config_error(
+      "seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise\"\nvalues=[1]\noutlier_ratio=0\n",
+      "sweep.variable must be");
   expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[1]\n",
                       "missing key 'sweep.outlier_ratio'");
-  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[-1]\noutlier_ratio=0\n",
-                      "noise_px");
-  expect_config_error("seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[1]\noutlier_ratio=2\n",
-                      "outlier_ratio");
+  expect_config_error(
+      "seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[-1]\noutlier_ratio=0\n",
+      "noise_px");
+  expect_config_error(
+      "seed = 1\nsolvers = [\"a\"]\n[sweep]\nvariable = \"noise_px\"\nvalues=[1]\noutlier_ratio=2\n",
+      "outlier_ratio");
   expect_config_error("seed = [1\n", "TOML parse error at line 1");
   expect_config_error(ok + "[solver_options.ransac-p3p]\niterations = 5\n", "not in solvers");
 }
