@@ -8,9 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "experiments/compare.h"
 #include "experiments/config.h"
 #include "experiments/problem_io.h"
 #include "experiments/register_all.h"
+#include "experiments/reproduce.h"
 #include "experiments/sweep.h"
 #include "solvers/registry.h"
 #include "synth/generator.h"
@@ -129,6 +131,27 @@ int run_solve(const std::string& solver_name, const std::string& in, const std::
   return 0;
 }
 
+int run_reproduce(const ReproduceOptions& options) {
+  const ReproduceReport report = reproduce(options);
+  std::cout << format_reproduce_report(report);
+  return 0;
+}
+
+// Exit status: 0 no regression, 1 a regression, 2 a file that cannot be read or is not a summary CSV.
+int run_compare(const std::string& baseline, const std::string& now, double tolerance) {
+  CompareOptions options;
+  options.tolerance = tolerance;
+  CompareReport report;
+  try {
+    report = compare_summary_files(baseline, now, options);
+  } catch (const std::runtime_error& e) {
+    std::cerr << "pnpbench compare: error: " << e.what() << '\n';
+    return 2;
+  }
+  std::cout << format_compare_report(report);
+  return report.ok() ? 0 : 1;
+}
+
 int main_impl(int argc, char** argv) {
   register_all_solvers();
   // Sweeps parallelise over problems; OpenCV's own threads inside each solve would only compete.
@@ -168,6 +191,41 @@ int main_impl(int argc, char** argv) {
   solve_cmd->add_option("--option", solve_options, "Solver option KEY=VALUE (repeatable)");
   solve_cmd->add_option("--threads", solve_threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
 
+  ReproduceOptions repro;
+  CLI::App* repro_cmd = app.add_subcommand(
+      "reproduce",
+      "Run every sweep of experiments/paper/ (the paper's synthetic figures), write OUT_DIR/NAME.csv, "
+      "draw each as PNG and SVG; solvers that cannot be made here are left out and named");
+  repro_cmd->add_flag("--quick", repro.quick,
+                      "200 problems per level instead of 2000, into results/quick/paper/ (the main job)");
+  repro_cmd->add_option("--out-dir", repro.out_dir,
+                        "Output folder (default: results/paper, results/quick/paper)");
+  repro_cmd->add_option("--configs", repro.config_dir, "Folder of sweep configs")->capture_default_str();
+  repro_cmd
+      ->add_option("--samples", repro.samples,
+                   "Problems per level (default: the configs' 2000, 200 with --quick)")
+      ->check(CLI::PositiveNumber);
+  repro_cmd->add_option("--threads", repro.threads, "Threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  repro_cmd->add_option("--python", repro.python, "Python with matplotlib for the plots")
+      ->capture_default_str();
+  bool repro_no_plots = false, repro_quiet = false;
+  repro_cmd->add_flag("--no-plots", repro_no_plots, "Write the CSVs only");
+  repro_cmd->add_flag("--quiet", repro_quiet, "No progress lines");
+
+  std::string compare_baseline, compare_new;
+  double compare_tolerance = 0.05;
+  CLI::App* compare_cmd = app.add_subcommand(
+      "compare",
+      "Print each solver and level of NEW that is worse than BASELINE (err3d mean or median up by more than "
+      "the tolerance, relative; failure rate up by more than it, absolute; a row missing); "
+      "exit 1 if any, 2 on an unreadable file");
+  compare_cmd->add_option("baseline", compare_baseline, "Baseline summary CSV")->required();
+  compare_cmd->add_option("new", compare_new, "New summary CSV")->required();
+  compare_cmd->add_option("--tolerance", compare_tolerance, "Tolerance")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+
   // Each subcommand's callback runs its command; modules add their own subcommands the same way.
   int exit_code = 0;
   app.get_subcommand("list")->callback([&] { exit_code = run_list(); });
@@ -176,6 +234,12 @@ int main_impl(int argc, char** argv) {
   gen_cmd->callback([&] { exit_code = run_generate(gen); });
   solve_cmd->callback(
       [&] { exit_code = run_solve(solver_name, solve_in, solve_out, solve_options, solve_threads); });
+  repro_cmd->callback([&] {
+    repro.plots = !repro_no_plots;
+    repro.progress = !repro_quiet;
+    exit_code = run_reproduce(repro);
+  });
+  compare_cmd->callback([&] { exit_code = run_compare(compare_baseline, compare_new, compare_tolerance); });
 
   try {
     app.parse(argc, argv);

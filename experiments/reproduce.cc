@@ -1,0 +1,203 @@
+#include "experiments/reproduce.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "experiments/sweep.h"
+#include "solvers/registry.h"
+#include "synth/generator.h"
+
+namespace pnpbench {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kProbeProblems = 4;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+std::string fmt_seconds(double s) {
+  char buf[32];
+  if (s >= 60)
+    std::snprintf(buf, sizeof buf, "%.0f s (%dm%02ds)", s, static_cast<int>(s) / 60,
+                  static_cast<int>(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%.1f s", s);
+  return buf;
+}
+
+std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+
+std::vector<std::string> config_paths(const std::string& dir) {
+  if (!fs::is_directory(dir))
+    throw std::runtime_error(dir +
+                             ": no such directory of sweep configs (run from the repository root, or pass "
+                             "--configs DIR)");
+  std::vector<std::string> paths;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir))
+    if (e.is_regular_file() && e.path().extension() == ".toml") paths.push_back(e.path().string());
+  std::sort(paths.begin(), paths.end());
+  if (paths.empty()) throw std::runtime_error(dir + ": holds no *.toml sweep config");
+  return paths;
+}
+
+// Draws every CSV; returns "" on success, else why not.
+std::string draw(const ReproduceOptions& options, const std::vector<std::string>& csvs) {
+  if (!options.plots) return "plots skipped: --no-plots";
+  if (!fs::exists(options.plot_script)) return "plots skipped: " + options.plot_script + " not found";
+  const std::string probe = shell_quote(options.python) + " -c 'import matplotlib' >/dev/null 2>&1";
+  if (std::system(probe.c_str()) != 0)
+    return "plots skipped: " + options.python +
+           " cannot import matplotlib (Debian: apt-get install python3-matplotlib); the CSVs are written";
+  std::string cmd = shell_quote(options.python) + " " + shell_quote(options.plot_script);
+  for (const std::string& csv : csvs) cmd += " " + shell_quote(csv);
+  std::cerr << "reproduce: drawing " << csvs.size() << " figures with " << options.plot_script << '\n';
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) return "plots failed: `" + cmd + "` exited with status " + std::to_string(rc);
+  return "";
+}
+
+}  // namespace
+
+std::string ReproduceOptions::check() const {
+  if (config_dir.empty()) return "config_dir must not be empty";
+  if (samples < 0) return "samples must be >= 0 (0: the config's)";
+  if (threads < 0) return "threads must be >= 0 (0: all cores)";
+  return "";
+}
+
+std::string ReproduceOptions::resolved_out_dir() const {
+  if (!out_dir.empty()) return out_dir;
+  return quick ? "results/quick/paper" : "results/paper";
+}
+
+int64_t ReproduceOptions::resolved_samples(int64_t config_samples) const {
+  if (samples > 0) return samples;
+  return quick ? kQuickSamples : config_samples;
+}
+
+std::string solver_unavailable_reason(const SweepConfig& config, const std::string& name) {
+  const SolverRegistry& registry = SolverRegistry::instance();
+  if (!registry.contains(name)) return "not registered in this build";
+  const auto it = config.solver_options.find(name);
+  std::unique_ptr<Solver> solver;
+  try {
+    solver = registry.make(name, it == config.solver_options.end() ? SolverParams{} : it->second);
+  } catch (const std::exception& e) {
+    return first_line(e.what());
+  }
+  if (!solver->accepts(config.corr_type))
+    return "does not take " + to_string(config.corr_type) +
+           " correspondences (no weights or method for them)";
+  GeneratorOptions gen = config.level_options(0);
+  gen.noise_px = 0;
+  gen.outlier_ratio = 0;
+  std::vector<Problem> problems;
+  for (int i = 0; i < kProbeProblems; ++i) problems.push_back(generate_problem(gen, config.seed, 0, i));
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : problems) ptrs.push_back(&p);
+  const std::vector<Estimate> estimates = solver->solve_batch(ptrs, 1);
+  for (const Estimate& e : estimates)
+    if (e.success) return "";
+  return "solves none of " + std::to_string(kProbeProblems) + " noiseless " + to_string(config.preset) +
+         "-preset problems: " +
+         (estimates.empty() ? std::string("no estimate") : first_line(estimates[0].message));
+}
+
+ReproduceReport reproduce(const ReproduceOptions& options) {
+  const std::string err = options.check();
+  if (!err.empty()) throw std::invalid_argument(err);
+  const auto t0 = Clock::now();
+  ReproduceReport report;
+  report.out_dir = options.resolved_out_dir();
+  const std::vector<std::string> paths = config_paths(options.config_dir);
+  // Parse every config first, so that a typo in the last one does not cost the sweeps before it.
+  std::vector<SweepConfig> configs;
+  for (const std::string& path : paths) configs.push_back(load_sweep_config(path));
+  fs::create_directories(report.out_dir);
+
+  std::vector<std::string> csvs;
+  for (size_t c = 0; c < configs.size(); ++c) {
+    const auto tc = Clock::now();
+    SweepConfig config = configs[c];
+    config.samples = options.resolved_samples(config.samples);
+    ReproducedFigure fig;
+    fig.name = config.name;
+    fig.config_path = paths[c];
+    fig.csv_path = (fs::path(report.out_dir) / (config.name + ".csv")).string();
+    fig.samples = config.samples;
+    fig.levels = config.num_levels();
+    std::vector<std::string> kept;
+    for (const std::string& name : config.solvers) {
+      const std::string why = solver_unavailable_reason(config, name);
+      if (why.empty()) {
+        kept.push_back(name);
+      } else {
+        fig.left_out.push_back({name, why});
+        config.solver_options.erase(name);
+        std::cerr << "reproduce: " << config.name << ": " << name << " left out: " << why << '\n';
+      }
+    }
+    config.solvers = kept;
+    fig.solvers = kept;
+    if (kept.empty()) {
+      // Nothing to draw; stale files of an earlier run would say otherwise.
+      for (const char* ext : {".csv", ".png", ".svg"})
+        fs::remove(fs::path(report.out_dir) / (config.name + ext));
+      fig.csv_path.clear();
+      std::cerr << "reproduce: " << config.name << ": skipped, none of its solvers can run\n";
+    } else {
+      SweepRunOptions run;
+      run.threads = options.threads;
+      run.progress = options.progress;
+      write_summary_csv(run_sweep(config, run), fig.csv_path);
+      csvs.push_back(fig.csv_path);
+      std::cerr << "reproduce: wrote " << fig.csv_path << '\n';
+    }
+    fig.seconds = seconds_since(tc);
+    report.figures.push_back(std::move(fig));
+  }
+  report.plot_note = csvs.empty() ? "plots skipped: no CSV written" : draw(options, csvs);
+  report.plotted = report.plot_note.empty();
+  report.seconds = seconds_since(t0);
+  return report;
+}
+
+std::string format_reproduce_report(const ReproduceReport& r) {
+  std::ostringstream out;
+  out << "reproduce: " << r.figures.size() << " figures into " << r.out_dir << "/\n";
+  for (const ReproducedFigure& f : r.figures) {
+    out << "  " << f.name << ": ";
+    if (f.solvers.empty()) {
+      out << "not run";
+    } else {
+      for (size_t i = 0; i < f.solvers.size(); ++i) out << (i ? ", " : "") << f.solvers[i];
+      out << " (" << f.levels << " levels x " << f.samples << " problems, " << fmt_seconds(f.seconds) << ")";
+    }
+    if (!f.left_out.empty()) {
+      out << "; left out:";
+      for (const LeftOutSolver& s : f.left_out) out << ' ' << s.name;
+    }
+    out << '\n';
+  }
+  out << (r.plotted ? "  plots: PNG and SVG beside each CSV\n" : "  " + r.plot_note + "\n");
+  out << "reproduce: done in " << fmt_seconds(r.seconds) << '\n';
+  return out.str();
+}
+
+}  // namespace pnpbench

@@ -1,0 +1,67 @@
+// `pnpbench reproduce`: every synthetic figure of Hu et al. (CVPR 2020) from one command. Runs each sweep
+// config of experiments/paper/ (sorted by file name), writes OUT_DIR/NAME.csv, and draws each CSV with
+// plots/plot_sweep.py where Debian's python3 has matplotlib. A solver that cannot be made here (a learned
+// solver whose weights are not shipped, a solver not registered, or one that cannot take the config's
+// problems) is left out of that figure and named, never replaced.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "experiments/config.h"
+
+namespace pnpbench {
+
+constexpr int64_t kQuickSamples = 200;
+
+struct ReproduceOptions {
+  std::string config_dir = "experiments/paper";
+  std::string out_dir;  // empty: results/paper, or results/quick/paper with `quick`
+  bool quick = false;   // kQuickSamples problems per level, into results/quick/paper
+  int64_t samples = 0;  // problems per level; 0: each config's (2000), or kQuickSamples with `quick`
+  int threads = 0;      // 0: all cores
+  bool progress = true;
+  bool plots = true;
+  std::string python = "/usr/bin/python3";  // Debian's, with python3-matplotlib
+  std::string plot_script = "plots/plot_sweep.py";
+  std::string check() const;
+  std::string resolved_out_dir() const;
+  int64_t resolved_samples(int64_t config_samples) const;
+};
+
+struct LeftOutSolver {
+  std::string name, reason;
+};
+
+struct ReproducedFigure {
+  std::string name, config_path, csv_path;
+  std::vector<std::string> solvers;     // those that ran
+  std::vector<LeftOutSolver> left_out;  // and those that could not
+  int64_t samples = 0;
+  int levels = 0;
+  double seconds = 0;
+};
+
+struct ReproduceReport {
+  std::vector<ReproducedFigure> figures;
+  bool plotted = false;
+  std::string plot_note;  // why plots were skipped or failed; empty when drawn
+  double seconds = 0;
+  std::string out_dir;
+};
+
+// Why `name` cannot run on the problems of `config`, or "" when it can: it is
+// registered, make() succeeds with the config's options, it accepts the correspondence type, and it solves
+// at least one of a few noiseless problems of the config's protocol (a network trained on another preset
+// refuses all of them).
+std::string solver_unavailable_reason(const SweepConfig& config, const std::string& name);
+
+// Throws std::runtime_error when the config directory holds no config, a config is malformed, or a CSV
+// cannot be written. Plot failures do not throw: they are reported in plot_note.
+ReproduceReport reproduce(const ReproduceOptions& options);
+
+// The closing summary: a line per figure (solvers run and left out, time) and the wall time.
+std::string format_reproduce_report(const ReproduceReport& report);
+
+}  // namespace pnpbench

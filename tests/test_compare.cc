@@ -1,0 +1,212 @@
+// `pnpbench compare`: a planted regression is found and fails the exit status, the same file passes,
+// missing rows and malformed files are named; and pnpbench's own classical solvers, swept quickly, still
+// match the committed baseline (tests/data/quick_baseline.csv).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "experiments/compare.h"
+
+namespace pnpbench {
+namespace {
+
+struct Result {
+  int rc;
+  std::string out;  // stdout and stderr
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(PNPBENCH_EXE) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) return {-1, "popen failed"};
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string tmp(const std::string& name) {
+  return std::string(::testing::TempDir()) + "/pnpbench_compare_" + name;
+}
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+// Two solvers at two levels, with an extra column the comparison must ignore and the columns in an order
+// of their own: the reader goes by name.
+const char* kHeader =
+    "solver,corr_type,preset,noise_px,outlier_ratio,failure_rate,err3d_median,extra,err3d_mean\n";
+const char* kRows =
+    "ransac-epnp,point,paper,0,0.1,0,0.001,x,0.002\n"
+    "ransac-epnp,point,paper,10,0.1,0.01,0.05,x,0.06\n"
+    "ransac-p3p,point,paper,0,0.1,0,0.0011,x,0.0021\n"
+    "ransac-p3p,point,paper,10,0.1,0.02,0.052,x,0.061\n";
+
+std::string baseline() {
+  const std::string path = tmp("base.csv");
+  write(path, std::string(kHeader) + kRows);
+  return path;
+}
+
+// kRows with one cell replaced: row `row`, the `field`-th comma-separated value set to `value`.
+std::string planted(int row, int field, const std::string& value) {
+  std::istringstream in(kRows);
+  std::string out, line;
+  for (int r = 0; std::getline(in, line); ++r) {
+    if (r == row) {
+      size_t begin = 0;
+      for (int f = 0; f < field; ++f) begin = line.find(',', begin) + 1;
+      const size_t end = line.find(',', begin);
+      line.replace(begin, end == std::string::npos ? std::string::npos : end - begin, value);
+    }
+    out += line + "\n";
+  }
+  return std::string(kHeader) + out;
+}
+
+CompareReport compare_text(const std::string& now_text, double tolerance = 0.05) {
+  write(tmp("now.csv"), now_text);
+  CompareOptions options;
+  options.tolerance = tolerance;
+  return compare_summary_files(baseline(), tmp("now.csv"), options);
+}
+
+TEST(Compare, SameFileHasNoRegression) {
+  const CompareReport r = compare_text(std::string(kHeader) + kRows);
+  EXPECT_TRUE(r.ok()) << format_compare_report(r);
+  EXPECT_EQ(r.rows_compared, 4);
+  EXPECT_EQ(r.rows_only_in_new, 0);
+}
+
+TEST(Compare, MeanGrowthBeyondToleranceIsARegression) {
+  // err3d_mean of ransac-p3p at noise 10: 0.061 -> 0.07 (+14.8 %).
+  const CompareReport r = compare_text(planted(3, 8, "0.07"));
+  ASSERT_EQ(r.regressions.size(), 1u) << format_compare_report(r);
+  EXPECT_EQ(std::get<0>(r.regressions[0].key), "ransac-p3p");
+  EXPECT_EQ(std::get<3>(r.regressions[0].key), 10.0);
+  EXPECT_EQ(r.regressions[0].metric, "err3d_mean");
+  EXPECT_DOUBLE_EQ(r.regressions[0].baseline, 0.061);
+  EXPECT_DOUBLE_EQ(r.regressions[0].now, 0.07);
+  // The same change passes a 20 % tolerance.
+  EXPECT_TRUE(compare_text(planted(3, 8, "0.07"), 0.2).ok());
+}
+
+TEST(Compare, GrowthWithinToleranceAndImprovementsPass) {
+  EXPECT_TRUE(compare_text(planted(1, 8, "0.0629")).ok());  // +4.8 %
+  EXPECT_TRUE(compare_text(planted(1, 6, "0.01")).ok());    // median better
+  EXPECT_TRUE(compare_text(planted(1, 5, "0")).ok());       // fewer failures
+}
+
+TEST(Compare, MedianAndFailureRateAreChecked) {
+  CompareReport r = compare_text(planted(0, 6, "0.002"));
+  ASSERT_EQ(r.regressions.size(), 1u);
+  EXPECT_EQ(r.regressions[0].metric, "err3d_median");
+  // failure_rate is absolute: 0.02 -> 0.06 is within 0.05, 0.02 -> 0.08 is not.
+  EXPECT_TRUE(compare_text(planted(3, 5, "0.06")).ok());
+  r = compare_text(planted(3, 5, "0.08"));
+  ASSERT_EQ(r.regressions.size(), 1u);
+  EXPECT_EQ(r.regressions[0].metric, "failure_rate");
+}
+
+TEST(Compare, LosingEverySolveIsARegression) {
+  const CompareReport r = compare_text(planted(2, 8, "nan"));
+  ASSERT_EQ(r.regressions.size(), 1u);
+  EXPECT_EQ(r.regressions[0].metric, "err3d_mean");
+  EXPECT_NE(format_compare_report(r).find("no successful solve"), std::string::npos);
+}
+
+TEST(Compare, MissingRowIsARegressionAndAnExtraRowIsNot) {
+  std::string text = std::string(kHeader) + kRows;
+  text.erase(text.find("ransac-p3p,point,paper,0,"),
+             std::string("ransac-p3p,point,paper,0,0.1,0,0.0011,x,0.0021\n").size());
+  CompareReport r = compare_text(text);
+  ASSERT_EQ(r.regressions.size(), 1u);
+  EXPECT_EQ(r.regressions[0].metric, "row");
+  EXPECT_EQ(std::get<0>(r.regressions[0].key), "ransac-p3p");
+  EXPECT_NE(format_compare_report(r).find("missing from the new CSV"), std::string::npos);
+
+  r = compare_text(std::string(kHeader) + kRows + "net-grouped,point,paper,0,0.1,0,0.01,x,0.02\n");
+  EXPECT_TRUE(r.ok());
+  EXPECT_EQ(r.rows_only_in_new, 1);
+}
+
+TEST(Compare, MalformedFilesAreNamed) {
+  auto error_of = [](const std::string& text) {
+    try {
+      compare_text(text);
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of("").find("empty file"), std::string::npos);
+  EXPECT_NE(error_of("solver,noise_px\nx,1\n").find("column 'corr_type' missing"), std::string::npos);
+  EXPECT_NE(error_of(std::string(kHeader) + "ransac-epnp,point,paper,0\n").find("expected 9 fields, got 4"),
+            std::string::npos);
+  EXPECT_NE(error_of(planted(1, 8, "oops")).find("column 'err3d_mean' is not a number: 'oops'"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kHeader) + kRows + "ransac-epnp,point,paper,0,0.1,0,0.001,x,0.002\n")
+                .find("a second row for solver 'ransac-epnp'"),
+            std::string::npos);
+  try {
+    read_summary_csv(tmp("does-not-exist.csv"));
+    ADD_FAILURE() << "no error for a missing file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot open"), std::string::npos);
+  }
+}
+
+TEST(Compare, RejectsANegativeTolerance) {
+  CompareOptions options;
+  options.tolerance = -0.1;
+  EXPECT_FALSE(options.check().empty());
+  EXPECT_THROW(compare_summary_files(baseline(), baseline(), options), std::invalid_argument);
+}
+
+TEST(CompareCli, ExitStatusSaysWhetherAnythingGotWorse) {
+  write(tmp("cli_now.csv"), planted(1, 8, "0.09"));
+  const Result same = run("compare " + baseline() + " " + baseline());
+  EXPECT_EQ(same.rc, 0) << same.out;
+  EXPECT_NE(same.out.find("no regression in 4 rows"), std::string::npos) << same.out;
+
+  const Result worse = run("compare " + baseline() + " " + tmp("cli_now.csv"));
+  EXPECT_EQ(worse.rc, 1) << worse.out;
+  EXPECT_NE(worse.out.find("ransac-epnp"), std::string::npos) << worse.out;
+  EXPECT_NE(worse.out.find("err3d_mean"), std::string::npos) << worse.out;
+  EXPECT_NE(worse.out.find("1 regression(s)"), std::string::npos) << worse.out;
+
+  EXPECT_EQ(run("compare " + baseline() + " " + tmp("cli_now.csv") + " --tolerance 0.6").rc, 0);
+
+  write(tmp("cli_bad.csv"), "not,a,summary\n");
+  const Result bad = run("compare " + baseline() + " " + tmp("cli_bad.csv"));
+  EXPECT_EQ(bad.rc, 2) << bad.out;
+  EXPECT_NE(bad.out.find("column 'solver' missing"), std::string::npos) << bad.out;
+}
+
+// The CI use the command is for, on pnpbench itself: the classical solvers swept by the command named in
+// tests/data/quick_baseline.toml must not have got worse than the committed result of that command. The
+// sweep is deterministic, so today the two are equal apart from ms_per_solve.
+TEST(CompareCli, QuickClassicalSweepMatchesTheCommittedBaseline) {
+  const std::string data = std::string(PNPBENCH_SOURCE_DIR) + "/tests/data/";
+  const Result sweep =
+      run("sweep --quiet --config " + data + "quick_baseline.toml --out " + tmp("quick_baseline.csv"));
+  ASSERT_EQ(sweep.rc, 0) << sweep.out;
+  const Result cmp =
+      run("compare " + data + "quick_baseline.csv " + tmp("quick_baseline.csv") + " --tolerance 0.05");
+  EXPECT_EQ(cmp.rc, 0) << cmp.out;
+  // Every baseline row was found: none of them missing, none new.
+  const SummaryTable committed = read_summary_csv(data + "quick_baseline.csv");
+  EXPECT_GE(committed.rows.size(), 6u);
+  EXPECT_NE(cmp.out.find("no regression in " + std::to_string(committed.rows.size()) + " rows"),
+            std::string::npos)
+      << cmp.out;
+}
+
+}  // namespace
+}  // namespace pnpbench
