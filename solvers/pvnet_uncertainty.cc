@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
@@ -72,12 +73,13 @@ std::string PvnetUncertaintyOptions::check() const {
   if (!(min_variance_px2 > 0) || !std::isfinite(min_variance_px2))
     return "min_variance_px2 must be a finite value > 0";
   if (max_iterations < 0) return "max_iterations must be >= 0";
+  if (start != "p3p" && start != "p3p+epnp") return "start must be 'p3p' or 'p3p+epnp', got '" + start + "'";
   return "";
 }
 
 std::vector<std::string> PvnetUncertaintyOptions::keys() {
   std::vector<std::string> k = PvnetVotingOptions::keys();
-  for (const char* key : {"ratio_window", "min_variance_px2", "max_iterations"}) k.push_back(key);
+  for (const char* key : {"ratio_window", "min_variance_px2", "max_iterations", "start"}) k.push_back(key);
   return k;
 }
 
@@ -87,6 +89,7 @@ PvnetUncertaintyOptions PvnetUncertaintyOptions::from_params(const SolverParams&
   o.ratio_window = params.get_double("ratio_window", o.ratio_window);
   o.min_variance_px2 = params.get_double("min_variance_px2", o.min_variance_px2);
   o.max_iterations = params.get_int("max_iterations", o.max_iterations);
+  o.start = params.get_string("start", o.start);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;
@@ -139,37 +142,29 @@ Estimate uncertainty_pnp(const Camera& camera, const std::vector<Eigen::Vector3d
     obj.emplace_back(X.x(), X.y(), X.z());
     img.emplace_back(votes[w.k].point.x(), votes[w.k].point.y());
   };
+  const cv::Mat K = camera_matrix(camera);
+  std::vector<std::pair<cv::Mat, cv::Mat>> starts;
   std::vector<Weighted> ranked = kps;
   std::stable_sort(ranked.begin(), ranked.end(),
                    [](const Weighted& a, const Weighted& b) { return a.certainty > b.certainty; });
   for (int i = 0; i < 4; ++i) add(ranked[i]);
-  const cv::Mat K = camera_matrix(camera);
   cv::Mat rvec, tvec;
-  bool ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_P3P) && !rvec.empty();
-  if (!ok) {
-    // P3P finds no real solution on badly voted points; EPnP on every keypoint still gives a start.
+  const bool p3p_ok =
+      cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_P3P) && !rvec.empty();
+  if (p3p_ok) starts.emplace_back(rvec.clone(), tvec.clone());
+  // P3P finds no real solution on badly voted points; EPnP on every keypoint still gives a start.
+  if (!p3p_ok || options.start == "p3p+epnp") {
     obj.clear();
     img.clear();
     for (const Weighted& w : kps) add(w);
-    ok = cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP) && !rvec.empty();
+    if (cv::solvePnP(obj, img, K, cv::noArray(), rvec, tvec, false, cv::SOLVEPNP_EPNP) && !rvec.empty())
+      starts.emplace_back(rvec.clone(), tvec.clone());
   }
-  if (!ok) {
+  if (starts.empty()) {
     fail.message = "P3P and EPnP on the voted keypoints failed";
     return fail;
   }
 
-  double aa[3], t[3];
-  for (int i = 0; i < 3; ++i) {
-    aa[i] = rvec.at<double>(i);
-    t[i] = tvec.at<double>(i);
-  }
-  ceres::Problem ceres_problem;
-  for (const Weighted& w : kps) {
-    ceres_problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<MahalanobisReprojection, 2, 3, 3>(
-            new MahalanobisReprojection(camera, keypoints_obj[w.k], votes[w.k].point, w.W)),
-        nullptr, aa, t);
-  }
   ceres::Solver::Options solver_options;
   solver_options.minimizer_type = ceres::TRUST_REGION;
   solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -178,19 +173,45 @@ Estimate uncertainty_pnp(const Camera& camera, const std::vector<Eigen::Vector3d
   solver_options.num_threads = 1;
   solver_options.logging_type = ceres::SILENT;
   solver_options.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &ceres_problem, &summary);
-  if (!summary.IsSolutionUsable()) {
-    fail.message = "Levenberg-Marquardt gave no usable solution: " + summary.message;
-    return fail;
+  Estimate best;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (const auto& start : starts) {
+    // A start with a keypoint behind the camera has no residual to begin from.
+    if (!in_front(estimate_from_rvec(start.first, start.second), keypoints_obj)) {
+      fail.message = "the PnP start puts keypoints behind the camera";
+      continue;
+    }
+    double aa[3], t[3];
+    for (int i = 0; i < 3; ++i) {
+      aa[i] = start.first.at<double>(i);
+      t[i] = start.second.at<double>(i);
+    }
+    ceres::Problem ceres_problem;
+    for (const Weighted& w : kps) {
+      ceres_problem.AddResidualBlock(
+          new ceres::AutoDiffCostFunction<MahalanobisReprojection, 2, 3, 3>(
+              new MahalanobisReprojection(camera, keypoints_obj[w.k], votes[w.k].point, w.W)),
+          nullptr, aa, t);
+    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &ceres_problem, &summary);
+    if (!summary.IsSolutionUsable()) {
+      fail.message = "Levenberg-Marquardt gave no usable solution: " + summary.message;
+      continue;
+    }
+    Estimate est = estimate_from_rvec(cv::Mat(3, 1, CV_64F, aa), cv::Mat(3, 1, CV_64F, t));
+    if (!est.R.allFinite() || !est.t.allFinite() || !in_front(est, keypoints_obj)) {
+      fail.message = "the refined pose is not finite or puts keypoints behind the camera";
+      continue;
+    }
+    if (summary.final_cost < best_cost) {
+      best_cost = summary.final_cost;
+      best = est;
+    }
   }
-  Estimate est = estimate_from_rvec(cv::Mat(3, 1, CV_64F, aa), cv::Mat(3, 1, CV_64F, t));
-  if (!est.R.allFinite() || !est.t.allFinite() || !in_front(est, keypoints_obj)) {
-    fail.message = "the refined pose is not finite or puts keypoints behind the camera";
-    return fail;
-  }
-  est.inliers = inliers;
-  return est;
+  if (!best.success) return fail;
+  best.inliers = inliers;
+  return best;
 }
 
 std::unique_ptr<Solver> make_pvnet_uncertainty(const PvnetUncertaintyOptions& options) {

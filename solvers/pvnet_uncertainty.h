@@ -1,8 +1,7 @@
 // PVNet's uncertainty-driven PnP (Peng et al., "PVNet", CVPR 2019, section 3.2): RANSAC voting gives each
 // keypoint a mean and a 2x2 covariance Sigma from its inlier-ratio-weighted hypotheses; P3P on the 4 most
-// certain keypoints starts Levenberg-Marquardt (Ceres, angle-axis + t) on sum_k ||Sigma_k^(-1/2) (pi(R X_k +
-// t)
-// - x_k)||^2. Assumes vector correspondences; keypoints whose voting fails are left out.
+// certain keypoints (and EPnP on all, see `start`) starts Levenberg-Marquardt (Ceres, angle-axis + t) on
+// sum_k |Sigma_k^(-1/2) (pi(R X_k + t) - x_k)|^2. Assumes vector correspondences; drops failed keypoints.
 #pragma once
 
 #include <Eigen/Core>
@@ -21,6 +20,12 @@ struct PvnetUncertaintyOptions {
   // that keypoint (the most certain one!); a floor keeps them the heaviest without dividing by zero.
   double min_variance_px2 = 0.01;
   int max_iterations = 100;  // Levenberg-Marquardt
+  // Where Levenberg-Marquardt starts. "p3p": PVNet's P3P on the 4 most certain keypoints (EPnP on all when
+  // P3P has no solution). "p3p+epnp": from that and from EPnP on all keypoints, keeping the lower final cost;
+  // at high noise a P3P start on four noisy points sometimes leads LM to a far-away pose (seed 2020, sigma
+  // 30 px: 1 problem in 2000 with t_z = 1800 instead of 7.8, which alone moves the mean error from 0.21 to
+  // 0.69).
+  std::string start = "p3p+epnp";
   std::string check() const;
   static std::vector<std::string> keys();
   static PvnetUncertaintyOptions from_params(const SolverParams& params);

@@ -305,6 +305,10 @@ TEST(PvnetOptions, RejectsBadValuesAndUnknownKeys) {
   u.values["ratio_window"] = "0.2";
   u.values["max_iterations"] = "20";
   EXPECT_NO_THROW(make("pvnet-uncertainty", u));
+  u.values["start"] = "p3p";
+  EXPECT_NO_THROW(make("pvnet-uncertainty", u));
+  u.values["start"] = "epnp";
+  EXPECT_THROW(make("pvnet-uncertainty", u), std::invalid_argument);
   SolverParams typo;
   typo.values["hypothesis"] = "100";
   EXPECT_THROW(make("pvnet-uncertainty", typo), std::invalid_argument);
