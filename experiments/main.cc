@@ -197,7 +197,8 @@ int main_impl(int argc, char** argv) {
       "Run every sweep of experiments/paper/ (the paper's synthetic figures), write OUT_DIR/NAME.csv, "
       "draw each as PNG and SVG; solvers that cannot be made here are left out and named");
   repro_cmd->add_flag("--quick", repro.quick,
-                      "200 problems per level instead of 2000, into results/quick/paper/ (the main job)");
+                      "200 problems per level instead of 2000, the noise sweeps at every other level "
+                      "(sigma = 0, 2, ..., 30), into results/quick/paper/ (the main job)");
   repro_cmd->add_option("--out-dir", repro.out_dir,
                         "Output folder (default: results/paper, results/quick/paper)");
   repro_cmd->add_option("--configs", repro.config_dir, "Folder of sweep configs")->capture_default_str();

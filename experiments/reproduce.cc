@@ -20,6 +20,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kProbeProblems = 4;
+constexpr int kQuickMaxLevels = 11;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -41,7 +42,15 @@ std::string fmt_seconds(double s) {
   return buf;
 }
 
-std::string first_line(const std::string& s) { return s.substr(0, s.find('\n')); }
+// A multi-line error message (a list of missing files, say) on one line.
+std::string one_line(std::string s) {
+  for (size_t p; (p = s.find('\n')) != std::string::npos;) {
+    size_t end = p + 1;
+    while (end < s.size() && s[end] == ' ') ++end;
+    s.replace(p, end - p, " ");
+  }
+  return s;
+}
 
 std::vector<std::string> config_paths(const std::string& dir) {
   if (!fs::is_directory(dir))
@@ -99,7 +108,7 @@ std::string solver_unavailable_reason(const SweepConfig& config, const std::stri
   try {
     solver = registry.make(name, it == config.solver_options.end() ? SolverParams{} : it->second);
   } catch (const std::exception& e) {
-    return first_line(e.what());
+    return one_line(e.what());
   }
   if (!solver->accepts(config.corr_type))
     return "does not take " + to_string(config.corr_type) +
@@ -116,7 +125,7 @@ std::string solver_unavailable_reason(const SweepConfig& config, const std::stri
     if (e.success) return "";
   return "solves none of " + std::to_string(kProbeProblems) + " noiseless " + to_string(config.preset) +
          "-preset problems: " +
-         (estimates.empty() ? std::string("no estimate") : first_line(estimates[0].message));
+         (estimates.empty() ? std::string("no estimate") : one_line(estimates[0].message));
 }
 
 ReproduceReport reproduce(const ReproduceOptions& options) {
@@ -136,6 +145,13 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
     const auto tc = Clock::now();
     SweepConfig config = configs[c];
     config.samples = options.resolved_samples(config.samples);
+    if (options.quick && config.num_levels() > kQuickMaxLevels) {
+      // Every other level, and the last: the curve's shape at half the cost.
+      std::vector<double> thinned;
+      for (int l = 0; l < config.num_levels(); ++l)
+        if (l % 2 == 0 || l + 1 == config.num_levels()) thinned.push_back(config.values[l]);
+      config.values = thinned;
+    }
     ReproducedFigure fig;
     fig.name = config.name;
     fig.config_path = paths[c];

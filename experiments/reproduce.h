@@ -18,7 +18,9 @@ constexpr int64_t kQuickSamples = 200;
 struct ReproduceOptions {
   std::string config_dir = "experiments/paper";
   std::string out_dir;  // empty: results/paper, or results/quick/paper with `quick`
-  bool quick = false;   // kQuickSamples problems per level, into results/quick/paper
+  // kQuickSamples problems per level, into results/quick/paper, and a sweep of more than 11 levels (the
+  // noise sweeps, sigma = 0..30) at every other level.
+  bool quick = false;
   int64_t samples = 0;  // problems per level; 0: each config's (2000), or kQuickSamples with `quick`
   int threads = 0;      // 0: all cores
   bool progress = true;

@@ -99,11 +99,19 @@ def draw(path, out_dir):
 
     fig = plt.figure(figsize=(12, 5.8 if failing else 4.4))
     grid = fig.add_gridspec(2 if failing else 1, 2, height_ratios=[3, 1] if failing else [1])
-    top = [fig.add_subplot(grid[0, 0])]
-    top.append(fig.add_subplot(grid[0, 1], sharex=top[0]))
-    axes = [top]
+    upper = [fig.add_subplot(grid[0, 0])]
+    upper.append(fig.add_subplot(grid[0, 1], sharex=upper[0]))
+    # The axes follow the medians and quartiles: a mean that a few wild poses blow up (RANSAC can return a
+    # pose far off the object) would flatten every curve, so it is drawn as a triangle on the top edge.
+    band_top = max([v for rs in solvers.values() for c in ("err3d_q75", "err3d_median")
+                    for v in series(rs, variable, c)[1] if math.isfinite(v)] or [1.0])
+    positive = [v for rs in solvers.values() for c in ("err3d_q25", "err3d_median")
+                for v in series(rs, variable, c)[1] if math.isfinite(v) and v > 0]
+    tops = [1.25 * band_top, 20 * band_top]
     for col, log in enumerate([False, True]):
-        ax = axes[0][col]
+        ax = upper[col]
+        top = tops[col]
+        clipped = False
         for i, (name, rs) in enumerate(solvers.items()):
             color = COLORS[i % len(COLORS)]
             x, median = series(rs, variable, "err3d_median")
@@ -112,21 +120,31 @@ def draw(path, out_dir):
             _, mean = series(rs, variable, "err3d_mean")
             ax.fill_between(x, q25, q75, color=color, alpha=0.18, linewidth=0)
             ax.plot(x, median, color=color, marker="o", markersize=3, linewidth=1.6, label=f"{name} median")
-            ax.plot(x, mean, color=color, linestyle="--", linewidth=1.0, label=f"{name} mean")
+            ax.plot(x, [m if m <= top else math.nan for m in mean], color=color, linestyle="--", linewidth=1.0,
+                    label=f"{name} mean")
+            off = [(xi, m) for xi, m in zip(x, mean) if math.isfinite(m) and m > top]
+            if off:
+                clipped = True
+                # Side by side where several solvers' means are off the axis at the same level.
+                shift = (i - (len(solvers) - 1) / 2) * 0.012 * (max(x) - min(x))
+                ax.plot([xi + shift for xi, _ in off], [top] * len(off), linestyle="none", marker="^", color=color,
+                        markersize=7, clip_on=False)
         ax.set_ylabel("3D error / object diameter" + (" (log)" if log else ""))
         ax.grid(True, which="major", alpha=0.3)
+        note = "; ▲ mean above the axis" if clipped else ""
         if log:
             ax.set_yscale("log")
-            ax.set_title("log scale", fontsize=9)
+            ax.set_ylim(bottom=0.5 * min(positive) if positive else None, top=top)
+            ax.set_title("log scale" + note, fontsize=9)
         else:
-            ax.set_ylim(bottom=0)
-            ax.set_title("linear scale; band: interquartile range, dashed: mean", fontsize=9)
+            ax.set_ylim(bottom=0, top=top)
+            ax.set_title("linear scale; band: interquartile range, dashed: mean" + note, fontsize=9)
         if not failing:
             ax.set_xlabel(x_label(rows, variable))
-    axes[0][0].legend(fontsize=8, ncol=1, loc="upper left")
+    upper[0].legend(fontsize=8, ncol=1, loc="upper left")
 
     if failing:
-        ax = fig.add_subplot(grid[1, :], sharex=top[0])
+        ax = fig.add_subplot(grid[1, :], sharex=upper[0])
         for i, (name, rs) in enumerate(solvers.items()):
             x, rate = series(rs, variable, "failure_rate")
             if any(v > 0 for v in rate):

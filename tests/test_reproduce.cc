@@ -1,0 +1,137 @@
+// `pnpbench reproduce`: each config of a folder is swept into OUT_DIR/NAME.csv, a solver that cannot run
+// here is left out and named (never replaced), the numbers are those of a plain sweep of the same config,
+// and --quick thins long sweeps.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "experiments/compare.h"
+#include "experiments/config.h"
+#include "experiments/register_all.h"
+#include "experiments/reproduce.h"
+#include "experiments/sweep.h"
+
+namespace pnpbench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(::testing::TempDir()) / ("pnpbench_reproduce_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+
+std::string config_text(const std::string& name, const std::string& solvers, const std::string& values) {
+  return "name = \"" + name + "\"\nseed = 2020\nsamples = 12\nsolvers = [" + solvers +
+         "]\n[sweep]\nvariable = \"noise_px\"\nvalues = [" + values + "]\noutlier_ratio = 0.1\n";
+}
+
+ReproduceOptions options_for(const std::string& configs, const std::string& out) {
+  ReproduceOptions o;
+  o.config_dir = configs;
+  o.out_dir = out;
+  o.progress = false;
+  o.threads = 2;
+  o.plot_script = std::string(PNPBENCH_SOURCE_DIR) + "/plots/plot_sweep.py";
+  return o;
+}
+
+class Reproduce : public ::testing::Test {
+ protected:
+  void SetUp() override { register_all_solvers(); }
+};
+
+TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
+  const std::string configs = fresh_dir("configs"), out = fresh_dir("out");
+  write(configs + "/a_point.toml", config_text("a_point", "\"no-such-solver\", \"ransac-epnp\"", "0, 8"));
+  write(configs + "/b_none.toml", config_text("b_none", "\"no-such-solver\"", "0"));
+  write(configs + "/notes.txt", "not a config");
+  ReproduceOptions options = options_for(configs, out);
+  options.plots = false;
+  const ReproduceReport report = reproduce(options);
+
+  ASSERT_EQ(report.figures.size(), 2u);  // sorted by file name, the .txt ignored
+  const ReproducedFigure& a = report.figures[0];
+  EXPECT_EQ(a.name, "a_point");
+  EXPECT_EQ(a.solvers, std::vector<std::string>{"ransac-epnp"});
+  ASSERT_EQ(a.left_out.size(), 1u);
+  EXPECT_EQ(a.left_out[0].name, "no-such-solver");
+  EXPECT_EQ(a.left_out[0].reason, "not registered in this build");
+  EXPECT_EQ(a.csv_path, out + "/a_point.csv");
+  EXPECT_TRUE(report.figures[1].solvers.empty());
+  EXPECT_FALSE(fs::exists(out + "/b_none.csv"));
+  EXPECT_EQ(report.plot_note, "plots skipped: --no-plots");
+  const std::string summary = format_reproduce_report(report);
+  EXPECT_NE(summary.find("left out: no-such-solver"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("b_none: not run"), std::string::npos) << summary;
+
+  // The same numbers as `pnpbench sweep` of the config without the solver that cannot run.
+  SweepConfig plain = load_sweep_config(configs + "/a_point.toml");
+  plain.solvers = {"ransac-epnp"};
+  SweepRunOptions run;
+  run.progress = false;
+  write_summary_csv(run_sweep(plain, run), out + "/plain.csv");
+  const SummaryTable got = read_summary_csv(a.csv_path), want = read_summary_csv(out + "/plain.csv");
+  ASSERT_EQ(got.rows.size(), 2u);
+  ASSERT_EQ(got.rows.size(), want.rows.size());
+  for (size_t i = 0; i < got.rows.size(); ++i) {
+    for (const std::string& column : want.columns) {
+      if (column == "ms_per_solve") continue;
+      EXPECT_EQ(got.rows[i].at(column), want.rows[i].at(column)) << column;
+    }
+  }
+}
+
+TEST_F(Reproduce, NamesWhyASolverCannotRun) {
+  SweepConfig config = parse_sweep_config(config_text("x", "\"ransac-epnp\"", "0"), "x.toml");
+  EXPECT_EQ(solver_unavailable_reason(config, "ransac-epnp"), "");
+  config.corr_type = CorrType::kVector;
+  EXPECT_NE(solver_unavailable_reason(config, "ransac-epnp").find("does not take vector correspondences"),
+            std::string::npos);
+  config.corr_type = CorrType::kPoint;
+  config.solver_options["ransac-epnp"].values["iterationz"] = "5";
+  EXPECT_NE(solver_unavailable_reason(config, "ransac-epnp").find("iterationz"), std::string::npos);
+}
+
+TEST_F(Reproduce, QuickThinsLongSweepsAndDrawsWhereMatplotlibIs) {
+  const std::string configs = fresh_dir("quick_configs"), out = fresh_dir("quick_out");
+  std::string values;
+  for (int v = 0; v <= 30; ++v) values += (v ? ", " : "") + std::to_string(v);
+  write(configs + "/long.toml", config_text("long", "\"ransac-p3p\"", values));
+  ReproduceOptions options = options_for(configs, out);
+  options.quick = true;
+  options.samples = 3;
+  const ReproduceReport report = reproduce(options);
+  ASSERT_EQ(report.figures.size(), 1u);
+  EXPECT_EQ(report.figures[0].levels, 16);  // sigma = 0, 2, ..., 30
+  EXPECT_EQ(report.figures[0].samples, 3);
+  const SummaryTable table = read_summary_csv(out + "/long.csv");
+  ASSERT_EQ(table.rows.size(), 16u);
+  EXPECT_EQ(table.rows[1].at("noise_px"), "2");
+  EXPECT_EQ(table.rows[15].at("noise_px"), "30");
+
+  const bool matplotlib = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+  if (matplotlib) {
+    EXPECT_TRUE(report.plotted) << report.plot_note;
+    EXPECT_GT(fs::file_size(out + "/long.png"), 1000u);
+    EXPECT_GT(fs::file_size(out + "/long.svg"), 1000u);
+  } else {
+    EXPECT_FALSE(report.plotted);
+    EXPECT_EQ(report.plot_note.rfind("plots skipped", 0), 0u) << report.plot_note;
+  }
+}
+
+TEST_F(Reproduce, AFolderWithoutConfigsIsAnError) {
+  EXPECT_THROW(reproduce(options_for(fresh_dir("empty"), fresh_dir("empty_out"))), std::runtime_error);
+  EXPECT_THROW(reproduce(options_for("/nonexistent/pnpbench", fresh_dir("none_out"))), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace pnpbench
