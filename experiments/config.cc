@@ -74,6 +74,7 @@ std::string node_to_param(const toml::node& node, const std::string& name, const
 std::string SweepConfig::check() const {
   if (solvers.empty()) return "solvers must name at least one solver";
   if (samples < 1) return "samples must be at least 1";
+  if (repeats < 1 || repeats > 100) return "repeats must lie in [1, 100]";
   if (values.empty()) return "sweep.values must hold at least one level";
   for (int l = 0; l < num_levels(); ++l) {
     const std::string err = level_options(l).check();
@@ -102,6 +103,7 @@ std::string SweepConfig::fingerprint() const {
   os.precision(17);
   os << to_string(preset) << '|' << to_string(corr_type) << '|' << cluster_size << '|' << samples << '|'
      << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(variable) << '|' << fixed_value;
+  if (repeats != 1) os << "|repeats=" << repeats;
   for (double v : values) os << '|' << v;
   for (const std::string& s : solvers) {
     os << '|' << s;
@@ -128,7 +130,7 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   }
   reject_unknown_keys(root,
                       {"name", "preset", "corr_type", "cluster_size", "samples", "seed", "failure_policy",
-                       "solvers", "solver_options", "sweep"},
+                       "solvers", "solver_options", "sweep", "repeats"},
                       "", source);
   SweepConfig c;
   const std::string paper = "paper", point = "point", exclude = "exclude", empty;
@@ -143,6 +145,8 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   const int64_t d_m = 200, d_samples = 2000;
   c.cluster_size = static_cast<int>(get_integer(root, "cluster_size", source, &d_m));
   c.samples = get_integer(root, "samples", source, &d_samples);
+  const int64_t d_repeats = 1;
+  c.repeats = static_cast<int>(get_integer(root, "repeats", source, &d_repeats));
   const int64_t seed = get_integer(root, "seed", source, nullptr);
   if (seed < 0) fail(source, "seed must be >= 0");
   c.seed = static_cast<uint64_t>(seed);

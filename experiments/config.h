@@ -27,6 +27,7 @@ struct SweepConfig {
   SweepVariable variable = SweepVariable::kNoise;
   std::vector<double> values;  // the swept levels
   double fixed_value = 0;      // the other variable
+  int repeats = 1;             // solves per problem, shuffled (repeatability: the repeat_spread column)
   std::string toml_text;       // the file as read, so that shard files can carry it to `merge`
   std::string check() const;
   int num_levels() const { return static_cast<int>(values.size()); }

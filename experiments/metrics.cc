@@ -63,6 +63,12 @@ SampleResult score(const Problem& problem, const Estimate& estimate, int64_t ind
   return r;
 }
 
+double pose_distance(const Problem& problem, const Pose& a, const Pose& b) {
+  double d = 0;
+  for (const Eigen::Vector3d& X : problem.keypoints_obj) d += (a.apply(X) - b.apply(X)).norm();
+  return d / (problem.num_keypoints() * problem.diameter);
+}
+
 double quantile(std::vector<double> v, double q) {
   if (v.empty()) return kNaN;
   std::sort(v.begin(), v.end());
@@ -76,10 +82,15 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
   LevelSummary s;
   s.samples = static_cast<int64_t>(results.size());
   std::vector<double> e3, e2, rot, trans;
-  double sum3 = 0, sum2 = 0, ms = 0;
+  double sum3 = 0, sum2 = 0, ms = 0, spread = 0;
+  int64_t spreads = 0;
   int64_t add = 0, rep = 0;
   for (const SampleResult& r : results) {
     ms += r.ms;
+    if (std::isfinite(r.spread)) {
+      spread += r.spread;
+      ++spreads;
+    }
     if (!r.success) ++s.failures;
     if (!r.success && policy == FailurePolicy::kExclude) continue;
     e3.push_back(r.errors.err3d);
@@ -104,6 +115,7 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
   s.add_01d = s.samples ? static_cast<double>(add) / n : kNaN;
   s.rep_5px = s.samples ? static_cast<double>(rep) / n : kNaN;
   s.ms_per_solve = s.samples ? ms / n : kNaN;
+  s.repeat_spread = spreads ? spread / static_cast<double>(spreads) : kNaN;
   return s;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,9 @@ struct SampleResult {
   PoseErrors errors;  // of the estimate, or of the fallback pose under kFallback; unset otherwise
   int inliers = -1;
   double ms = 0;
+  // Repeatability: mean pairwise pose distance (mean keypoint 3D distance over the diameter) between the
+  // repeats' estimates; NaN without repeats or with fewer than two successful repeats.
+  double spread = std::numeric_limits<double>::quiet_NaN();
 };
 
 SampleResult score(const Problem& problem, const Estimate& estimate, int64_t index, FailurePolicy policy);
@@ -43,11 +47,15 @@ struct LevelSummary {
   double err3d_mean = 0, err3d_median = 0, err3d_q25 = 0, err3d_q75 = 0;
   double err2d_mean_px = 0, err2d_median_px = 0, rot_deg_median = 0, trans_pct_median = 0;
   double add_01d = 0, rep_5px = 0, ms_per_solve = 0;
+  double repeat_spread = 0;  // mean of the finite per-problem spreads; NaN when there is none
 };
 
 // `results` must be sorted by index; the sums run in that order so that the numbers do not depend on how
 // the work was split. Statistics with no contributing sample are NaN.
 LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy policy);
+
+// Mean keypoint distance between two poses of the problem's object, over its diameter.
+double pose_distance(const Problem& problem, const Pose& a, const Pose& b);
 
 // Linear-interpolation quantile (the default of numpy and R type 7) of unsorted values; NaN when empty.
 double quantile(std::vector<double> values, double q);

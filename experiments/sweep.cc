@@ -17,6 +17,7 @@
 
 #include "solvers/registry.h"
 #include "synth/generator.h"
+#include "synth/rng.h"
 
 namespace pnpbench {
 namespace {
@@ -100,7 +101,42 @@ std::vector<std::string> split(const std::string& line, char sep) {
 
 constexpr const char* kPartMagic = "# pnpbench sweep part v1";
 constexpr const char* kPartColumns =
-    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms";
+    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread";
+constexpr uint64_t kTuningSalt = 0x74756e696e67ULL;  // tuning problems never coincide with test problems
+
+// Repeatability: solve `repeats - 1` shuffled copies of every problem and set each result's spread.
+void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& problems,
+                        const std::vector<Estimate>& first, int repeats, int threads,
+                        std::vector<SampleResult>* results) {
+  const size_t n = problems.size();
+  std::vector<Problem> copies;
+  copies.reserve(n * (repeats - 1));
+  for (size_t i = 0; i < n; ++i)
+    for (int r = 1; r < repeats; ++r)
+      copies.push_back(shuffled_copy(problems[i], derive_seed(problems[i].seed, r)));
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : copies) ptrs.push_back(&p);
+  const std::vector<Estimate> est = solver.solve_batch(ptrs, threads);
+  for (size_t i = 0; i < n; ++i) {
+    std::vector<Pose> poses;
+    auto add = [&](const Estimate& e) {
+      if (!e.success) return;
+      Pose p;
+      p.R = e.R;
+      p.t = e.t;
+      poses.push_back(p);
+    };
+    add(first[i]);
+    for (int r = 1; r < repeats; ++r) add(est[i * (repeats - 1) + (r - 1)]);
+    if (poses.size() < 2) continue;
+    double sum = 0;
+    int pairs = 0;
+    for (size_t a = 0; a < poses.size(); ++a)
+      for (size_t b = a + 1; b < poses.size(); ++b, ++pairs)
+        sum += pose_distance(problems[i], poses[a], poses[b]);
+    (*results)[results->size() - n + i].spread = sum / pairs;
+  }
+}
 
 }  // namespace
 
@@ -156,6 +192,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   out.shard_index = options.shard_index;
   out.shard_count = options.shard_count;
   out.results.assign(solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
+  out.notes.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
 
   std::vector<int64_t> indices;
   for (int64_t i = 0; i < config.samples; ++i)
@@ -167,6 +204,10 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   int64_t done = 0;
   for (int level = 0; level < config.num_levels(); ++level) {
     const GeneratorOptions gen = config.level_options(level);
+    for (size_t s = 0; s < solvers.size(); ++s) {
+      solvers[s]->prepare_level(gen, derive_seed(config.seed ^ kTuningSalt, level), threads);
+      out.notes[s][level] = solvers[s]->level_note();
+    }
     const std::string level_text =
         "noise_px=" + fmt(gen.noise_px, 6) + ", outlier_ratio=" + fmt(gen.outlier_ratio, 6);
     for (int64_t begin = 0; begin < per_level; begin += options.chunk) {
@@ -192,6 +233,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
         for (size_t i = 0; i < est.size(); ++i)
           out.results[s][level].push_back(
               score(problems[i], est[i], indices[begin + i], config.failure_policy));
+        if (config.repeats > 1)
+          add_repeat_spreads(*solvers[s], problems, est, config.repeats, threads, &out.results[s][level]);
       }
       done += end - begin;
       progress.update(level, config.num_levels(), level_text, end, per_level, done, end == per_level);
@@ -205,7 +248,7 @@ std::string summary_csv_header() {
   return "solver,corr_type,preset,noise_px,outlier_ratio,samples,failures,failure_rate,err3d_mean,err3d_"
          "median,"
          "err3d_q25,err3d_q75,err2d_mean_px,err2d_median_px,rot_deg_median,trans_pct_median,add_01d,rep_5px,"
-         "ms_per_solve,seed";
+         "ms_per_solve,seed,repeat_spread,solver_note";
 }
 
 void write_summary_csv(const SweepResults& r, const std::string& path) {
@@ -222,8 +265,8 @@ void write_summary_csv(const SweepResults& r, const std::string& path) {
           << ',' << fmt(failure_rate) << ',' << fmt(m.err3d_mean) << ',' << fmt(m.err3d_median) << ','
           << fmt(m.err3d_q25) << ',' << fmt(m.err3d_q75) << ',' << fmt(m.err2d_mean_px) << ','
           << fmt(m.err2d_median_px) << ',' << fmt(m.rot_deg_median) << ',' << fmt(m.trans_pct_median) << ','
-          << fmt(m.add_01d) << ',' << fmt(m.rep_5px) << ',' << fmt(m.ms_per_solve, 4) << ',' << c.seed
-          << '\n';
+          << fmt(m.add_01d) << ',' << fmt(m.rep_5px) << ',' << fmt(m.ms_per_solve, 4) << ',' << c.seed << ','
+          << fmt(m.repeat_spread) << ',' << (r.notes.empty() ? "" : r.notes[s][l]) << '\n';
     }
   }
   if (!out) throw std::runtime_error(path + ": write failed");
@@ -241,13 +284,17 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
   out << "# seed " << c.seed << '\n';
   std::istringstream text(c.toml_text);
   for (std::string line; std::getline(text, line);) out << "#config " << line << '\n';
+  for (size_t s = 0; s < r.notes.size(); ++s)
+    for (size_t l = 0; l < r.notes[s].size(); ++l)
+      if (!r.notes[s][l].empty()) out << "# note " << s << ' ' << l << ' ' << r.notes[s][l] << '\n';
   out << kPartColumns << '\n';
   for (size_t s = 0; s < r.results.size(); ++s)
     for (size_t l = 0; l < r.results[s].size(); ++l)
       for (const SampleResult& x : r.results[s][l])
         out << s << ',' << l << ',' << x.index << ',' << (x.success ? 1 : 0) << ',' << exact(x.errors.err3d)
             << ',' << exact(x.errors.err2d_px) << ',' << exact(x.errors.rot_deg) << ','
-            << exact(x.errors.trans_pct) << ',' << x.inliers << ',' << exact(x.ms) << '\n';
+            << exact(x.errors.trans_pct) << ',' << x.inliers << ',' << exact(x.ms) << ',' << exact(x.spread)
+            << '\n';
   if (!out) throw std::runtime_error(path + ": write failed");
 }
 
@@ -271,11 +318,14 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     }
     ++line_no;
     std::map<std::string, std::string> header;
+    std::vector<std::string> note_lines;
     std::string toml;
     while (std::getline(in, line)) {
       ++line_no;
       if (line.rfind("#config ", 0) == 0 || line == "#config") {
         toml += (line.size() > 8 ? line.substr(8) : "") + "\n";
+      } else if (line.rfind("# note ", 0) == 0) {
+        note_lines.push_back(line.substr(7));
       } else if (line.rfind("# ", 0) == 0) {
         const size_t sp = line.find(' ', 2);
         header[line.substr(2, sp == std::string::npos ? std::string::npos : sp - 2)] =
@@ -310,6 +360,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.config = config;
       merged.results.assign(config.solvers.size(),
                             std::vector<std::vector<SampleResult>>(config.num_levels()));
+      merged.notes.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
     } else if (header["fingerprint"] != fingerprint) {
       throw fail("part of a different sweep (fingerprint " + header["fingerprint"] + ", expected " +
                  fingerprint + ")");
@@ -318,11 +369,24 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
                  std::to_string(shard_count));
     }
     if (!shards_seen.insert(k).second) throw fail("shard " + header["shard"] + " given twice");
+    for (const std::string& note : note_lines) {
+      std::istringstream ns(note);
+      size_t s = 0, l = 0;
+      std::string text;
+      if (!(ns >> s >> l) || s >= merged.notes.size() || l >= merged.notes[s].size())
+        throw fail("malformed note line '# note " + note + "'");
+      std::getline(ns >> std::ws, text);
+      // Every shard tunes on the same problems, so their notes agree; a disagreement means mixed builds.
+      if (!merged.notes[s][l].empty() && merged.notes[s][l] != text)
+        throw fail("solver note of solver " + std::to_string(s) + ", level " + std::to_string(l) +
+                   " differs between parts");
+      merged.notes[s][l] = text;
+    }
     while (std::getline(in, line)) {
       ++line_no;
       if (line.empty()) continue;
       const std::vector<std::string> f = split(line, ',');
-      if (f.size() != 10) throw fail("expected 10 fields, got " + std::to_string(f.size()));
+      if (f.size() != 11) throw fail("expected 11 fields, got " + std::to_string(f.size()));
       SampleResult x;
       size_t s = 0, l = 0;
       try {
@@ -336,6 +400,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         x.errors.trans_pct = std::stod(f[7]);
         x.inliers = std::stoi(f[8]);
         x.ms = std::stod(f[9]);
+        x.spread = std::stod(f[10]);
       } catch (const std::logic_error&) {
         throw fail("malformed number in '" + line + "'");
       }

@@ -29,6 +29,8 @@ struct SweepResults {
   int shard_index = 1, shard_count = 1;
   // results[s][l]: the SampleResults of solver s at level l, sorted by problem index.
   std::vector<std::vector<std::vector<SampleResult>>> results;
+  // notes[s][l]: what solver s chose for level l in prepare_level (the solver_note column); often empty.
+  std::vector<std::vector<std::string>> notes;
 };
 
 // Throws std::invalid_argument for an unknown solver or option, or a solver that does not accept the

@@ -1,6 +1,9 @@
 // Registration of the classical (non-learned) solvers.
 #include "solvers/epnp_all.h"
+#include "solvers/magsac.h"
+#include "solvers/opengv_p3p.h"
 #include "solvers/ransac_epnp.h"
+#include "solvers/ransac_epnp_tuned.h"
 #include "solvers/ransac_p3p.h"
 #include "solvers/registry.h"
 
@@ -23,6 +26,25 @@ void register_classical_solvers(SolverRegistry& registry) {
                 "EPnP on all correspondences without RANSAC (non-robust reference)",
                 {},
                 [](const SolverParams&) { return make_epnp_all(); }});
+  registry.add(
+      {"magsac",
+       "OpenCV USAC with MAGSAC++ scoring, sigma-consensus LO and P3P (defaults: 8 px max scale, 1000 it, "
+       "0.99)",
+       MagsacOptions::keys(),
+       [](const SolverParams& p) { return make_magsac(MagsacOptions::from_params(p)); },
+       // Its sigma-consensus final fit weights exact inliers slightly unevenly: ~2e-6 measured.
+       1e-5});
+  registry.add(
+      {"ransac-epnp-tuned",
+       "RANSAC-EPnP with iterations in {100, 300, 1000} and threshold in {1, 2, 4, 8, 16} px tuned per "
+       "sweep level on a separate tuning set (choice in solver_note)",
+       RansacTuningOptions::keys(),
+       [](const SolverParams& p) { return make_ransac_epnp_tuned(RansacTuningOptions::from_params(p)); }});
+  registry.add({"opengv-p3p",
+                "OpenGV RANSAC + Kneip P3P on bearing vectors, then non-linear optimisation on the inliers "
+                "(defaults: 8 px, 1000 it, 0.99)",
+                OpenGvP3pOptions::keys(),
+                [](const SolverParams& p) { return make_opengv_p3p(OpenGvP3pOptions::from_params(p)); }});
 }
 
 }  // namespace pnpbench

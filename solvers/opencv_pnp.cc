@@ -25,15 +25,18 @@ OpenCvRansacOptions OpenCvRansacOptions::from_params(const SolverParams& params)
 void point_pairs(const Problem& problem, std::vector<cv::Point3d>* obj, std::vector<cv::Point2d>* img) {
   obj->clear();
   img->clear();
-  obj->reserve(problem.corrs.size());
-  img->reserve(problem.corrs.size());
-  for (int k = 0; k < problem.num_keypoints(); ++k) {
-    const Eigen::Vector3d& X = problem.keypoints_obj[k];
-    for (int j = 0; j < problem.cluster_size(k); ++j) {
-      const Correspondence& c = problem.corr(k, j);
-      obj->emplace_back(X.x(), X.y(), X.z());
-      img->emplace_back(c.x + c.dx, c.y + c.dy);
-    }
+  const int total = static_cast<int>(problem.corrs.size());
+  obj->reserve(total);
+  img->reserve(total);
+  std::vector<int> cluster_of(total);
+  for (int k = 0; k < problem.num_keypoints(); ++k)
+    for (int i = problem.cluster_begin[k]; i < problem.cluster_begin[k + 1]; ++i) cluster_of[i] = k;
+  for (int f = 0; f < total; ++f) {
+    const int i = problem.flat_order.empty() ? f : problem.flat_order[f];
+    const Eigen::Vector3d& X = problem.keypoints_obj[cluster_of[i]];
+    const Correspondence& c = problem.corrs[i];
+    obj->emplace_back(X.x(), X.y(), X.z());
+    img->emplace_back(c.x + c.dx, c.y + c.dy);
   }
 }
 

@@ -1,5 +1,7 @@
 #include "solvers/registry.h"
 
+#include "solvers/lm_refine.h"
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -15,11 +17,33 @@ void SolverRegistry::add(SolverInfo info) {
   infos_.push_back(std::move(info));
 }
 
+namespace {
+bool ends_with_lm(const std::string& name) {
+  const std::string suffix = kLmSuffix;
+  return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+}  // namespace
+
 bool SolverRegistry::contains(const std::string& name) const {
+  if (ends_with_lm(name)) return contains(name.substr(0, name.size() - std::string(kLmSuffix).size()));
   return std::any_of(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
 }
 
 std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const SolverParams& params) const {
+  if (ends_with_lm(name)) {
+    // NAME+lm: the lm_* options configure the refinement, the rest go to the base solver.
+    const std::string base = name.substr(0, name.size() - std::string(kLmSuffix).size());
+    SolverParams base_params, lm_params;
+    const std::vector<std::string> lm_keys = LmRefineOptions::keys();
+    for (const auto& kv : params.values)
+      (std::find(lm_keys.begin(), lm_keys.end(), kv.first) != lm_keys.end() ? lm_params : base_params)
+          .values.insert(kv);
+    std::unique_ptr<Solver> solver = make(base, base_params);
+    if (!solver->accepts(CorrType::kPoint))
+      throw std::invalid_argument("solver '" + name + "': +lm refines reprojection errors, and '" + base +
+                                  "' takes no point correspondences");
+    return make_lm_refined(std::move(solver), LmRefineOptions::from_params(lm_params));
+  }
   auto it = std::find_if(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
   if (it == infos_.end()) {
     std::string known;

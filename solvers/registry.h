@@ -26,7 +26,9 @@ class SolverRegistry {
   static SolverRegistry& instance();
   void add(SolverInfo info);  // throws on a duplicate name
   bool contains(const std::string& name) const;
-  // Throws std::invalid_argument naming the unknown solver (and the known ones) or the unknown option.
+  // Any registered NAME also exists as NAME+lm (solvers/lm_refine.h), whose lm_* options go to the
+  // refinement. Throws std::invalid_argument naming the unknown solver (and the known ones) or the unknown
+  // option.
   std::unique_ptr<Solver> make(const std::string& name, const SolverParams& params = {}) const;
   std::vector<SolverInfo> list() const;  // sorted by name
 

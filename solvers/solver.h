@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "synth/generator.h"
 #include "synth/problem.h"
 
 namespace pnpbench {
@@ -41,6 +42,12 @@ class Solver {
   // Batched entry point; the default solves the problems one by one on `threads` threads. A learned
   // solver overrides it for batched inference.
   virtual std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const;
+  // Called by a sweep before each level, with the level's generator options and a seed for tuning problems
+  // that are distinct from the level's test problems. A solver that tunes itself per level
+  // (ransac-epnp-tuned) does it here; the default does nothing. Never called concurrently with solve().
+  virtual void prepare_level(const GeneratorOptions& level, uint64_t tuning_seed, int threads) {}
+  // What prepare_level chose, for the sweep CSV's solver_note column; empty when nothing.
+  virtual std::string level_note() const { return ""; }
 };
 
 // Validates the problem, times solve() and turns exceptions and non-finite poses into failures, so one bad

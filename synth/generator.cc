@@ -167,4 +167,21 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
   return p;
 }
 
+Problem shuffled_copy(const Problem& problem, uint64_t seed) {
+  Rng rng(seed);
+  Problem p = problem;
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    const int begin = p.cluster_begin[k], m = p.cluster_size(k);
+    for (int j = m - 1; j > 0; --j) {
+      const int r = static_cast<int>(rng.index(j + 1));
+      std::swap(p.corrs[begin + j], p.corrs[begin + r]);
+      if (!p.is_outlier.empty()) std::swap(p.is_outlier[begin + j], p.is_outlier[begin + r]);
+    }
+  }
+  p.flat_order =
+      sample_without_replacement(rng, static_cast<int>(p.corrs.size()), static_cast<int>(p.corrs.size()));
+  p.seed = mix64(seed ^ 0x5eed50172e5ULL);
+  return p;
+}
+
 }  // namespace pnpbench

@@ -30,4 +30,8 @@ double preset_diameter(Preset preset);
 // Problem `index` of sweep level `level`: a pure function of its arguments.
 Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_t level, uint64_t index);
 
+// The same problem with its correspondences in another order, for repeatability: the candidates of each
+// cluster shuffled (the cluster order kept), a shuffled flat_order, and a new solver seed.
+Problem shuffled_copy(const Problem& problem, uint64_t seed);
+
 }  // namespace pnpbench

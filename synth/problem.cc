@@ -41,6 +41,14 @@ std::string Problem::validate() const {
     if (!keypoints_obj[k].allFinite()) return "keypoint " + std::to_string(k) + " is not finite";
   }
   if (!is_outlier.empty() && is_outlier.size() != corrs.size()) return "outlier flags do not match";
+  if (!flat_order.empty()) {
+    if (flat_order.size() != corrs.size()) return "flat_order is not a permutation of the correspondences";
+    std::vector<char> seen(corrs.size(), 0);
+    for (int i : flat_order) {
+      if (i < 0 || i >= static_cast<int>(corrs.size()) || seen[i]) return "flat_order is not a permutation";
+      seen[i] = 1;
+    }
+  }
   for (size_t i = 0; i < corrs.size(); ++i) {
     const Correspondence& c = corrs[i];
     if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.dx) || !std::isfinite(c.dy))

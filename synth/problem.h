@@ -48,6 +48,9 @@ struct Problem {
   std::vector<Correspondence> corrs;
   std::vector<int> cluster_begin;   // n + 1 offsets
   std::vector<uint8_t> is_outlier;  // per correspondence; analysis only, never read by a solver
+  // Optional permutation of 0 .. corrs.size() - 1: the order in which solvers that take one flat list of
+  // correspondences (RANSAC) see them. Empty: cluster-major. Repeatability sweeps shuffle it.
+  std::vector<int> flat_order;
   double diameter = 2.0;
   uint64_t seed = 0;     // derived seed of this problem, for solvers that draw random numbers
   int mask_redraws = 0;  // poses rejected because the visible mask held fewer than m cells

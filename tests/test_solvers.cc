@@ -15,14 +15,26 @@ namespace {
 
 using testing::make_problem;
 
+// Every registered solver, and NAME+lm for each that takes point correspondences.
 std::vector<std::string> registered_names() {
   register_all_solvers();
   std::vector<std::string> names;
   for (const SolverInfo& info : SolverRegistry::instance().list()) names.push_back(info.name);
+  const size_t base_count = names.size();
+  for (size_t i = 0; i < base_count; ++i) {
+    try {
+      if (SolverRegistry::instance().make(names[i])->accepts(CorrType::kPoint))
+        names.push_back(names[i] + "+lm");
+    } catch (const std::exception&) {
+      // The base solver's own tests report why it cannot be made.
+    }
+  }
   return names;
 }
 
-SolverInfo info_of(const std::string& name) {
+SolverInfo info_of(std::string name) {
+  // A refined solver must be at least as exact as its base on noiseless data.
+  if (name.size() > 3 && name.compare(name.size() - 3, 3, "+lm") == 0) name.resize(name.size() - 3);
   for (const SolverInfo& info : SolverRegistry::instance().list())
     if (info.name == name) return info;
   throw std::logic_error("no solver " + name);

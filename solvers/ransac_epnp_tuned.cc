@@ -1,0 +1,93 @@
+#include "solvers/ransac_epnp_tuned.h"
+
+#include <opencv2/calib3d.hpp>
+#include <sstream>
+#include <stdexcept>
+
+#include "solvers/opencv_pnp.h"
+
+namespace pnpbench {
+
+std::string RansacTuningOptions::check() const {
+  if (tuning_samples < 1) return "tuning_samples must be at least 1";
+  if (iterations.empty() || thresholds_px.empty()) return "the tuning grid is empty";
+  return "";
+}
+
+RansacTuningOptions RansacTuningOptions::from_params(const SolverParams& params) {
+  RansacTuningOptions o;
+  o.tuning_samples = params.get_int("tuning_samples", o.tuning_samples);
+  const std::string err = o.check();
+  if (!err.empty()) throw std::invalid_argument(err);
+  return o;
+}
+
+namespace {
+
+double err3d(const Problem& p, const Estimate& e) {
+  if (!e.success) return 1.0;
+  double d = 0;
+  for (const Eigen::Vector3d& X : p.keypoints_obj)
+    d += ((e.R * X + e.t) - (p.cam_from_obj.R * X + p.cam_from_obj.t)).norm();
+  return d / (p.num_keypoints() * p.diameter);
+}
+
+class RansacEpnpTunedSolver final : public Solver {
+ public:
+  explicit RansacEpnpTunedSolver(const RansacTuningOptions& options) : options_(options) {}
+  std::string name() const override { return "ransac-epnp-tuned"; }
+  bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
+  Estimate solve(const Problem& problem) const override {
+    return opencv_ransac_pnp(problem, cv::SOLVEPNP_EPNP, chosen_);
+  }
+  void prepare_level(const GeneratorOptions& level, uint64_t tuning_seed, int threads) override {
+    std::vector<Problem> tuning(options_.tuning_samples);
+    for (int i = 0; i < options_.tuning_samples; ++i) tuning[i] = generate_problem(level, tuning_seed, 0, i);
+    double best = 0;
+    bool first = true;
+    for (int iterations : options_.iterations) {
+      for (double threshold : options_.thresholds_px) {
+        OpenCvRansacOptions o;
+        o.iterations = iterations;
+        o.reprojection_px = threshold;
+        std::vector<double> errors(tuning.size());
+        const long n = static_cast<long>(tuning.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
+        for (long i = 0; i < n; ++i) {
+          Estimate e;
+          try {
+            e = opencv_ransac_pnp(tuning[i], cv::SOLVEPNP_EPNP, o);
+          } catch (const std::exception&) {
+            e.success = false;
+          }
+          errors[i] = err3d(tuning[i], e);
+        }
+        double mean = 0;
+        for (double v : errors) mean += v;  // in problem order: the choice does not depend on threads
+        mean /= static_cast<double>(errors.size());
+        if (first || mean < best) {
+          best = mean;
+          chosen_ = o;
+          first = false;
+        }
+      }
+    }
+    std::ostringstream note;
+    note << "iterations=" << chosen_.iterations << ";reprojection_px=" << chosen_.reprojection_px;
+    note_ = note.str();
+  }
+  std::string level_note() const override { return note_; }
+
+ private:
+  RansacTuningOptions options_;
+  OpenCvRansacOptions chosen_;  // OpenCV's defaults until a level is prepared
+  std::string note_ = "untuned (OpenCV defaults)";
+};
+
+}  // namespace
+
+std::unique_ptr<Solver> make_ransac_epnp_tuned(const RansacTuningOptions& options) {
+  return std::make_unique<RansacEpnpTunedSolver>(options);
+}
+
+}  // namespace pnpbench
