@@ -6,7 +6,7 @@ pnpbench_target_defaults(pnpbench_experiments)
 
 # Everything a test or a tool links to get the whole pipeline.
 add_library(pnpbench INTERFACE)
-target_link_libraries(pnpbench INTERFACE pnpbench_experiments pnpbench_solvers pnpbench_synth)
+target_link_libraries(pnpbench INTERFACE pnpbench_experiments pnpbench_nets pnpbench_solvers pnpbench_synth)
 add_library(pnpbench::pnpbench ALIAS pnpbench)
 
 add_executable(pnpbench_cli main.cc)

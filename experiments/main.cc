@@ -14,6 +14,7 @@
 #include "experiments/register_all.h"
 #include "experiments/reproduce.h"
 #include "experiments/sweep.h"
+#include "nets/cli.h"
 #include "solvers/registry.h"
 #include "synth/generator.h"
 
@@ -235,6 +236,7 @@ int main_impl(int argc, char** argv) {
   gen_cmd->callback([&] { exit_code = run_generate(gen); });
   solve_cmd->callback(
       [&] { exit_code = run_solve(solver_name, solve_in, solve_out, solve_options, solve_threads); });
+  add_net_commands(app, &exit_code);
   repro_cmd->callback([&] {
     repro.plots = !repro_no_plots;
     repro.progress = !repro_quiet;

@@ -2,6 +2,7 @@
 
 #include <mutex>
 
+#include "nets/net_solvers.h"
 #include "solvers/registry.h"
 
 namespace pnpbench {
@@ -11,6 +12,7 @@ void register_all_solvers() {
   std::call_once(once, [] {
     SolverRegistry& registry = SolverRegistry::instance();
     register_classical_solvers(registry);
+    register_net_solvers(registry);
     register_pvnet_solvers(registry);
   });
 }

@@ -1,1 +1,14 @@
-# LibTorch lives here only: the learned solvers, their training and benchmarks.
+# LibTorch lives here only: the learned solvers, their training and benchmarks. Torch headers are
+# included by pose_net.cc, train.cc and net_solvers.cc only (they compile slowly).
+add_library(pnpbench_nets net_format.cc pose_net.cc train.cc net_solvers.cc cli.cc)
+target_link_libraries(pnpbench_nets
+  PUBLIC pnpbench_solvers pnpbench_synth
+  PRIVATE ${TORCH_LIBRARIES} tomlplusplus::tomlplusplus CLI11::CLI11)
+# Torch's own headers warn under -Wextra; they are not ours to fix.
+target_include_directories(pnpbench_nets SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+target_compile_definitions(pnpbench_nets PRIVATE PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+pnpbench_target_defaults(pnpbench_nets)
+# Ceres pulls ATLAS's libf77blas into every executable, and its sgemm_ would then shadow the OpenBLAS that
+# LibTorch was built against (3 to 5 times slower here, measured). Linking OpenBLAS directly puts it first.
+find_library(PNPBENCH_OPENBLAS NAMES openblas libopenblas.so.0 REQUIRED)
+target_link_libraries(pnpbench_nets PUBLIC ${PNPBENCH_OPENBLAS})

@@ -1,0 +1,127 @@
+#include "nets/cli.h"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "nets/net_solvers.h"
+#include "nets/train.h"
+
+namespace pnpbench {
+namespace {
+
+struct TrainCli {
+  std::string config, out, log, checkpoint;
+  int64_t samples = 0;
+  int64_t stop_after = 0;
+  int threads = 0;
+  bool resume = false, quiet = false;
+};
+
+void set_train_config_from_cli(const TrainCli& cli, TrainConfig* config) {
+  if (cli.samples > 0) config->samples = cli.samples;
+  if (!cli.out.empty()) {
+    config->out = cli.out;
+    if (cli.checkpoint.empty()) config->checkpoint = cli.out + ".ckpt";
+  }
+  if (!cli.log.empty()) config->log = cli.log;
+  if (!cli.checkpoint.empty()) config->checkpoint = cli.checkpoint;
+  if (cli.threads > 0) config->threads = cli.threads;
+  const std::string err = config->check();
+  if (!err.empty()) throw std::invalid_argument(cli.config + " with the command-line overrides: " + err);
+}
+
+int run_train(const TrainCli& cli) {
+  TrainConfig config = load_train_config(cli.config);
+  set_train_config_from_cli(cli, &config);
+  TrainRunOptions options;
+  options.resume = cli.resume;
+  options.stop_after = cli.stop_after;
+  options.progress = !cli.quiet;
+  const TrainSummary s = train(config, options);
+  if (!s.finished)
+    std::cerr << config.name << ": stopped at step " << s.steps << "; continue with --resume (checkpoint "
+              << config.checkpoint << ")\n";
+  return 0;
+}
+
+struct BenchCli {
+  int threads = 2, train_steps = 10, repeats = 5, problems = 2048;
+  std::string arch = "grouped";
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+int run_bench(const BenchCli& cli) {
+  const NetArch arch = parse_net_arch(cli.arch);
+  std::printf("bench-nets: %s network, %d LibTorch threads, %u hardware threads\n", to_string(arch).c_str(),
+              cli.threads, std::thread::hardware_concurrency());
+  TrainConfig config;
+  config.name = "bench";
+  config.arch = arch;
+  config.samples = 1;
+  config.seed = 1;
+  config.threads = cli.threads;
+  config.out = config.log = config.checkpoint = "unused";
+  std::string report;
+  const std::vector<double> train = bench_training(config, 3, cli.train_steps, cli.repeats, &report);
+  std::printf(
+      "training:  median %.0f samples/s (batch 32, m = 200, 1600 correspondences; %d repeats of %d steps;"
+      " min %.0f, max %.0f)\n  %s\n",
+      median(train), cli.repeats, cli.train_steps, *std::min_element(train.begin(), train.end()),
+      *std::max_element(train.begin(), train.end()), report.c_str());
+  const std::vector<double> inf =
+      bench_inference(arch, CorrType::kPoint, cli.problems, cli.threads, cli.repeats);
+  std::printf(
+      "inference: median %.0f problems/s (1600 correspondences each, batches of 256, %d problems per repeat,"
+      " %d repeats; min %.0f, max %.0f)\n",
+      median(inf), cli.problems, cli.repeats, *std::min_element(inf.begin(), inf.end()),
+      *std::max_element(inf.begin(), inf.end()));
+  return 0;
+}
+
+}  // namespace
+
+void add_net_commands(CLI::App& app, int* exit_code) {
+  auto train_cli = std::make_shared<TrainCli>();
+  CLI::App* train = app.add_subcommand("train", "Train a learned solver's network on online synthetic data");
+  train->add_option("--config", train_cli->config, "Training config (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  train->add_option("--samples", train_cli->samples, "Sample budget (overrides the config)")
+      ->check(CLI::PositiveNumber);
+  train->add_option("--out", train_cli->out, "Weight file (overrides the config; checkpoint: OUT.ckpt)");
+  train->add_option("--log", train_cli->log, "CSV log (overrides the config)");
+  train->add_option("--checkpoint", train_cli->checkpoint, "Checkpoint file (overrides the config)");
+  train->add_option("--threads", train_cli->threads, "LibTorch threads (overrides the config)")
+      ->check(CLI::PositiveNumber);
+  train->add_flag("--resume", train_cli->resume, "Continue from the checkpoint");
+  train->add_option("--stop-after", train_cli->stop_after, "Stop after this many steps, with a checkpoint")
+      ->check(CLI::PositiveNumber);
+  train->add_flag("--quiet", train_cli->quiet, "No progress lines");
+  train->callback([train_cli, exit_code] { *exit_code = run_train(*train_cli); });
+
+  auto bench_cli = std::make_shared<BenchCli>();
+  CLI::App* bench = app.add_subcommand("bench-nets", "Training samples/s and batched inference problems/s");
+  bench->add_option("--threads", bench_cli->threads, "LibTorch threads")->check(CLI::PositiveNumber);
+  bench->add_option("--train-steps", bench_cli->train_steps, "Training steps per repeat")
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--repeats", bench_cli->repeats, "Repeats (the median is reported)")
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--problems", bench_cli->problems, "Problems per inference repeat")
+      ->check(CLI::PositiveNumber);
+  bench->add_option("--arch", bench_cli->arch, "grouped, ungrouped or ungrouped-wide");
+  bench->callback([bench_cli, exit_code] { *exit_code = run_bench(*bench_cli); });
+}
+
+}  // namespace pnpbench

@@ -1,0 +1,255 @@
+#include "nets/net_format.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "synth/generator.h"
+
+namespace pnpbench {
+
+const char* const kNormalisation =
+    "protocol-v1: x'=(x-320)/640 y'=(y-240)/480 dx'=dx/640 dy'=dy/480; vector: unit direction * 0.5; "
+    "ungrouped: keypoint XYZ first";
+
+std::string to_string(NetArch arch) {
+  switch (arch) {
+    case NetArch::kGrouped:
+      return "grouped";
+    case NetArch::kUngrouped:
+      return "ungrouped";
+    case NetArch::kUngroupedWide:
+      return "ungrouped-wide";
+  }
+  return "?";
+}
+
+NetArch parse_net_arch(const std::string& s) {
+  if (s == "grouped") return NetArch::kGrouped;
+  if (s == "ungrouped") return NetArch::kUngrouped;
+  if (s == "ungrouped-wide") return NetArch::kUngroupedWide;
+  throw std::invalid_argument("unknown network architecture '" + s +
+                              "' (known: grouped, ungrouped, ungrouped-wide)");
+}
+
+std::string solver_name(NetArch arch) { return "net-" + to_string(arch); }
+
+int net_input_dim(NetArch arch) { return arch == NetArch::kGrouped ? 4 : 7; }
+
+int net_pooled_dim(NetArch arch) { return arch == NetArch::kUngroupedWide ? kWidePooled : kLocalWidth; }
+
+Eigen::Vector3d translation_min() { return {-2.0, -2.0, 4.0}; }
+Eigen::Vector3d translation_max() { return {2.0, 2.0, 8.0}; }
+
+Eigen::Matrix3d rotation_from_quaternion(double w, double x, double y, double z) {
+  Eigen::Quaterniond q(w, x, y, z);
+  const double norm = q.norm();
+  if (!(norm > 1e-12)) return Eigen::Matrix3d::Identity();
+  q.coeffs() /= norm;
+  return q.toRotationMatrix();
+}
+
+Pose decode_pose(const float* out) {
+  Pose pose;
+  pose.R = rotation_from_quaternion(out[0], out[1], out[2], out[3]);
+  const Eigen::Vector3d lo = translation_min(), hi = translation_max();
+  for (int i = 0; i < 3; ++i) pose.t[i] = (static_cast<double>(out[4 + i]) + 0.5) * (hi[i] - lo[i]) + lo[i];
+  return pose;
+}
+
+std::string NetContract::check(const Problem& problem) const {
+  if (problem.corr_type != corr_type)
+    return "the network was trained on " + to_string(corr_type) + " correspondences, the problem has " +
+           to_string(problem.corr_type);
+  const Camera c;
+  const Camera& p = problem.camera;
+  if (p.fx != c.fx || p.fy != c.fy || p.cx != c.cx || p.cy != c.cy || p.width != c.width ||
+      p.height != c.height)
+    return "the network was trained for the protocol camera (640 x 480, f = 800, centred principal point)";
+  const std::vector<Eigen::Vector3d> kps = preset_keypoints(preset);
+  if (problem.num_keypoints() != static_cast<int>(kps.size()))
+    return "the network needs " + std::to_string(kps.size()) + " keypoint clusters, the problem has " +
+           std::to_string(problem.num_keypoints());
+  for (size_t k = 0; k < kps.size(); ++k)
+    if ((problem.keypoints_obj[k] - kps[k]).norm() > 1e-9)
+      return "the problem's keypoints are not those of the '" + to_string(preset) +
+             "' preset the network was trained on";
+  if (static_cast<int>(problem.cluster_begin.size()) != problem.num_keypoints() + 1)
+    return "the problem's cluster offsets do not match its keypoints";
+  for (int k = 0; k < problem.num_keypoints(); ++k)
+    if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
+  return "";
+}
+
+void encode_problem(const Problem& problem, NetArch arch, int m_pad, float* dst) {
+  const int dim = net_input_dim(arch);
+  const bool vector = problem.corr_type == CorrType::kVector;
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    const int m = problem.cluster_size(k);
+    const Eigen::Vector3d& X = problem.keypoints_obj[k];
+    for (int j = 0; j < m_pad; ++j) {
+      const Correspondence& c = problem.corr(k, j % m);
+      float* o = dst + (static_cast<size_t>(k) * m_pad + j) * dim;
+      if (dim == 7) {
+        *o++ = static_cast<float>(X.x());
+        *o++ = static_cast<float>(X.y());
+        *o++ = static_cast<float>(X.z());
+      }
+      o[0] = static_cast<float>((c.x - 320.0) / 640.0);
+      o[1] = static_cast<float>((c.y - 240.0) / 480.0);
+      if (vector) {
+        const double norm = std::hypot(c.dx, c.dy);
+        const double s = norm > 0 ? 0.5 / norm : 0.0;
+        o[2] = static_cast<float>(c.dx * s);
+        o[3] = static_cast<float>(c.dy * s);
+      } else {
+        o[2] = static_cast<float>(c.dx / 640.0);
+        o[3] = static_cast<float>(c.dy / 480.0);
+      }
+    }
+  }
+}
+
+void encode_target(const Problem& problem, float* dst) {
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    const Eigen::Vector3d x = problem.cam_from_obj.apply(problem.keypoints_obj[k]);
+    for (int i = 0; i < 3; ++i) dst[3 * k + i] = static_cast<float>(x[i]);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Container.
+
+namespace {
+
+constexpr char kMagic[8] = {'P', 'N', 'P', 'B', 'N', 'E', 'T', '\x1a'};
+
+uint64_t fnv1a(const std::string& bytes) {
+  uint64_t h = 1469598103934665603ULL;
+  for (unsigned char c : bytes) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
+template <typename T>
+void put(std::string* out, T v) {
+  char buf[sizeof(T)];
+  for (size_t i = 0; i < sizeof(T); ++i)
+    buf[i] = static_cast<char>((static_cast<uint64_t>(v) >> (8 * i)) & 0xff);
+  out->append(buf, sizeof(T));
+}
+
+void put_string32(std::string* out, const std::string& s) {
+  put<uint32_t>(out, static_cast<uint32_t>(s.size()));
+  *out += s;
+}
+
+void put_string64(std::string* out, const std::string& s) {
+  put<uint64_t>(out, s.size());
+  *out += s;
+}
+
+class Reader {
+ public:
+  Reader(const std::string& bytes, const std::string& path) : bytes_(bytes), path_(path) {}
+  template <typename T>
+  T get(const char* what) {
+    need(sizeof(T), what);
+    uint64_t v = 0;
+    for (size_t i = 0; i < sizeof(T); ++i)
+      v |= static_cast<uint64_t>(static_cast<unsigned char>(bytes_[pos_ + i])) << (8 * i);
+    pos_ += sizeof(T);
+    return static_cast<T>(v);
+  }
+  std::string bytes(uint64_t n, const char* what) {
+    need(n, what);
+    std::string s = bytes_.substr(pos_, n);
+    pos_ += n;
+    return s;
+  }
+  size_t pos() const { return pos_; }
+
+ private:
+  void need(uint64_t n, const char* what) const {
+    if (n > bytes_.size() - pos_)
+      throw std::runtime_error(path_ + ": truncated pnpbench network file (ends inside the " + what + "; " +
+                               std::to_string(bytes_.size()) + " bytes)");
+  }
+  const std::string& bytes_;
+  const std::string& path_;
+  size_t pos_ = 0;
+};
+
+}  // namespace
+
+std::string NetFile::get(const std::string& key) const {
+  auto it = meta.find(key);
+  if (it == meta.end()) throw std::runtime_error("network file has no '" + key + "' entry");
+  return it->second;
+}
+
+void write_net_file(const NetFile& file, const std::string& path) {
+  std::string out(kMagic, sizeof(kMagic));
+  put<uint32_t>(&out, kNetFileVersion);
+  std::map<std::string, std::string> meta = file.meta;
+  meta["kind"] = file.kind;
+  put<uint32_t>(&out, static_cast<uint32_t>(meta.size()));
+  for (const auto& kv : meta) {
+    put_string32(&out, kv.first);
+    put_string64(&out, kv.second);
+  }
+  put_string64(&out, file.payload);
+  put<uint64_t>(&out, fnv1a(out));
+  // Write to a temporary and rename, so that an interrupted write never leaves a half file under `path`.
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
+    if (!os) throw std::runtime_error(tmp + ": cannot open for writing");
+    os.write(out.data(), static_cast<std::streamsize>(out.size()));
+    if (!os) throw std::runtime_error(tmp + ": write failed");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename " + tmp);
+}
+
+NetFile read_net_file(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) throw std::runtime_error(path + ": cannot open network file");
+  std::ostringstream ss;
+  ss << is.rdbuf();
+  const std::string bytes = ss.str();
+  if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
+    throw std::runtime_error(path +
+                             ": not a pnpbench network file (bad magic; expected a file written by "
+                             "`pnpbench train`)");
+  Reader r(bytes, path);
+  r.bytes(sizeof(kMagic), "magic");
+  const uint32_t version = r.get<uint32_t>("version");
+  if (version != kNetFileVersion)
+    throw std::runtime_error(path + ": network file version " + std::to_string(version) +
+                             ", this build reads " + std::to_string(kNetFileVersion));
+  NetFile file;
+  const uint32_t count = r.get<uint32_t>("entry count");
+  for (uint32_t i = 0; i < count; ++i) {
+    const std::string key = r.bytes(r.get<uint32_t>("metadata"), "metadata");
+    file.meta[key] = r.bytes(r.get<uint64_t>("metadata"), "metadata");
+  }
+  file.payload = r.bytes(r.get<uint64_t>("payload"), "payload");
+  const size_t checked = r.pos();
+  const uint64_t sum = r.get<uint64_t>("checksum");
+  if (sum != fnv1a(bytes.substr(0, checked)))
+    throw std::runtime_error(path + ": corrupt network file (checksum mismatch)");
+  if (r.pos() != bytes.size())
+    throw std::runtime_error(path + ": trailing bytes after the network file's checksum");
+  auto it = file.meta.find("kind");
+  if (it == file.meta.end()) throw std::runtime_error(path + ": network file has no 'kind' entry");
+  file.kind = it->second;
+  file.meta.erase(it);
+  return file;
+}
+
+}  // namespace pnpbench

@@ -1,0 +1,184 @@
+#include "nets/net_solvers.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <stdexcept>
+
+#include "nets/pose_net.h"
+#include "synth/generator.h"
+
+#ifndef PNPBENCH_SOURCE_DIR
+#error "PNPBENCH_SOURCE_DIR must name the source tree (set by nets/CMakeLists.txt)"
+#endif
+
+namespace pnpbench {
+namespace {
+
+constexpr int kInferenceBatch = 256;
+
+class NetSolver : public Solver {
+ public:
+  NetSolver(std::string name, std::vector<LoadedNet> nets, int batch)
+      : name_(std::move(name)), nets_(std::move(nets)), batch_(batch) {}
+
+  std::string name() const override { return name_; }
+
+  bool accepts(CorrType type) const override { return find(type) != nullptr; }
+
+  Estimate solve(const Problem& problem) const override { return solve_batch({&problem}, 1).front(); }
+
+  std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const override {
+    set_torch_threads(threads > 0 ? threads : 1);
+    std::vector<Estimate> out(problems.size());
+    for (const LoadedNet& net : nets_) {
+      // The problems this network can take; the others fail with the reason.
+      std::vector<size_t> todo;
+      for (size_t i = 0; i < problems.size(); ++i) {
+        if (problems[i]->corr_type != net.contract.corr_type) continue;
+        std::string defect = problems[i]->validate();
+        if (defect.empty()) defect = net.contract.check(*problems[i]);
+        if (defect.empty()) {
+          todo.push_back(i);
+        } else {
+          out[i].message = name_ + ": " + defect;
+        }
+      }
+      std::vector<float> raw;
+      std::vector<const Problem*> chunk;
+      for (size_t b = 0; b < todo.size(); b += batch_) {
+        const auto t0 = std::chrono::steady_clock::now();
+        const size_t count = std::min<size_t>(batch_, todo.size() - b);
+        chunk.clear();
+        for (size_t i = 0; i < count; ++i) chunk.push_back(problems[todo[b + i]]);
+        raw.resize(count * kNetOutputs);
+        infer(const_cast<PoseNet&>(net.net), net.contract, chunk.data(), static_cast<int>(count), raw.data());
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / count;
+        for (size_t i = 0; i < count; ++i) {
+          Estimate& e = out[todo[b + i]];
+          const Pose pose = decode_pose(raw.data() + i * kNetOutputs);
+          e.success = pose.R.allFinite() && pose.t.allFinite();
+          e.R = pose.R;
+          e.t = pose.t;
+          e.ms = ms;
+          if (!e.success) e.message = name_ + ": the network returned a non-finite pose";
+        }
+      }
+    }
+    for (size_t i = 0; i < problems.size(); ++i)
+      if (!find(problems[i]->corr_type))
+        out[i].message = name_ + ": no weights for " + to_string(problems[i]->corr_type) + " correspondences";
+    return out;
+  }
+
+ private:
+  const LoadedNet* find(CorrType type) const {
+    for (const LoadedNet& n : nets_)
+      if (n.contract.corr_type == type) return &n;
+    return nullptr;
+  }
+
+  std::string name_;
+  std::vector<LoadedNet> nets_;
+  int batch_;
+};
+
+std::string config_stem(NetArch arch) {
+  std::string s = to_string(arch);
+  std::replace(s.begin(), s.end(), '-', '_');
+  return s;
+}
+
+LoadedNet load_for(NetArch arch, const std::string& path) {
+  LoadedNet net = load_weights(path);
+  if (net.contract.arch != arch)
+    throw std::invalid_argument(path + ": holds a " + to_string(net.contract.arch) + " network, solver " +
+                                solver_name(arch) + " needs a " + to_string(arch) + " one");
+  return net;
+}
+
+std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params) {
+  const int batch = params.get_int("batch", kInferenceBatch);
+  if (batch < 1) throw std::invalid_argument("solver option 'batch' must be at least 1");
+  std::vector<LoadedNet> nets;
+  if (params.has("weights")) {
+    nets.push_back(load_for(arch, params.get_string("weights", "")));
+  } else {
+    std::string missing;
+    for (CorrType type : {CorrType::kPoint, CorrType::kVector}) {
+      const std::string path = default_weights_path(arch, type);
+      if (std::filesystem::exists(path)) {
+        nets.push_back(load_for(arch, path));
+      } else {
+        missing += "\n  " + path + " (made by `" + default_weights_command(arch, type) + "`)";
+      }
+    }
+    if (nets.empty())
+      throw std::invalid_argument(solver_name(arch) +
+                                  ": no weights: option 'weights' is not set and no shipped " +
+                                  "weight file exists:" + missing);
+  }
+  return std::make_unique<NetSolver>(solver_name(arch), std::move(nets), batch);
+}
+
+}  // namespace
+
+std::string default_weights_path(NetArch arch, CorrType type) {
+  return std::string(PNPBENCH_SOURCE_DIR) + "/results/models/" + solver_name(arch) + "-" + to_string(type) +
+         ".pnw";
+}
+
+std::string default_weights_command(NetArch arch, CorrType type) {
+  return "pnpbench train --config experiments/train_" + config_stem(arch) + "_" + to_string(type) + ".toml";
+}
+
+void register_net_solvers(SolverRegistry& registry) {
+  const char* const what[] = {
+      "Grouped network g of Hu et al. 2020: per-cluster max-pool, pose regressed from the 8 cluster features",
+      "Ungrouped ablation: 3D keypoint appended to each correspondence, one max-pool over all (128 wide)",
+      "Ungrouped ablation with a 1024-wide pooled feature (width-matched to the grouped concatenation)"};
+  const NetArch archs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide};
+  for (int i = 0; i < 3; ++i) {
+    const NetArch arch = archs[i];
+    registry.add({solver_name(arch),
+                  std::string(what[i]) + "; option weights=FILE (default results/models/" +
+                      solver_name(arch) + "-TYPE.pnw)",
+                  {"weights", "batch"},
+                  [arch](const SolverParams& p) { return make_net_solver(arch, p); }});
+  }
+}
+
+std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats) {
+  set_torch_threads(threads);
+  torch::manual_seed(0);
+  LoadedNet net;
+  net.contract = NetContract{arch, type, Preset::kPaper};
+  net.net = PoseNet(arch, static_cast<int>(preset_keypoints(Preset::kPaper).size()));
+  net.net->eval();
+  std::vector<LoadedNet> nets;
+  nets.push_back(std::move(net));
+  const NetSolver solver(solver_name(arch), std::move(nets), kInferenceBatch);
+  GeneratorOptions opts;
+  opts.corr_type = type;
+  opts.noise_px = 5.0;
+  opts.outlier_ratio = 0.1;
+  std::vector<Problem> set;
+  for (int i = 0; i < problems; ++i) set.push_back(generate_problem(opts, 2020, 0, i));
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : set) ptrs.push_back(&p);
+  solver.solve_batch(std::vector<const Problem*>(ptrs.begin(), ptrs.begin() + std::min(problems, 256)),
+                     threads);
+  std::vector<double> rates;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<Estimate> est = solver.solve_batch(ptrs, threads);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    for (const Estimate& e : est)
+      if (!e.success) throw std::runtime_error("bench_inference: a solve failed: " + e.message);
+    rates.push_back(problems / s);
+  }
+  return rates;
+}
+
+}  // namespace pnpbench

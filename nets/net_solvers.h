@@ -1,0 +1,26 @@
+// The learned solvers net-grouped, net-ungrouped and net-ungrouped-wide (Hu et al., CVPR 2020): one forward
+// pass of a network trained by `pnpbench train` regresses the pose from the correspondence clusters.
+// They assume the protocol camera and the keypoints of the preset the weights were trained on, and refuse
+// (with a message) any problem that does not fit the weights.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "nets/net_format.h"
+#include "solvers/registry.h"
+
+namespace pnpbench {
+
+void register_net_solvers(SolverRegistry& registry);
+
+// The shipped weights of an architecture and correspondence type: results/models/net-ARCH-TYPE.pnw in the
+// source tree, and the command that makes them.
+std::string default_weights_path(NetArch arch, CorrType type);
+std::string default_weights_command(NetArch arch, CorrType type);
+
+// Batched-inference throughput of a freshly initialised network of `arch` on `problems` problems
+// (noise 5 px, 10 % outliers, m = 200): `repeats` timings of one solve_batch over all of them.
+std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats);
+
+}  // namespace pnpbench

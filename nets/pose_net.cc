@@ -1,0 +1,301 @@
+#include "nets/pose_net.h"
+
+#include <malloc.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace pnpbench {
+
+namespace {
+
+// Forward of grouped_max_linear; fills argmax[g][c] (row within the group) when it is given.
+torch::Tensor grouped_max_linear_forward(const torch::Tensor& h, const torch::Tensor& W, int64_t groups,
+                                         torch::Tensor* argmax) {
+  const int64_t rows = h.size(0), C = W.size(1);
+  const int64_t m = rows / groups;
+  torch::Tensor pooled = torch::empty({groups, C}, h.options());
+  torch::Tensor idx;
+  if (argmax) idx = torch::empty({groups, C}, h.options().dtype(torch::kInt32));
+  // Blocks of whole groups, about 4096 rows: the product block stays in cache while it is pooled.
+  const int64_t per_block = std::max<int64_t>(1, 4096 / std::max<int64_t>(m, 1));
+  float* out = pooled.data_ptr<float>();
+  int32_t* arg = argmax ? idx.data_ptr<int32_t>() : nullptr;
+  for (int64_t g0 = 0; g0 < groups; g0 += per_block) {
+    const int64_t g1 = std::min(groups, g0 + per_block);
+    const torch::Tensor y = torch::mm(h.slice(0, g0 * m, g1 * m), W).contiguous();
+    const float* py = y.data_ptr<float>();
+    at::parallel_for(g0, g1, 1, [&](int64_t a, int64_t b) {
+      for (int64_t g = a; g < b; ++g) {
+        const float* block = py + (g - g0) * m * C;
+        float* best = out + g * C;
+        int32_t* best_j = arg ? arg + g * C : nullptr;
+        std::copy(block, block + C, best);
+        if (best_j) std::fill(best_j, best_j + C, 0);
+        for (int64_t j = 1; j < m; ++j) {
+          const float* row = block + j * C;
+          if (best_j) {
+            for (int64_t c = 0; c < C; ++c)
+              if (row[c] > best[c]) {
+                best[c] = row[c];
+                best_j[c] = static_cast<int32_t>(j);
+              }
+          } else {
+            for (int64_t c = 0; c < C; ++c) best[c] = std::max(best[c], row[c]);
+          }
+        }
+      }
+    });
+  }
+  if (argmax) *argmax = idx;
+  return pooled;
+}
+
+class GroupedMaxLinear : public torch::autograd::Function<GroupedMaxLinear> {
+ public:
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& h,
+                               const torch::Tensor& W, int64_t groups) {
+    torch::Tensor argmax;
+    torch::Tensor pooled = grouped_max_linear_forward(h, W, groups, &argmax);
+    ctx->save_for_backward({h, W, argmax});
+    ctx->saved_data["groups"] = groups;
+    return pooled;
+  }
+
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grads) {
+    const auto saved = ctx->get_saved_variables();
+    const torch::Tensor h = saved[0].contiguous(), Wt = saved[1].t().contiguous(), argmax = saved[2];
+    const int64_t groups = ctx->saved_data["groups"].toInt();
+    const int64_t K = h.size(1), C = Wt.size(0), m = h.size(0) / groups;
+    const torch::Tensor g = grads[0].contiguous();
+    torch::Tensor dh = torch::zeros_like(h);
+    torch::Tensor dWt = torch::zeros({C, K}, h.options());
+    const float *ph = h.data_ptr<float>(), *pw = Wt.data_ptr<float>(), *pg = g.data_ptr<float>();
+    const int32_t* pa = argmax.data_ptr<int32_t>();
+    float *pdh = dh.data_ptr<float>(), *pdw = dWt.data_ptr<float>();
+    // d h[row] += g[gr][c] * W[:, c]: the rows of one group are written by one thread only.
+    at::parallel_for(0, groups, 1, [&](int64_t a, int64_t b) {
+      for (int64_t gr = a; gr < b; ++gr)
+        for (int64_t c = 0; c < C; ++c) {
+          const float gv = pg[gr * C + c];
+          float* dst = pdh + (gr * m + pa[gr * C + c]) * K;
+          const float* w = pw + c * K;
+          for (int64_t k = 0; k < K; ++k) dst[k] += gv * w[k];
+        }
+    });
+    // d W[:, c] = sum over groups of g[gr][c] * h[row]: one thread per channel block.
+    at::parallel_for(0, C, 16, [&](int64_t a, int64_t b) {
+      for (int64_t c = a; c < b; ++c) {
+        float* dst = pdw + c * K;
+        for (int64_t gr = 0; gr < groups; ++gr) {
+          const float gv = pg[gr * C + c];
+          const float* src = ph + (gr * m + pa[gr * C + c]) * K;
+          for (int64_t k = 0; k < K; ++k) dst[k] += gv * src[k];
+        }
+      }
+    });
+    return {dh, dWt.t(), torch::Tensor()};
+  }
+};
+
+// PyTorch's default initialisation of a Linear layer: U(-1/sqrt(in), 1/sqrt(in)) for weight and bias.
+torch::Tensor uniform_init(std::vector<int64_t> shape, int64_t fan_in) {
+  const double bound = 1.0 / std::sqrt(static_cast<double>(fan_in));
+  return torch::rand(shape) * (2 * bound) - bound;
+}
+
+}  // namespace
+
+torch::Tensor grouped_max_linear(const torch::Tensor& h, const torch::Tensor& W, int64_t groups) {
+  TORCH_CHECK(h.dim() == 2 && W.dim() == 2 && h.size(1) == W.size(0) && h.size(0) % groups == 0,
+              "grouped_max_linear: shapes do not match");
+  TORCH_CHECK(h.scalar_type() == torch::kFloat32 && W.scalar_type() == torch::kFloat32, "float32 only");
+  if (torch::GradMode::is_enabled() && (h.requires_grad() || W.requires_grad()))
+    return GroupedMaxLinear::apply(h.contiguous(), W, groups);
+  return grouped_max_linear_forward(h.contiguous(), W.contiguous(), groups, nullptr);
+}
+
+PoseNetImpl::PoseNetImpl(NetArch arch, int num_keypoints) : arch_(arch), num_keypoints_(num_keypoints) {
+  const int64_t in = net_input_dim(arch), pooled = net_pooled_dim(arch);
+  const int64_t global_in = arch == NetArch::kGrouped ? num_keypoints * pooled : pooled;
+  auto layer = [&](const std::string& name, int64_t fan_in, int64_t fan_out, torch::Tensor* w,
+                   torch::Tensor* b) {
+    *w = register_parameter(name + "_weight", uniform_init({fan_in, fan_out}, fan_in));
+    *b = register_parameter(name + "_bias", uniform_init({fan_out}, fan_in));
+  };
+  layer("local1", in, kLocalWidth, &local1_w_, &local1_b_);
+  layer("local2", kLocalWidth, kLocalWidth, &local2_w_, &local2_b_);
+  layer("local3", kLocalWidth, pooled, &local3_w_, &local3_b_);
+  layer("fc1", global_in, 512, &fc1_w_, &fc1_b_);
+  layer("fc2", 512, 256, &fc2_w_, &fc2_b_);
+  layer("fc3", 256, kNetOutputs, &fc3_w_, &fc3_b_);
+}
+
+torch::Tensor PoseNetImpl::pooled_features(const torch::Tensor& x) {
+  const int64_t B = x.size(0), n = x.size(1), m = x.size(2);
+  const bool grouped = arch_ == NetArch::kGrouped;
+  // The shared MLP as matrix products over all B * n * m correspondences at once.
+  torch::Tensor h = x.reshape({B * n * m, x.size(3)});
+  h = torch::addmm(local1_b_, h, local1_w_);
+  torch::leaky_relu_(h, kLeakySlope);
+  h = torch::addmm(local2_b_, h, local2_w_);
+  torch::leaky_relu_(h, kLeakySlope);
+  // The last local layer has no activation, so its bias commutes with the max-pool: added after it.
+  torch::Tensor f = grouped_max_linear(h, local3_w_, grouped ? B * n : B) + local3_b_;
+  return grouped ? f.reshape({B, -1}) : f;  // grouped: the n cluster features in keypoint order
+}
+
+torch::Tensor PoseNetImpl::forward(const torch::Tensor& x) {
+  const int64_t B = x.size(0), rows = x.size(1) * x.size(2);
+  torch::Tensor f;
+  if (torch::GradMode::is_enabled()) {
+    f = pooled_features(x);
+  } else {
+    // Without autograd nothing needs the activations afterwards: run the MLP a few problems at a time so
+    // that they stay in cache and are never allocated at the size of the whole batch.
+    const int64_t per_block = std::max<int64_t>(1, 8192 / std::max<int64_t>(rows, 1));
+    std::vector<torch::Tensor> parts;
+    for (int64_t b = 0; b < B; b += per_block)
+      parts.push_back(pooled_features(x.slice(0, b, std::min(B, b + per_block))));
+    f = parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+  }
+  f = torch::addmm(fc1_b_, f, fc1_w_);
+  torch::leaky_relu_(f, kLeakySlope);
+  f = torch::addmm(fc2_b_, f, fc2_w_);
+  torch::leaky_relu_(f, kLeakySlope);
+  return torch::addmm(fc3_b_, f, fc3_w_);
+}
+
+torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor& keypoints_obj) {
+  torch::Tensor q = out.slice(1, 0, 4);
+  q = q / q.norm(2, {1}, true).clamp_min(1e-8);
+  const torch::Tensor w = q.select(1, 0), x = q.select(1, 1), y = q.select(1, 2), z = q.select(1, 3);
+  const torch::Tensor R = torch::stack({1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                                        2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                                        2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)},
+                                       1)
+                              .view({-1, 3, 3});
+  const Eigen::Vector3d lo = translation_min(), hi = translation_max();
+  const torch::Tensor t_lo = torch::tensor({lo.x(), lo.y(), lo.z()}, torch::kFloat32);
+  const torch::Tensor t_span =
+      torch::tensor({hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()}, torch::kFloat32);
+  const torch::Tensor t = (out.slice(1, 4, 7) + 0.5) * t_span + t_lo;
+  return torch::matmul(keypoints_obj, R.transpose(1, 2)) + t.unsqueeze(1);
+}
+
+torch::Tensor reconstruction_loss(const torch::Tensor& out, const torch::Tensor& keypoints_obj,
+                                  const torch::Tensor& target) {
+  return (predicted_keypoints(out, keypoints_obj) - target).norm(2, {2}).mean();
+}
+
+std::string module_to_bytes(const PoseNet& net) {
+  torch::serialize::OutputArchive archive;
+  net->save(archive);
+  std::ostringstream os;
+  archive.save_to(os);
+  return os.str();
+}
+
+void module_from_bytes(PoseNet& net, const std::string& bytes, const std::string& source) {
+  torch::serialize::InputArchive archive;
+  try {
+    std::istringstream is(bytes);
+    archive.load_from(is);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(source + ": unreadable network parameters (" +
+                             std::string(e.what()).substr(0, 200) + ")");
+  }
+  torch::NoGradGuard no_grad;
+  for (auto& p : net->named_parameters()) {
+    torch::Tensor t;
+    try {
+      archive.read(p.key(), t);
+    } catch (const std::exception&) {
+      throw std::runtime_error(source + ": the network parameters lack '" + p.key() + "'");
+    }
+    if (!t.defined() || t.sizes() != p.value().sizes() || t.scalar_type() != p.value().scalar_type())
+      throw std::runtime_error(source + ": parameter '" + p.key() + "' has the wrong shape or type for a " +
+                               to_string(net->arch()) + " network");
+    p.value().copy_(t);
+  }
+}
+
+LoadedNet load_weights(const std::string& path) {
+  const NetFile file = read_net_file(path);
+  if (file.kind != "weights")
+    throw std::runtime_error(
+        path + ": holds a '" + file.kind +
+        "', not network weights (a checkpoint is resumed with `pnpbench train --resume`)");
+  LoadedNet loaded;
+  try {
+    loaded.contract.arch = parse_net_arch(file.get("arch"));
+    loaded.contract.corr_type = parse_corr_type(file.get("corr_type"));
+    loaded.contract.preset = parse_preset(file.get("preset"));
+    if (file.get("normalisation") != kNormalisation)
+      throw std::runtime_error("inputs normalised as '" + file.get("normalisation") +
+                               "', this build encodes '" + kNormalisation + "'");
+    const int n = std::stoi(file.get("num_keypoints"));
+    if (n < 1 || n > 1000) throw std::runtime_error("num_keypoints out of range");
+    loaded.net = PoseNet(loaded.contract.arch, n);
+  } catch (const std::exception& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+  module_from_bytes(loaded.net, file.payload, path);
+  loaded.net->eval();
+  loaded.meta = file.meta;
+  return loaded;
+}
+
+void save_weights(const PoseNet& net, const NetContract& contract, std::map<std::string, std::string> meta,
+                  const std::string& path) {
+  NetFile file;
+  file.kind = "weights";
+  file.meta = std::move(meta);
+  file.meta["arch"] = to_string(contract.arch);
+  file.meta["corr_type"] = to_string(contract.corr_type);
+  file.meta["preset"] = to_string(contract.preset);
+  file.meta["normalisation"] = kNormalisation;
+  file.meta["num_keypoints"] = std::to_string(net->num_keypoints());
+  file.payload = module_to_bytes(net);
+  write_net_file(file, path);
+}
+
+void infer(PoseNet& net, const NetContract& contract, const Problem* const* problems, int count, float* out) {
+  if (count == 0) return;
+  const int n = net->num_keypoints(), dim = net_input_dim(contract.arch);
+  int m_pad = 1;
+  for (int i = 0; i < count; ++i)
+    for (int k = 0; k < n; ++k) m_pad = std::max(m_pad, problems[i]->cluster_size(k));
+  const size_t per_problem = static_cast<size_t>(n) * m_pad * dim;
+  std::vector<float> input(per_problem * count);
+  for (int i = 0; i < count; ++i)
+    encode_problem(*problems[i], contract.arch, m_pad, input.data() + per_problem * i);
+  torch::InferenceMode guard;
+  const torch::Tensor x = torch::from_blob(input.data(), {count, n, m_pad, dim}, torch::kFloat32);
+  const torch::Tensor y = net->forward(x).contiguous();
+  std::memcpy(out, y.data_ptr<float>(), sizeof(float) * kNetOutputs * count);
+}
+
+void set_torch_threads(int threads) {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    // The activations of a training batch are tens of MB. glibc serves such blocks by mmap and returns them
+    // on free, so every step would fault fresh zero pages in (half of all time, measured); keep them.
+    mallopt(M_MMAP_THRESHOLD, 32 << 20);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    try {
+      at::set_num_interop_threads(1);
+    } catch (const std::exception&) {
+      // Already fixed by an earlier parallel call; harmless.
+    }
+  });
+  if (threads > 0 && torch::get_num_threads() != threads) torch::set_num_threads(threads);
+}
+
+}  // namespace pnpbench

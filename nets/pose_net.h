@@ -1,0 +1,68 @@
+// The networks of Hu et al., "Single-Stage 6D Object Pose Estimation" (CVPR 2020), in LibTorch: a shared
+// per-correspondence MLP (4 -> 128 -> 128 -> 128, LeakyReLU 0.1 after the first two layers), max-pooling
+// (per cluster for the grouped network g, over all correspondences for the ablations) and FC layers
+// 1024 -> 512 -> 256 -> 7. Internal to nets/: the only header that includes torch.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+
+#include "nets/net_format.h"
+
+namespace pnpbench {
+
+class PoseNetImpl : public torch::nn::Module {
+ public:
+  PoseNetImpl(NetArch arch, int num_keypoints);
+  // x: [B, n, m, net_input_dim] floats. Returns the raw outputs, [B, 7].
+  torch::Tensor forward(const torch::Tensor& x);
+  // The pooled feature the FC layers see: [B, n * 128] (grouped) or [B, 128 or 1024].
+  torch::Tensor pooled_features(const torch::Tensor& x);
+  NetArch arch() const { return arch_; }
+  int num_keypoints() const { return num_keypoints_; }
+
+ private:
+  NetArch arch_;
+  int num_keypoints_;
+  // Weights are stored [in, out] so that every layer is one untransposed matrix product.
+  torch::Tensor local1_w_, local1_b_, local2_w_, local2_b_, local3_w_, local3_b_;
+  torch::Tensor fc1_w_, fc1_b_, fc2_w_, fc2_b_, fc3_w_, fc3_b_;
+};
+TORCH_MODULE(PoseNet);
+
+// max over the m rows of each of G groups of (h W): h [G * m, K], W [K, C] -> [G, C], without ever holding
+// the [G * m, C] product (computed in row blocks). Differentiable in h and W; the backward pass touches only
+// the maximising rows (one per group and channel), so it costs G * C * K instead of two [G * m, K, C]
+// products.
+torch::Tensor grouped_max_linear(const torch::Tensor& h, const torch::Tensor& W, int64_t groups);
+
+// Keypoints in the camera frame under the decoded outputs: out [B, 7], keypoints [n, 3] -> [B, n, 3].
+torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor& keypoints_obj);
+// The 3D reconstruction loss: mean over the batch and the keypoints of || pred_i - target_i ||.
+torch::Tensor reconstruction_loss(const torch::Tensor& out, const torch::Tensor& keypoints_obj,
+                                  const torch::Tensor& target);
+
+// Parameters as LibTorch archive bytes, and back (shapes are checked against the module's).
+std::string module_to_bytes(const PoseNet& net);
+void module_from_bytes(PoseNet& net, const std::string& bytes, const std::string& source);
+
+// A weight file: the network and what it was trained for.
+struct LoadedNet {
+  PoseNet net{nullptr};
+  NetContract contract;
+  std::map<std::string, std::string> meta;
+};
+// Throws std::runtime_error "PATH: ..." for a foreign, truncated or corrupt file, a checkpoint, or one
+// whose metadata do not describe a network this build can run.
+LoadedNet load_weights(const std::string& path);
+void save_weights(const PoseNet& net, const NetContract& contract, std::map<std::string, std::string> meta,
+                  const std::string& path);
+
+// Runs the network on `count` problems in inference mode: fills `out` with count x 7 floats.
+void infer(PoseNet& net, const NetContract& contract, const Problem* const* problems, int count, float* out);
+
+// Once per process: intra-op threads for LibTorch and a single inter-op thread.
+void set_torch_threads(int threads);
+
+}  // namespace pnpbench

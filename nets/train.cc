@@ -1,0 +1,586 @@
+#include "nets/train.h"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <iomanip>
+#include <iostream>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "nets/pose_net.h"
+#include "synth/generator.h"
+#include "synth/rng.h"
+
+namespace pnpbench {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+[[noreturn]] void fail(const std::string& source, const std::string& what) {
+  throw std::runtime_error(source + ": " + what);
+}
+
+std::string fmt_double(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  std::string s = os.str();
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------
+// Config.
+
+std::string TrainConfig::check() const {
+  if (name.empty()) return "name must not be empty";
+  if (cluster_size < 1) return "cluster_size must be at least 1";
+  if (samples < 1) return "samples must be at least 1";
+  if (batch_size < 1) return "batch_size must be at least 1";
+  if (!(lr > 0)) return "lr must be positive";
+  if (!(lr_gamma > 0 && lr_gamma <= 1)) return "lr_gamma must be in (0, 1]";
+  for (double m : lr_milestones)
+    if (!(m > 0 && m < 1)) return "lr_milestones must be fractions of the budget in (0, 1)";
+  if (!std::is_sorted(lr_milestones.begin(), lr_milestones.end())) return "lr_milestones must be increasing";
+  if (!(noise_max_px >= 0)) return "noise_max_px must be non-negative";
+  if (!(outlier_max >= 0 && outlier_max < 1)) return "outlier_max must be in [0, 1)";
+  if (threads < 1) return "threads must be at least 1";
+  if (log_every < 1) return "log_every must be at least 1";
+  if (checkpoint_every < 1) return "checkpoint_every must be at least 1";
+  if (val_every < 0 || curve_start < 0) return "val_every and curve_start must be non-negative";
+  if (val_samples < 1) return "val_samples must be at least 1";
+  if (!(val_outlier_ratio >= 0 && val_outlier_ratio < 1)) return "val_outlier_ratio must be in [0, 1)";
+  if (val_noise_px.empty()) return "val_noise_px must hold at least one level";
+  if (out.empty() || log.empty() || checkpoint.empty()) return "out, log and checkpoint must name files";
+  GeneratorOptions g;
+  g.preset = preset;
+  g.corr_type = corr_type;
+  g.cluster_size = cluster_size;
+  g.noise_px = noise_max_px;
+  g.outlier_ratio = outlier_max;
+  return g.check();
+}
+
+double TrainConfig::lr_at(int64_t step) const {
+  double rate = lr;
+  const int64_t total = total_steps();
+  for (double m : lr_milestones)
+    if (step >= static_cast<int64_t>(std::llround(m * static_cast<double>(total)))) rate *= lr_gamma;
+  return rate;
+}
+
+std::string TrainConfig::to_toml() const {
+  std::ostringstream os;
+  auto list = [](const std::vector<double>& v) {
+    std::string s = "[";
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt_double(v[i]);
+    return s + "]";
+  };
+  os << "name = \"" << name << "\"\narch = \"" << to_string(arch) << "\"\ncorr_type = \""
+     << to_string(corr_type) << "\"\npreset = \"" << to_string(preset)
+     << "\"\ncluster_size = " << cluster_size << "\nseed = " << seed << "\nsamples = " << samples
+     << "\nbatch_size = " << batch_size << "\nlr = " << fmt_double(lr)
+     << "\nlr_milestones = " << list(lr_milestones) << "\nlr_gamma = " << fmt_double(lr_gamma)
+     << "\nnoise_max_px = " << fmt_double(noise_max_px) << "\noutlier_max = " << fmt_double(outlier_max)
+     << "\nthreads = " << threads << "\nlog_every = " << log_every
+     << "\ncheckpoint_every = " << checkpoint_every << "\nval_every = " << val_every
+     << "\ncurve_start = " << curve_start << "\nval_samples = " << val_samples << "\nval_seed = " << val_seed
+     << "\nval_outlier_ratio = " << fmt_double(val_outlier_ratio) << "\nval_noise_px = " << list(val_noise_px)
+     << "\nout = \"" << out << "\"\nlog = \"" << log << "\"\ncheckpoint = \"" << checkpoint << "\"\n";
+  return os.str();
+}
+
+TrainConfig parse_train_config(const std::string& toml_text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << "line " << e.source().begin.line << ", column " << e.source().begin.column << ": "
+       << e.description();
+    fail(source, os.str());
+  }
+  const std::set<std::string> known = {"name",
+                                       "arch",
+                                       "corr_type",
+                                       "preset",
+                                       "cluster_size",
+                                       "seed",
+                                       "samples",
+                                       "batch_size",
+                                       "lr",
+                                       "lr_milestones",
+                                       "lr_gamma",
+                                       "noise_max_px",
+                                       "outlier_max",
+                                       "threads",
+                                       "log_every",
+                                       "checkpoint_every",
+                                       "val_every",
+                                       "curve_start",
+                                       "val_samples",
+                                       "val_seed",
+                                       "val_outlier_ratio",
+                                       "val_noise_px",
+                                       "out",
+                                       "log",
+                                       "checkpoint"};
+  for (const auto& kv : root) {
+    const std::string key(kv.first.str());
+    if (!known.count(key)) fail(source, "unknown key '" + key + "'");
+  }
+  // Required: what the run is. Optional: everything with a protocol default.
+  const std::set<std::string> required = {"name", "arch", "corr_type", "seed", "samples", "out", "log"};
+  for (const std::string& key : required)
+    if (!root.contains(key)) fail(source, "missing key '" + key + "'");
+
+  auto str = [&](const char* key, std::string* dst) {
+    if (const toml::node* n = root.get(key)) {
+      auto v = n->value_exact<std::string>();
+      if (!v) fail(source, std::string("key '") + key + "' must be a string");
+      *dst = *v;
+    }
+  };
+  auto integer = [&](const char* key, int64_t lo, auto* dst) {
+    if (const toml::node* n = root.get(key)) {
+      if (!n->is_integer()) fail(source, std::string("key '") + key + "' must be an integer");
+      const int64_t v = n->as_integer()->get();
+      if (v < lo) fail(source, std::string("key '") + key + "' must be at least " + std::to_string(lo));
+      *dst = static_cast<std::remove_pointer_t<decltype(dst)>>(v);
+    }
+  };
+  auto number = [&](const toml::node* n, const std::string& what) {
+    if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
+    if (n->is_floating_point()) return n->as_floating_point()->get();
+    fail(source, "'" + what + "' must be a number");
+  };
+  auto real = [&](const char* key, double* dst) {
+    if (const toml::node* n = root.get(key)) *dst = number(n, key);
+  };
+  auto reals = [&](const char* key, std::vector<double>* dst) {
+    if (const toml::node* n = root.get(key)) {
+      const toml::array* a = n->as_array();
+      if (!a) fail(source, std::string("key '") + key + "' must be an array of numbers");
+      dst->clear();
+      for (const toml::node& e : *a) dst->push_back(number(&e, key));
+    }
+  };
+
+  TrainConfig c;
+  std::string s;
+  try {
+    str("name", &c.name);
+    str("arch", &s);
+    c.arch = parse_net_arch(s);
+    str("corr_type", &s);
+    c.corr_type = parse_corr_type(s);
+    s = "paper";
+    str("preset", &s);
+    c.preset = parse_preset(s);
+  } catch (const std::invalid_argument& e) {
+    fail(source, e.what());
+  }
+  integer("cluster_size", 1, &c.cluster_size);
+  int64_t seed = 0;
+  integer("seed", 0, &seed);
+  c.seed = static_cast<uint64_t>(seed);
+  integer("samples", 1, &c.samples);
+  integer("batch_size", 1, &c.batch_size);
+  real("lr", &c.lr);
+  reals("lr_milestones", &c.lr_milestones);
+  real("lr_gamma", &c.lr_gamma);
+  real("noise_max_px", &c.noise_max_px);
+  real("outlier_max", &c.outlier_max);
+  integer("threads", 1, &c.threads);
+  integer("log_every", 1, &c.log_every);
+  integer("checkpoint_every", 1, &c.checkpoint_every);
+  integer("val_every", 0, &c.val_every);
+  integer("curve_start", 0, &c.curve_start);
+  integer("val_samples", 1, &c.val_samples);
+  int64_t val_seed = static_cast<int64_t>(c.val_seed);
+  integer("val_seed", 0, &val_seed);
+  c.val_seed = static_cast<uint64_t>(val_seed);
+  real("val_outlier_ratio", &c.val_outlier_ratio);
+  reals("val_noise_px", &c.val_noise_px);
+  str("out", &c.out);
+  str("log", &c.log);
+  c.checkpoint = c.out + ".ckpt";
+  str("checkpoint", &c.checkpoint);
+  const std::string err = c.check();
+  if (!err.empty()) fail(source, err);
+  return c;
+}
+
+TrainConfig load_train_config(const std::string& path) {
+  std::ifstream is(path);
+  if (!is) throw std::runtime_error(path + ": cannot open training config");
+  std::ostringstream ss;
+  ss << is.rdbuf();
+  return parse_train_config(ss.str(), path);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Training.
+
+namespace {
+
+struct Batch {
+  std::vector<float> input;   // [B, n, m, dim]
+  std::vector<float> target;  // [B, n, 3]
+};
+
+torch::Tensor keypoints_tensor(Preset preset) {
+  const std::vector<Eigen::Vector3d> kps = preset_keypoints(preset);
+  torch::Tensor t = torch::empty({static_cast<int64_t>(kps.size()), 3}, torch::kFloat32);
+  for (size_t k = 0; k < kps.size(); ++k)
+    for (int i = 0; i < 3; ++i) t[k][i] = static_cast<float>(kps[k][i]);
+  return t;
+}
+
+void ensure_parent(const std::string& path) {
+  const std::filesystem::path parent = std::filesystem::path(path).parent_path();
+  if (!parent.empty()) std::filesystem::create_directories(parent);
+}
+
+class Trainer {
+ public:
+  explicit Trainer(const TrainConfig& config)
+      : c_(config),
+        n_(static_cast<int>(preset_keypoints(config.preset).size())),
+        dim_(net_input_dim(config.arch)),
+        keypoints_(keypoints_tensor(config.preset)) {
+    set_torch_threads(c_.threads);
+    torch::manual_seed(c_.seed);
+    net_ = PoseNet(c_.arch, n_);
+    optimizer_ = std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(c_.lr));
+    contract_ = NetContract{c_.arch, c_.corr_type, c_.preset};
+  }
+
+  // Sample g of the run: sigma and r drawn from their own stream, the problem from synth/.
+  Problem training_problem(int64_t g) const {
+    Rng rng(derive_seed(c_.seed, 0x6e6f697365ULL, static_cast<uint64_t>(g)));
+    GeneratorOptions opts;
+    opts.preset = c_.preset;
+    opts.corr_type = c_.corr_type;
+    opts.cluster_size = c_.cluster_size;
+    opts.noise_px = rng.uniform(0.0, c_.noise_max_px);
+    opts.outlier_ratio = rng.uniform(0.0, c_.outlier_max);
+    return generate_problem(opts, c_.seed, 0, static_cast<uint64_t>(g));
+  }
+
+  void make_batch(int64_t step, Batch* batch) const {
+    const int B = c_.batch_size, m = c_.cluster_size;
+    const size_t per = static_cast<size_t>(n_) * m * dim_;
+    batch->input.resize(per * B);
+    batch->target.resize(static_cast<size_t>(n_) * 3 * B);
+    for (int i = 0; i < B; ++i) {
+      const Problem p = training_problem(step * B + i);
+      encode_problem(p, c_.arch, m, batch->input.data() + per * i);
+      encode_target(p, batch->target.data() + static_cast<size_t>(n_) * 3 * i);
+    }
+  }
+
+  // One Adam step at the lr of `step`; returns the batch loss.
+  double train_step(int64_t step, Batch& batch, double* fwd_s = nullptr, double* bwd_s = nullptr) {
+    for (auto& group : optimizer_->param_groups())
+      static_cast<torch::optim::AdamOptions&>(group.options()).lr(c_.lr_at(step));
+    const int64_t B = c_.batch_size;
+    const torch::Tensor x =
+        torch::from_blob(batch.input.data(), {B, n_, c_.cluster_size, dim_}, torch::kFloat32);
+    const torch::Tensor target = torch::from_blob(batch.target.data(), {B, n_, 3}, torch::kFloat32);
+    const auto t0 = Clock::now();
+    optimizer_->zero_grad();
+    torch::Tensor loss = reconstruction_loss(net_->forward(x), keypoints_, target);
+    const auto t1 = Clock::now();
+    loss.backward();
+    optimizer_->step();
+    if (fwd_s) *fwd_s += std::chrono::duration<double>(t1 - t0).count();
+    if (bwd_s) *bwd_s += seconds_since(t1);
+    return loss.item<double>();
+  }
+
+  // Mean err3d (over the diameter) of the current network on `problems`.
+  double validate(const std::vector<Problem>& problems) {
+    std::vector<float> out(problems.size() * kNetOutputs);
+    std::vector<const Problem*> ptrs;
+    for (const Problem& p : problems) ptrs.push_back(&p);
+    constexpr int kChunk = 256;
+    for (size_t i = 0; i < ptrs.size(); i += kChunk) {
+      const int count = static_cast<int>(std::min<size_t>(kChunk, ptrs.size() - i));
+      infer(net_, contract_, ptrs.data() + i, count, out.data() + i * kNetOutputs);
+    }
+    double sum = 0;
+    for (size_t i = 0; i < problems.size(); ++i) {
+      const Pose est = decode_pose(out.data() + i * kNetOutputs);
+      const Problem& p = problems[i];
+      double e = 0;
+      for (const Eigen::Vector3d& X : p.keypoints_obj) e += (est.apply(X) - p.cam_from_obj.apply(X)).norm();
+      sum += e / p.num_keypoints() / p.diameter;
+    }
+    return sum / static_cast<double>(problems.size());
+  }
+
+  std::vector<std::vector<Problem>> validation_sets() const {
+    std::vector<std::vector<Problem>> sets;
+    for (size_t l = 0; l < c_.val_noise_px.size(); ++l) {
+      GeneratorOptions opts;
+      opts.preset = c_.preset;
+      opts.corr_type = c_.corr_type;
+      opts.cluster_size = c_.cluster_size;
+      opts.noise_px = c_.val_noise_px[l];
+      opts.outlier_ratio = c_.val_outlier_ratio;
+      std::vector<Problem> set;
+      for (int i = 0; i < c_.val_samples; ++i) set.push_back(generate_problem(opts, c_.val_seed, l, i));
+      sets.push_back(std::move(set));
+    }
+    return sets;
+  }
+
+  void save_checkpoint(int64_t step, double elapsed_s, const std::string& path) const {
+    NetFile file;
+    file.kind = "checkpoint";
+    file.meta["config"] = c_.to_toml();
+    file.meta["step"] = std::to_string(step);
+    file.meta["samples"] = std::to_string(c_.samples);
+    file.meta["elapsed_s"] = fmt_double(elapsed_s);
+    torch::serialize::OutputArchive archive;
+    optimizer_->save(archive);
+    std::ostringstream os;
+    archive.save_to(os);
+    file.meta["optimizer"] = os.str();
+    file.payload = module_to_bytes(net_);
+    ensure_parent(path);
+    write_net_file(file, path);
+  }
+
+  // Returns the step the checkpoint was written at.
+  int64_t load_checkpoint(const std::string& path, double* elapsed_s) {
+    const NetFile file = read_net_file(path);
+    if (file.kind != "checkpoint")
+      throw std::runtime_error(path + ": holds '" + file.kind + "', not a checkpoint");
+    // With a constant learning rate neither the data stream nor any step depends on the budget, so a
+    // finished or stopped run may be extended to a larger one; with a schedule the configs must match.
+    TrainConfig same = c_;
+    if (c_.lr_milestones.empty()) same.samples = std::stoll(file.get("samples"));
+    if (file.get("config") != same.to_toml())
+      throw std::runtime_error(path + ": the checkpoint was written by a different training config:\n" +
+                               file.get("config"));
+    module_from_bytes(net_, file.payload, path);
+    try {
+      torch::serialize::InputArchive archive;
+      std::istringstream is(file.get("optimizer"));
+      archive.load_from(is);
+      optimizer_->load(archive);
+    } catch (const std::exception& e) {
+      throw std::runtime_error(path + ": unreadable optimiser state (" +
+                               std::string(e.what()).substr(0, 200) + ")");
+    }
+    *elapsed_s = std::stod(file.get("elapsed_s"));
+    return std::stoll(file.get("step"));
+  }
+
+  void save_final(int64_t steps, const std::string& path) const {
+    std::map<std::string, std::string> meta;
+    meta["train_config"] = c_.to_toml();
+    meta["seed"] = std::to_string(c_.seed);
+    meta["samples_seen"] = std::to_string(steps * c_.batch_size);
+    meta["steps"] = std::to_string(steps);
+    meta["cluster_size"] = std::to_string(c_.cluster_size);
+    ensure_parent(path);
+    save_weights(net_, contract_, meta, path);
+  }
+
+ private:
+  TrainConfig c_;
+  int n_, dim_;
+  torch::Tensor keypoints_;
+  PoseNet net_{nullptr};
+  std::unique_ptr<torch::optim::Adam> optimizer_;
+  NetContract contract_;
+};
+
+std::string log_header(const TrainConfig& c) {
+  std::string h = "step,samples,lr,loss";
+  for (double s : c.val_noise_px) {
+    std::ostringstream os;
+    os << s;
+    h += ",val_err3d_sigma" + os.str();
+  }
+  return h + ",elapsed_s";
+}
+
+// Keeps the log's rows up to `step` (those the checkpoint has seen); later rows belong to the lost tail.
+void truncate_log(const std::string& path, const std::string& header, int64_t step) {
+  std::ifstream is(path);
+  std::vector<std::string> kept;
+  std::string line;
+  bool first = true;
+  while (std::getline(is, line)) {
+    if (first) {
+      first = false;
+      if (line != header) throw std::runtime_error(path + ": not the training log of this config");
+      continue;
+    }
+    if (!line.empty() && std::stoll(line.substr(0, line.find(','))) <= step) kept.push_back(line);
+  }
+  std::ofstream os(path, std::ios::trunc);
+  os << header << '\n';
+  for (const std::string& l : kept) os << l << '\n';
+}
+
+std::string format_duration(double s) {
+  const int64_t t = static_cast<int64_t>(s);
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%02lld:%02lld:%02lld", static_cast<long long>(t / 3600),
+                static_cast<long long>(t / 60 % 60), static_cast<long long>(t % 60));
+  return buf;
+}
+
+}  // namespace
+
+TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
+  const std::string err = config.check();
+  if (!err.empty()) throw std::invalid_argument("training config: " + err);
+  Trainer trainer(config);
+  const int64_t total = config.total_steps();
+  const std::string header = log_header(config);
+  int64_t step = 0;
+  double elapsed_before = 0;
+  if (options.resume) {
+    step = trainer.load_checkpoint(config.checkpoint, &elapsed_before);
+    truncate_log(config.log, header, step);
+    if (options.progress) std::cerr << config.name << ": resumed at step " << step << " of " << total << '\n';
+  } else {
+    ensure_parent(config.log);
+    std::ofstream os(config.log, std::ios::trunc);
+    if (!os) throw std::runtime_error(config.log + ": cannot open for writing");
+    os << header << '\n';
+  }
+  std::ofstream log(config.log, std::ios::app);
+  const std::vector<std::vector<Problem>> val = trainer.validation_sets();
+
+  // Curve points: the steps at which curve_start * 2^k samples have been seen.
+  std::set<int64_t> curve_steps;
+  if (config.curve_start > 0)
+    for (int64_t s = config.curve_start; s <= total * config.batch_size; s *= 2)
+      curve_steps.insert((s + config.batch_size - 1) / config.batch_size);
+
+  const auto t0 = Clock::now();
+  auto window_t = t0;
+  int64_t window_steps = 0;
+  double loss_sum = 0;
+  int64_t loss_count = 0;
+  int64_t done_here = 0;
+  Batch batch, next;
+  std::future<void> pending;
+  if (step < total) trainer.make_batch(step, &batch);
+  TrainSummary summary;
+  while (step < total) {
+    // Generate the next batch while this one trains.
+    if (step + 1 < total)
+      pending = std::async(std::launch::async, [&, s = step + 1] { trainer.make_batch(s, &next); });
+    const double loss = trainer.train_step(step, batch);
+    if (pending.valid()) pending.get();
+    std::swap(batch, next);
+    if (!std::isfinite(loss))
+      throw std::runtime_error(config.name + ": loss is not finite at step " + std::to_string(step));
+    ++step;
+    ++done_here;
+    ++window_steps;
+    loss_sum += loss;
+    ++loss_count;
+    summary.last_loss = loss;
+
+    const bool at_curve = curve_steps.count(step) > 0;
+    const bool at_val = at_curve || (config.val_every > 0 && step % config.val_every == 0) || step == total;
+    if (step % config.log_every == 0 || at_val) {
+      std::ostringstream row;
+      row.precision(8);
+      row << step << ',' << step * config.batch_size << ',' << config.lr_at(step - 1) << ','
+          << loss_sum / static_cast<double>(loss_count);
+      for (const std::vector<Problem>& set : val) {
+        row << ',';
+        if (at_val) row << trainer.validate(set);
+      }
+      row << ',' << std::fixed << std::setprecision(1) << elapsed_before + seconds_since(t0);
+      log << row.str() << '\n' << std::flush;
+      loss_sum = 0;
+      loss_count = 0;
+      if (options.progress) {
+        const double window_s = seconds_since(window_t);
+        const double rate = window_steps * config.batch_size / std::max(window_s, 1e-9);
+        std::fprintf(stderr, "%s: %lld/%lld samples  %.0f samples/s  loss %.4f  ETA %s\n",
+                     config.name.c_str(), static_cast<long long>(step * config.batch_size),
+                     static_cast<long long>(total * config.batch_size), rate, loss,
+                     format_duration((total - step) * config.batch_size / std::max(rate, 1e-9)).c_str());
+        window_t = Clock::now();
+        window_steps = 0;
+      }
+    }
+    const bool stopping = options.stop_after > 0 && done_here >= options.stop_after && step < total;
+    if (step % config.checkpoint_every == 0 || stopping || step == total)
+      trainer.save_checkpoint(step, elapsed_before + seconds_since(t0), config.checkpoint);
+    if (stopping) break;
+  }
+  summary.steps = step;
+  summary.samples = step * config.batch_size;
+  if (step == total) {
+    trainer.save_final(step, config.out);
+    summary.finished = true;
+    if (options.progress) std::cerr << config.name << ": wrote " << config.out << '\n';
+  }
+  return summary;
+}
+
+std::vector<double> bench_training(const TrainConfig& config, int warmup, int steps, int repeats,
+                                   std::string* report) {
+  Trainer trainer(config);
+  Batch batch, next;
+  trainer.make_batch(0, &batch);
+  int64_t step = 0;
+  auto run = [&](int count, double* gen_s, double* fwd_s, double* bwd_s) {
+    for (int i = 0; i < count; ++i, ++step) {
+      std::future<void> pending = std::async(std::launch::async, [&, s = step + 1] {
+        const auto t = Clock::now();
+        trainer.make_batch(s, &next);
+        if (gen_s) *gen_s += seconds_since(t);
+      });
+      trainer.train_step(step, batch, fwd_s, bwd_s);
+      pending.get();
+      std::swap(batch, next);
+    }
+  };
+  run(warmup, nullptr, nullptr, nullptr);
+  std::vector<double> rates;
+  double gen_s = 0, fwd_s = 0, bwd_s = 0;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t = Clock::now();
+    run(steps, &gen_s, &fwd_s, &bwd_s);
+    rates.push_back(static_cast<double>(steps) * config.batch_size / seconds_since(t));
+  }
+  if (report) {
+    const double per = 1e3 / (static_cast<double>(steps) * repeats);
+    std::ostringstream os;
+    os.precision(3);
+    os << "per step (batch " << config.batch_size << "): forward+loss " << fwd_s * per
+       << " ms, backward+Adam " << bwd_s * per << " ms, data generation (overlapped, own thread) "
+       << gen_s * per << " ms";
+    *report = os.str();
+  }
+  return rates;
+}
+
+}  // namespace pnpbench

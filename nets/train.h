@@ -1,0 +1,70 @@
+// Online synthetic training of the learned solvers (PROTOCOL.md): every step draws a fresh batch from
+// synth/ with sigma ~ U[0, noise_max_px] and r ~ U[0, outlier_max] per sample, Adam on the 3D reconstruction
+// loss with a multi-step schedule. Sample g of a run is a pure function of (seed, g), so a run resumed
+// from a checkpoint continues exactly as the uninterrupted run would.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "nets/net_format.h"
+
+namespace pnpbench {
+
+struct TrainConfig {
+  std::string name;
+  NetArch arch = NetArch::kGrouped;
+  CorrType corr_type = CorrType::kPoint;
+  Preset preset = Preset::kPaper;
+  int cluster_size = 200;  // m of the training problems
+  uint64_t seed = 0;       // initialisation and data stream
+  int64_t samples = 0;     // budget (rounded up to whole batches)
+  int batch_size = 32;
+  double lr = 1e-3;
+  std::vector<double> lr_milestones{0.5, 0.8, 0.9};  // fractions of the budget where lr *= lr_gamma
+  double lr_gamma = 0.1;
+  double noise_max_px = 15.0;
+  double outlier_max = 0.3;
+  int threads = 2;                  // LibTorch intra-op threads
+  int64_t log_every = 50;           // steps between CSV rows (and progress lines)
+  int64_t checkpoint_every = 1000;  // steps
+  int64_t val_every = 0;            // steps; 0: only at the curve points
+  int64_t curve_start = 16000;      // validate at curve_start * 2^k samples (0: never)
+  int val_samples = 500;            // per validation level
+  uint64_t val_seed = 77;
+  double val_outlier_ratio = 0.1;
+  std::vector<double> val_noise_px{5.0, 15.0};
+  std::string out, log, checkpoint;  // weight file, CSV log, checkpoint file
+  std::string check() const;
+  int64_t total_steps() const { return (samples + batch_size - 1) / batch_size; }
+  double lr_at(int64_t step) const;
+  // Every field, one `key = value` line each: what a weight file records and a checkpoint must match.
+  std::string to_toml() const;
+};
+
+// Throws std::runtime_error "FILE: what is wrong" for parse errors, missing or unknown keys, bad values.
+TrainConfig load_train_config(const std::string& path);
+TrainConfig parse_train_config(const std::string& toml_text, const std::string& source);
+
+struct TrainRunOptions {
+  bool resume = false;     // continue from config.checkpoint
+  int64_t stop_after = 0;  // stop (with a checkpoint) after this many steps of this invocation; 0: run out
+  bool progress = true;    // progress lines on stderr
+};
+
+struct TrainSummary {
+  int64_t steps = 0, samples = 0;
+  double last_loss = 0;
+  bool finished = false;  // reached the budget and wrote the weight file
+};
+
+TrainSummary train(const TrainConfig& config, const TrainRunOptions& options);
+
+// Training throughput of `config`'s network with a fresh initialisation: `repeats` timings of `steps`
+// steps each (data generation included, as in train()), after `warmup` steps. Returns samples/s per repeat
+// and prints a breakdown of one step's time to `report`.
+std::vector<double> bench_training(const TrainConfig& config, int warmup, int steps, int repeats,
+                                   std::string* report);
+
+}  // namespace pnpbench
