@@ -1,7 +1,6 @@
-// PVNet's RANSAC voting for keypoints from point-to-vector correspondences (Peng et al., "PVNet: Pixel-wise
-// Voting Network for 6DoF Pose Estimation", CVPR 2019), then EPnP + Levenberg-Marquardt on the voted points.
-// Per keypoint it maximises the number of cells whose direction points at the keypoint within
-// acos(cosine_threshold), then refits the winner by least squares over the lines of its voters.
+// PVNet's RANSAC voting (Peng et al., "PVNet: Pixel-wise Voting Network for 6DoF Pose Estimation", 2019):
+// per keypoint, the hypothesis most cells point at within acos(cosine_threshold), refit by least squares
+// over its voters' lines; pvnet-voting then runs EPnP + Levenberg-Marquardt on the voted keypoints.
 // Assumes vector correspondences: (dx, dy) a direction from the cell (any norm; (0, 0) = no direction).
 #pragma once
 
