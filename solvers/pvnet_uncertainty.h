@@ -22,9 +22,9 @@ struct PvnetUncertaintyOptions {
   int max_iterations = 100;  // Levenberg-Marquardt
   // Where Levenberg-Marquardt starts. "p3p": PVNet's P3P on the 4 most certain keypoints (EPnP on all when
   // P3P has no solution). "p3p+epnp": from that and from EPnP on all keypoints, keeping the lower final cost;
-  // at high noise a P3P start on four noisy points sometimes leads LM to a far-away pose (seed 2020, sigma
-  // 30 px: 1 problem in 2000 with t_z = 1800 instead of 7.8, which alone moves the mean error from 0.21 to
-  // 0.69).
+  // at high noise a P3P start on four noisy points sometimes leads LM to a far-away pose (vector noise sweep,
+  // seed 2020, sigma 30 px: 2 problems in 2000 end at t_z = 32 and 1800 instead of 4.6 and 7.8, which lift
+  // the level's mean error from 0.23 to 0.69).
   std::string start = "p3p+epnp";
   std::string check() const;
   static std::vector<std::string> keys();
