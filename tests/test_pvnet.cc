@@ -290,6 +290,39 @@ TEST(PvnetVoting, MinInlierRatioTurnsWeakWinnersIntoFailedKeypoints) {
   }
 }
 
+TEST(PvnetVoting, MinInlierRatioDropsAnAllOutlierClusterFromThePnP) {
+  // Random lines give the best hypothesis at most 29 % of the cells (pvnet_voting.h); at sigma = 1 px without
+  // outliers real keypoints keep nearly all. A threshold between the two turns the cluster into a failed
+  // keypoint, and the other seven fix the pose.
+  SolverParams params;
+  params.values["min_inlier_ratio"] = "0.4";
+  const auto solver = make("pvnet-voting", params), plain = make("pvnet-voting");
+  double err_strict = 0, err_plain = 0;
+  for (uint64_t i = 0; i < 10; ++i) {
+    Problem p = vector_problem(1.0, 0.0, 60 + i);
+    Rng rng(200 + i);
+    for (int j = 0; j < p.cluster_size(5); ++j) {
+      const double a = rng.uniform(0, 2 * 3.14159265358979323846);
+      p.corrs[p.cluster_begin[5] + j].dx = std::cos(a);
+      p.corrs[p.cluster_begin[5] + j].dy = std::sin(a);
+    }
+    PvnetVotingOptions strict;
+    strict.min_inlier_ratio = 0.4;
+    const std::vector<KeypointVote> votes = vote_keypoints(p, strict);
+    EXPECT_FALSE(votes[5].valid);
+    for (int k = 0; k < 8; ++k) {
+      if (k != 5) {
+        EXPECT_TRUE(votes[k].valid) << votes[k].message;
+      }
+    }
+    const Estimate a = timed_solve(*solver, p), b = timed_solve(*plain, p);
+    ASSERT_TRUE(a.success && b.success) << a.message << b.message;
+    err_strict += err3d(p, a);
+    err_plain += err3d(p, b);
+  }
+  EXPECT_LT(err_strict, 0.5 * err_plain);
+}
+
 TEST(PvnetOptions, RejectsBadValuesAndUnknownKeys) {
   SolverParams p;
   p.values["hypotheses"] = "0";
