@@ -211,6 +211,9 @@ int main_impl(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   repro_cmd->add_option("--python", repro.python, "Python with matplotlib for the plots")
       ->capture_default_str();
+  repro_cmd->add_option("--cache", repro.cache_dir,
+                        "Keep each figure's per-solver rows here and reuse those whose sweep is unchanged "
+                        "(clear it after changing a solver or its weights)");
   bool repro_no_plots = false, repro_quiet = false;
   repro_cmd->add_flag("--no-plots", repro_no_plots, "Write the CSVs only");
   repro_cmd->add_flag("--quiet", repro_quiet, "No progress lines");

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
@@ -79,6 +80,18 @@ std::string draw(const ReproduceOptions& options, const std::vector<std::string>
   const int rc = std::system(cmd.c_str());
   if (rc != 0) return "plots failed: `" + cmd + "` exited with status " + std::to_string(rc);
   return "";
+}
+
+// The data rows of a summary CSV whose header is today's; false when it is missing or has another header
+// (a cache entry from a build with other columns).
+bool read_rows(const std::string& path, std::vector<std::string>* rows) {
+  std::ifstream in(path);
+  std::string line;
+  if (!in || !std::getline(in, line) || line != summary_csv_header()) return false;
+  rows->clear();
+  while (std::getline(in, line))
+    if (!line.empty()) rows->push_back(line);
+  return !rows->empty();
 }
 
 }  // namespace
@@ -178,10 +191,44 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
       fig.csv_path.clear();
       std::cerr << "reproduce: " << config.name << ": skipped, none of its solvers can run\n";
     } else {
-      SweepRunOptions run;
-      run.threads = options.threads;
-      run.progress = options.progress;
-      write_summary_csv(run_sweep(config, run), fig.csv_path);
+      // One sweep per solver: a solver's rows depend only on the config and the solver (problem i of level l
+      // is the same for all), so the joined CSV is the CSV of one sweep of all of them, and a cached
+      // solver need not run again.
+      std::string text = summary_csv_header() + "\n";
+      for (const std::string& name : kept) {
+        SweepConfig one = config;
+        one.solvers = {name};
+        one.solver_options.clear();
+        if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
+        const std::string cached = options.cache_dir.empty()
+                                       ? ""
+                                       : (fs::path(options.cache_dir) /
+                                          (config.name + "." + name + "." + one.fingerprint() + ".csv"))
+                                             .string();
+        std::vector<std::string> rows;
+        if (!cached.empty() && read_rows(cached, &rows)) {
+          fig.cached.push_back(name);
+          std::cerr << "reproduce: " << config.name << ": " << name << " from the cache " << cached << '\n';
+        } else {
+          SweepRunOptions run;
+          run.threads = options.threads;
+          run.progress = options.progress;
+          const std::string part = cached.empty() ? fig.csv_path + ".part" : cached + ".part";
+          if (!cached.empty()) fs::create_directories(options.cache_dir);
+          write_summary_csv(run_sweep(one, run), part);
+          if (!read_rows(part, &rows))
+            throw std::runtime_error(part + ": the sweep's CSV does not read back");
+          if (cached.empty()) {
+            fs::remove(part);
+          } else {
+            fs::rename(part, cached);
+          }
+        }
+        for (const std::string& row : rows) text += row + "\n";
+      }
+      std::ofstream out(fig.csv_path);
+      out << text;
+      if (!out) throw std::runtime_error(fig.csv_path + ": cannot write");
       csvs.push_back(fig.csv_path);
       std::cerr << "reproduce: wrote " << fig.csv_path << '\n';
     }
@@ -204,6 +251,10 @@ std::string format_reproduce_report(const ReproduceReport& r) {
     } else {
       for (size_t i = 0; i < f.solvers.size(); ++i) out << (i ? ", " : "") << f.solvers[i];
       out << " (" << f.levels << " levels x " << f.samples << " problems, " << fmt_seconds(f.seconds) << ")";
+    }
+    if (!f.cached.empty()) {
+      out << "; from the cache:";
+      for (const std::string& s : f.cached) out << ' ' << s;
     }
     if (!f.left_out.empty()) {
       out << "; left out:";

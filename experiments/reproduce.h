@@ -27,6 +27,10 @@ struct ReproduceOptions {
   bool plots = true;
   std::string python = "/usr/bin/python3";  // Debian's, with python3-matplotlib
   std::string plot_script = "plots/plot_sweep.py";
+  // Where each (figure, solver) sweep's rows are kept, named by the sweep's fingerprint (levels, samples,
+  // seed, protocol, solver options), and reused instead of run again. Empty: no cache, everything runs.
+  // The cache trusts its files: clear it after changing a solver's code or a network's weights.
+  std::string cache_dir;
   std::string check() const;
   std::string resolved_out_dir() const;
   int64_t resolved_samples(int64_t config_samples) const;
@@ -40,6 +44,7 @@ struct ReproducedFigure {
   std::string name, config_path, csv_path;
   std::vector<std::string> solvers;     // those that ran
   std::vector<LeftOutSolver> left_out;  // and those that could not
+  std::vector<std::string> cached;      // those of `solvers` whose rows came from the cache
   int64_t samples = 0;
   int levels = 0;
   double seconds = 0;

@@ -50,7 +50,8 @@ class Reproduce : public ::testing::Test {
 
 TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
   const std::string configs = fresh_dir("configs"), out = fresh_dir("out");
-  write(configs + "/a_point.toml", config_text("a_point", "\"no-such-solver\", \"ransac-epnp\"", "0, 8"));
+  write(configs + "/a_point.toml",
+        config_text("a_point", "\"no-such-solver\", \"ransac-epnp\", \"ransac-p3p\"", "0, 8"));
   write(configs + "/b_none.toml", config_text("b_none", "\"no-such-solver\"", "0"));
   write(configs + "/notes.txt", "not a config");
   ReproduceOptions options = options_for(configs, out);
@@ -60,7 +61,7 @@ TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
   ASSERT_EQ(report.figures.size(), 2u);  // sorted by file name, the .txt ignored
   const ReproducedFigure& a = report.figures[0];
   EXPECT_EQ(a.name, "a_point");
-  EXPECT_EQ(a.solvers, std::vector<std::string>{"ransac-epnp"});
+  EXPECT_EQ(a.solvers, (std::vector<std::string>{"ransac-epnp", "ransac-p3p"}));
   ASSERT_EQ(a.left_out.size(), 1u);
   EXPECT_EQ(a.left_out[0].name, "no-such-solver");
   EXPECT_EQ(a.left_out[0].reason, "not registered in this build");
@@ -72,14 +73,15 @@ TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
   EXPECT_NE(summary.find("left out: no-such-solver"), std::string::npos) << summary;
   EXPECT_NE(summary.find("b_none: not run"), std::string::npos) << summary;
 
-  // The same numbers as `pnpbench sweep` of the config without the solver that cannot run.
+  // The same numbers as one `pnpbench sweep` of the config without the solver that cannot run (reproduce
+  // sweeps solver by solver and joins the rows).
   SweepConfig plain = load_sweep_config(configs + "/a_point.toml");
-  plain.solvers = {"ransac-epnp"};
+  plain.solvers = {"ransac-epnp", "ransac-p3p"};
   SweepRunOptions run;
   run.progress = false;
   write_summary_csv(run_sweep(plain, run), out + "/plain.csv");
   const SummaryTable got = read_summary_csv(a.csv_path), want = read_summary_csv(out + "/plain.csv");
-  ASSERT_EQ(got.rows.size(), 2u);
+  ASSERT_EQ(got.rows.size(), 4u);
   ASSERT_EQ(got.rows.size(), want.rows.size());
   for (size_t i = 0; i < got.rows.size(); ++i) {
     for (const std::string& column : want.columns) {
@@ -87,6 +89,36 @@ TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
       EXPECT_EQ(got.rows[i].at(column), want.rows[i].at(column)) << column;
     }
   }
+}
+
+void expect_same_numbers(const std::string& a, const std::string& b) {
+  const SummaryTable x = read_summary_csv(a), y = read_summary_csv(b);
+  ASSERT_EQ(x.columns, y.columns);
+  ASSERT_EQ(x.rows.size(), y.rows.size());
+  for (size_t i = 0; i < x.rows.size(); ++i) {
+    for (const std::string& column : x.columns) {
+      if (column == "ms_per_solve") continue;
+      EXPECT_EQ(x.rows[i].at(column), y.rows[i].at(column)) << column << " of row " << i;
+    }
+  }
+}
+
+TEST_F(Reproduce, TheCacheGivesTheSameCsvAndFollowsTheConfig) {
+  const std::string configs = fresh_dir("cache_configs"), cache = fresh_dir("cache");
+  write(configs + "/c.toml", config_text("c", "\"ransac-epnp\", \"ransac-p3p\"", "0, 6"));
+  ReproduceOptions options = options_for(configs, fresh_dir("cache_out1"));
+  options.plots = false;
+  options.cache_dir = cache;
+  ReproduceReport first = reproduce(options);
+  EXPECT_TRUE(first.figures[0].cached.empty());
+  options.out_dir = fresh_dir("cache_out2");
+  ReproduceReport second = reproduce(options);
+  EXPECT_EQ(second.figures[0].cached, (std::vector<std::string>{"ransac-epnp", "ransac-p3p"}));
+  expect_same_numbers(first.figures[0].csv_path, second.figures[0].csv_path);
+  // Another sample count is another sweep: nothing reused.
+  options.samples = 5;
+  options.out_dir = fresh_dir("cache_out3");
+  EXPECT_TRUE(reproduce(options).figures[0].cached.empty());
 }
 
 TEST_F(Reproduce, NamesWhyASolverCannotRun) {

@@ -1,0 +1,268 @@
+#!/usr/bin/python3
+"""Check the paper's claims (PROTOCOL.md, "The paper's claims to check") on pnpbench's figure CSVs.
+
+    python3 plots/claims.py results/paper
+
+Prints a Markdown table, one row per claim: the claim, what the CSVs of `pnpbench reproduce` measured
+(ratios, crossover levels), and a verdict. A solver missing from a CSV (say, a network whose weights are
+not shipped) makes its claims "not measured"; nothing is assumed in its place. Needs only the standard
+library. Columns are looked up by name.
+
+Definitions. The error is err3d over the object diameter; "median" and "mean" are over the 2000 problems of a
+level. The crossover of A against B is the smallest level from which A's error stays below B's at every
+higher level of the sweep; "none" when A is not below B at the last level.
+"""
+
+import csv
+import math
+import os
+import statistics
+import sys
+
+# "About the same": the median of the per-level ratios within this factor of 1.
+SAME = 1.25
+# "Much more accurate": the other's error at the sweep's end at least this many times the network's.
+MUCH = 1.5
+# "Clearly more accurate": lower at every level, and by at least this factor at the median level.
+CLEARLY = 1.10
+
+
+def load(directory, name):
+    path = os.path.join(directory, name + ".csv")
+    if not os.path.exists(path):
+        return None
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(r for r in f if not r.startswith("#")))
+    variable = "noise_px" if len({r["noise_px"] for r in rows}) > 1 else "outlier_ratio"
+    by = {}
+    for r in rows:
+        by.setdefault(r["solver"], []).append(r)
+    for rs in by.values():
+        rs.sort(key=lambda r: float(r[variable]))
+    return {"variable": variable, "solvers": by, "name": name}
+
+
+def curve(fig, solver, column="err3d_median"):
+    if fig is None or solver not in fig["solvers"]:
+        return None
+    return [(float(r[fig["variable"]]), float(r[column])) for r in fig["solvers"][solver]]
+
+
+def best_of(fig, solvers, column="err3d_median"):
+    """The per-level minimum over `solvers` (those present), and which were present."""
+    curves = {s: curve(fig, s, column) for s in solvers}
+    curves = {s: c for s, c in curves.items() if c}
+    if not curves:
+        return None, []
+    first = next(iter(curves.values()))
+    best = [(x, min(c[i][1] for c in curves.values())) for i, (x, _) in enumerate(first)]
+    return best, list(curves)
+
+
+def crossover(a, b):
+    """Smallest x from which a < b at every higher level; None when a >= b at the last level."""
+    x_cross = None
+    for (x, va), (_, vb) in zip(reversed(a), reversed(b)):
+        if va < vb:
+            x_cross = x
+        else:
+            break
+    return x_cross
+
+
+def ratio_at(a, b, x):
+    for (xa, va), (_, vb) in zip(a, b):
+        if xa == x:
+            return vb / va if va > 0 else math.inf
+    return math.nan
+
+
+def unit(fig):
+    return " px" if fig["variable"] == "noise_px" else ""
+
+
+def lvl(fig, x):
+    if x is None:
+        return "none"
+    name = "σ" if fig["variable"] == "noise_px" else "r"
+    return f"{name} = {x:g}{unit(fig)}"
+
+
+def f3(v):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "n/a"
+    if v == math.inf:
+        return "∞"
+    return f"{v:.3g}"
+
+
+def missing(fig, name, solvers):
+    if fig is None:
+        return f"not measured: {name}.csv missing"
+    gone = [s for s in solvers if s not in fig["solvers"]]
+    if gone:
+        return f"not measured: {', '.join(gone)} not in {name}.csv (could not be made; see the note above)"
+    return None
+
+
+def claim1(d):
+    parts, verdicts = [], []
+    for name in ("ransac_noise", "ransac_outliers", "ransac_reference_noise", "ransac_reference_outliers"):
+        fig = load(d, name)
+        if missing(fig, name, ["ransac-epnp", "ransac-p3p"]):
+            continue
+        e, p = curve(fig, "ransac-epnp"), curve(fig, "ransac-p3p")
+        # Noise 0 is left out: both are at rounding level (1e-7) there and their ratio means nothing.
+        ratios = [vp / ve for (x, ve), (_, vp) in zip(e, p) if ve > 1e-5]
+        em, pm = curve(fig, "ransac-epnp", "err3d_mean"), curve(fig, "ransac-p3p", "err3d_mean")
+        fe = max(float(r["failure_rate"]) for r in fig["solvers"]["ransac-epnp"])
+        fp = max(float(r["failure_rate"]) for r in fig["solvers"]["ransac-p3p"])
+        med = statistics.median(ratios)
+        verdicts.append(1 / SAME <= med <= SAME)
+        wild = max(v for _, v in em + pm)
+        parts.append(
+            f"{name}: P3P/EPnP median error ratio {f3(med)} (median over levels; range {f3(min(ratios))}–"
+            f"{f3(max(ratios))}); worst failure rate EPnP {100 * fe:.1f} %, P3P {100 * fp:.1f} %"
+            + (f"; means up to {f3(wild)} (rare wild poses)" if wild > 1 else ""))
+    if not parts:
+        return "not measured", "not measured"
+    if all(verdicts):
+        verdict = f"**holds** (median ratio within ×{SAME} in every sweep)"
+    elif any(verdicts):
+        verdict = "**partly**: about the same in some sweeps only"
+    else:
+        verdict = f"**does not hold**: the ratio is outside ×{SAME} in every sweep"
+    return "<br>".join(parts), verdict
+
+
+def net_vs(d, name, net, others, low_levels):
+    """Measured text, and (low_ok, cross_median, cross_mean, end_ratio) for `net` against the best of `others`."""
+    fig = load(d, name)
+    why = missing(fig, name, [net] + others[:1])
+    if why and (fig is None or net not in fig["solvers"] or not any(o in fig["solvers"] for o in others)):
+        return why, None
+    best, present = best_of(fig, others)
+    best_mean, _ = best_of(fig, others, "err3d_mean")
+    n, n_mean = curve(fig, net), curve(fig, net, "err3d_mean")
+    low = [(x, vn, vb) for (x, vn), (_, vb) in zip(n, best) if x in low_levels]
+    low_ok = all(vb < vn for _, vn, vb in low)
+    c_med, c_mean = crossover(n, best), crossover(n_mean, best_mean)
+    end = n[-1][0]
+    end_ratio = ratio_at(n, best, end)
+    low_txt = "; ".join(f"{lvl(fig, x)}: best of {'/'.join(present)} {f3(vb)} vs {net} {f3(vn)}"
+                        for x, vn, vb in low)
+    text = (f"{name} (median error): {low_txt}; {net} lower from {lvl(fig, c_med)} on (on the mean: "
+            f"{lvl(fig, c_mean)}); at {lvl(fig, end)} the best other is ×{f3(end_ratio)} the network's")
+    return text, (low_ok, c_med, c_mean, end_ratio)
+
+
+def claim2(d):
+    t1, r1 = net_vs(d, "ransac_noise", "net-grouped", ["ransac-epnp", "ransac-p3p"], [0, 1])
+    t2, r2 = net_vs(d, "ransac_outliers", "net-grouped", ["ransac-epnp", "ransac-p3p"], [0])
+    if r1 is None:
+        return t1, "not measured"
+    low_ok, c_med, _, end_ratio = r1
+    if low_ok and c_med is not None and end_ratio >= MUCH:
+        verdict = f"**holds**: RANSAC better at σ ≤ 1 px, the network from σ = {c_med:g} px, ×{f3(end_ratio)} at 30 px"
+    elif c_med is not None:
+        verdict = (f"**partly**: the network wins from σ = {c_med:g} px (×{f3(end_ratio)} at 30 px)"
+                   + ("" if low_ok else ", but RANSAC is not better at the lowest noise"))
+    else:
+        verdict = "**does not hold**: the network does not overtake RANSAC by σ = 30 px"
+    return t1 + ("<br>" + t2 if r2 else ""), verdict
+
+
+def claim3(d):
+    parts, verdicts = [], []
+    for name in ("clustering_noise", "clustering_outliers"):
+        fig = load(d, name)
+        g = curve(fig, "net-grouped")
+        if g is None:
+            parts.append(missing(fig, name, ["net-grouped"]))
+            continue
+        for other in ("net-ungrouped", "net-ungrouped-wide"):
+            u = curve(fig, other)
+            if u is None:
+                parts.append(f"{name}: {other} not measured")
+                continue
+            ratios = [vu / vg for (_, vg), (_, vu) in zip(g, u) if vg > 0]
+            wins = sum(1 for (_, vg), (_, vu) in zip(g, u) if vg < vu)
+            med = statistics.median(ratios)
+            verdicts.append(wins == len(g) and med >= CLEARLY)
+            parts.append(f"{name}: {other}/grouped median error ratio {f3(med)} (range {f3(min(ratios))}–"
+                         f"{f3(max(ratios))}); grouped lower at {wins} of {len(g)} levels")
+    if not verdicts:
+        return "<br>".join(p for p in parts if p) or "not measured", "not measured"
+    if all(verdicts):
+        verdict = "**holds**: grouped lower at every level, against both ablations"
+    elif any(verdicts):
+        verdict = "**partly**: see the ratios"
+    else:
+        verdict = "**does not hold**"
+    return "<br>".join(parts), verdict
+
+
+def claim4(d):
+    t1, r1 = net_vs(d, "pvnet_noise", "net-grouped", ["pvnet-voting", "pvnet-uncertainty"], [0, 1])
+    t2, r2 = net_vs(d, "pvnet_outliers", "net-grouped", ["pvnet-voting", "pvnet-uncertainty"], [0])
+    if r1 is None:
+        return t1, "not measured"
+    low_ok, c_med, _, end_ratio = r1
+    if low_ok and c_med is not None:
+        verdict = f"**holds**: voting better at σ ≤ 1 px, the network from σ = {c_med:g} px"
+    elif c_med is not None:
+        verdict = f"**partly**: the network wins from σ = {c_med:g} px, but voting is not better at σ ≤ 1 px"
+    else:
+        verdict = "**does not hold**: the network does not overtake voting by σ = 30 px"
+    return t1 + ("<br>" + t2 if r2 else ""), verdict
+
+
+def ms(d, name, solver):
+    fig = load(d, name)
+    if fig is None or solver not in fig["solvers"]:
+        return None
+    return statistics.mean(float(r["ms_per_solve"]) for r in fig["solvers"][solver])
+
+
+def claim5(d):
+    vals = {s: ms(d, f, s) for f, s in (("ransac_noise", "net-grouped"), ("pvnet_noise", "pvnet-voting"),
+                                        ("ransac_noise", "ransac-epnp"), ("ransac_noise", "ransac-p3p"))}
+    text = "; ".join(f"{s} {f3(v)} ms" if v is not None else f"{s} not measured" for s, v in vals.items())
+    text = ("ms_per_solve averaged over the noise sweep's levels (CPU, the 2 shared cores of the reproduce run, "
+            "batched inference for the network; no image pipeline, no GPU): " + text)
+    n, v, e = vals["net-grouped"], vals["pvnet-voting"], vals["ransac-epnp"]
+    if n is None:
+        return text, "not measured (the network's time is missing); not a like-for-like test in any case"
+    order = n < v and n < e if v is not None and e is not None else None
+    verdict = ("**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the "
+               + ("network is the fastest, as in the paper" if order else "ordering differs from the paper's"))
+    return text, verdict
+
+
+CLAIMS = [
+    ("RANSAC-EPnP and RANSAC-P3P perform about the same.", claim1),
+    ("Both are more accurate than the learned network at very low noise; the network is much more accurate "
+     "and robust once noise grows.", claim2),
+    ("The grouped network is clearly more accurate than the ungrouped max-pool one.", claim3),
+    ("With point-to-vector correspondences, PVNet's voting-based PnP wins at low noise and the network wins "
+     "as noise grows.", claim4),
+    ("In the image pipeline the learned fusion takes 8 ms against 26 ms for PVNet's voting and 20 ms for "
+     "SegDriven's RANSAC.", claim5),
+]
+
+
+def main():
+    d = sys.argv[1] if len(sys.argv) > 1 else "results/paper"
+    if not os.path.isdir(d):
+        print(f"claims: error: {d}: no such directory", file=sys.stderr)
+        return 2
+    print("| # | The paper's claim | What pnpbench measured | Verdict |")
+    print("|---|---|---|---|")
+    for i, (claim, check) in enumerate(CLAIMS, 1):
+        measured, verdict = check(d)
+        print(f"| {i} | {claim} | {measured} | {verdict} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
