@@ -349,13 +349,18 @@ class Trainer {
     return sets;
   }
 
-  void save_checkpoint(int64_t step, double elapsed_s, const std::string& path) const {
+  void save_checkpoint(int64_t step, double elapsed_s, double loss_sum, int64_t loss_count,
+                       const std::string& path) const {
     NetFile file;
     file.kind = "checkpoint";
     file.meta["config"] = c_.to_toml();
     file.meta["step"] = std::to_string(step);
-    file.meta["samples"] = std::to_string(c_.samples);
     file.meta["elapsed_s"] = fmt_double(elapsed_s);
+    // The loss window of the next log row, so that a resumed run logs the same means.
+    char hex[64];
+    std::snprintf(hex, sizeof(hex), "%a", loss_sum);
+    file.meta["loss_sum"] = hex;
+    file.meta["loss_count"] = std::to_string(loss_count);
     torch::serialize::OutputArchive archive;
     optimizer_->save(archive);
     std::ostringstream os;
@@ -367,14 +372,14 @@ class Trainer {
   }
 
   // Returns the step the checkpoint was written at.
-  int64_t load_checkpoint(const std::string& path, double* elapsed_s) {
+  int64_t load_checkpoint(const std::string& path, double* elapsed_s, double* loss_sum, int64_t* loss_count) {
     const NetFile file = read_net_file(path);
     if (file.kind != "checkpoint")
       throw std::runtime_error(path + ": holds '" + file.kind + "', not a checkpoint");
     // With a constant learning rate neither the data stream nor any step depends on the budget, so a
     // finished or stopped run may be extended to a larger one; with a schedule the configs must match.
     TrainConfig same = c_;
-    if (c_.lr_milestones.empty()) same.samples = std::stoll(file.get("samples"));
+    if (c_.lr_milestones.empty()) same.samples = parse_train_config(file.get("config"), path).samples;
     if (file.get("config") != same.to_toml())
       throw std::runtime_error(path + ": the checkpoint was written by a different training config:\n" +
                                file.get("config"));
@@ -389,6 +394,10 @@ class Trainer {
                                std::string(e.what()).substr(0, 200) + ")");
     }
     *elapsed_s = std::stod(file.get("elapsed_s"));
+    if (file.meta.count("loss_sum")) {  // absent in checkpoints of the first builds: the window restarts
+      *loss_sum = std::strtod(file.get("loss_sum").c_str(), nullptr);
+      *loss_count = std::stoll(file.get("loss_count"));
+    }
     return std::stoll(file.get("step"));
   }
 
@@ -459,8 +468,11 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
   const std::string header = log_header(config);
   int64_t step = 0;
   double elapsed_before = 0;
+  double resumed_loss_sum = 0;
+  int64_t resumed_loss_count = 0;
   if (options.resume) {
-    step = trainer.load_checkpoint(config.checkpoint, &elapsed_before);
+    step =
+        trainer.load_checkpoint(config.checkpoint, &elapsed_before, &resumed_loss_sum, &resumed_loss_count);
     truncate_log(config.log, header, step);
     if (options.progress) std::cerr << config.name << ": resumed at step " << step << " of " << total << '\n';
   } else {
@@ -481,8 +493,8 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
   const auto t0 = Clock::now();
   auto window_t = t0;
   int64_t window_steps = 0;
-  double loss_sum = 0;
-  int64_t loss_count = 0;
+  double loss_sum = resumed_loss_sum;
+  int64_t loss_count = resumed_loss_count;
   int64_t done_here = 0;
   Batch batch, next;
   std::future<void> pending;
@@ -532,8 +544,21 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
     }
     const bool stopping = options.stop_after > 0 && done_here >= options.stop_after && step < total;
     if (step % config.checkpoint_every == 0 || stopping || step == total)
-      trainer.save_checkpoint(step, elapsed_before + seconds_since(t0), config.checkpoint);
+      trainer.save_checkpoint(step, elapsed_before + seconds_since(t0), loss_sum, loss_count,
+                              config.checkpoint);
     if (stopping) break;
+  }
+  if (step > total)
+    throw std::runtime_error(config.checkpoint + ": the checkpoint is at step " + std::to_string(step) +
+                             ", past this budget's " + std::to_string(total) + " steps");
+  if (step == total && done_here == 0) {
+    // A constant-lr run extended (or cut) to exactly the checkpoint's budget: validate and finish it here.
+    std::ostringstream row;
+    row.precision(8);
+    row << step << ',' << step * config.batch_size << ',' << config.lr_at(step - 1) << ',';
+    for (const std::vector<Problem>& set : val) row << ',' << trainer.validate(set);
+    row << ',' << std::fixed << std::setprecision(1) << elapsed_before;
+    log << row.str() << '\n' << std::flush;
   }
   summary.steps = step;
   summary.samples = step * config.batch_size;

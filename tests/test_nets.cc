@@ -1,0 +1,329 @@
+// The learned solvers through their public seams (train(), the registry, the weight-file container):
+// cluster-order semantics, a short training run lowering the loss, save/load, bad weight files, resume.
+// Budgets are tiny (m = 16, batch 8) so that the whole file runs in seconds.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "experiments/metrics.h"
+#include "experiments/register_all.h"
+#include "nets/net_format.h"
+#include "nets/net_solvers.h"
+#include "nets/train.h"
+#include "solvers/registry.h"
+#include "tests/test_problems.h"
+
+namespace pnpbench {
+namespace {
+
+using testing::make_problem;
+
+constexpr int kM = 16;
+
+std::string tmp(const std::string& name) {
+  return std::string(::testing::TempDir()) + "/pnpbench_nets_" + name;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write(const std::string& path, const std::string& bytes) {
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+}
+
+std::vector<std::vector<std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> row;
+    std::stringstream ss(line);
+    std::string cell;
+    while (std::getline(ss, cell, ',')) row.push_back(cell);
+    if (line.back() == ',') row.push_back("");
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TrainConfig tiny_config(const std::string& name, NetArch arch, int64_t steps) {
+  TrainConfig c;
+  c.name = name;
+  c.arch = arch;
+  c.cluster_size = kM;
+  c.seed = 5;
+  c.batch_size = 8;
+  c.samples = steps * c.batch_size;
+  c.lr_milestones = {0.8};
+  c.threads = 1;
+  c.log_every = 10;
+  c.checkpoint_every = 10;
+  c.curve_start = 0;
+  c.val_samples = 16;
+  c.out = tmp(name + ".pnw");
+  c.log = tmp(name + ".csv");
+  c.checkpoint = tmp(name + ".ckpt");
+  return c;
+}
+
+Problem small_problem(double noise, uint64_t index, CorrType type = CorrType::kPoint) {
+  return make_problem(noise, 0.1, index, type, Preset::kPaper, kM);
+}
+
+// One trained grouped and one ungrouped network, shared by the tests of this file.
+class Nets : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    register_all_solvers();
+    grouped_ = new TrainConfig(tiny_config("grouped", NetArch::kGrouped, 300));
+    train(*grouped_, {false, 0, false});
+    ungrouped_ = new TrainConfig(tiny_config("ungrouped", NetArch::kUngrouped, 20));
+    train(*ungrouped_, {false, 0, false});
+  }
+  static void TearDownTestSuite() {
+    delete grouped_;
+    delete ungrouped_;
+  }
+  static std::unique_ptr<Solver> solver(const std::string& name, const std::string& weights) {
+    SolverParams p;
+    p.values["weights"] = weights;
+    return SolverRegistry::instance().make(name, p);
+  }
+  static TrainConfig* grouped_;
+  static TrainConfig* ungrouped_;
+};
+TrainConfig* Nets::grouped_ = nullptr;
+TrainConfig* Nets::ungrouped_ = nullptr;
+
+TEST_F(Nets, ShortTrainingLowersTheLoss) {
+  const auto rows = read_csv(grouped_->log);
+  ASSERT_EQ(rows.size(), 30u);  // a row every 10 of 300 steps
+  const double first = std::stod(rows.front()[3]), last = std::stod(rows.back()[3]);
+  // Measured: about 2.6 at the start (an untrained network is off by more than the object's size), about
+  // 0.5 after 300 steps of 8 samples.
+  EXPECT_LT(last, 0.6 * first) << "first " << first << ", last " << last;
+  // The last row validates: err3d_mean over the diameter at sigma = 5 and 15 px.
+  EXPECT_FALSE(rows.back()[4].empty());
+  EXPECT_LT(std::stod(rows.back()[4]), 1.0);
+}
+
+TEST_F(Nets, PermutingCandidatesInsideAClusterLeavesThePoseUnchanged) {
+  const auto net = solver("net-grouped", grouped_->out);
+  for (uint64_t i = 0; i < 3; ++i) {
+    const Problem p = small_problem(4.0, i);
+    Problem q = p;
+    for (int k = 0; k < q.num_keypoints(); ++k)
+      std::reverse(q.corrs.begin() + q.cluster_begin[k], q.corrs.begin() + q.cluster_begin[k + 1]);
+    std::rotate(q.corrs.begin() + q.cluster_begin[2], q.corrs.begin() + q.cluster_begin[2] + 5,
+                q.corrs.begin() + q.cluster_begin[3]);
+    const Estimate a = net->solve(p), b = net->solve(q);
+    ASSERT_TRUE(a.success && b.success) << a.message << b.message;
+    EXPECT_LT((a.R - b.R).norm(), 1e-5);
+    EXPECT_LT((a.t - b.t).norm(), 1e-5);
+  }
+}
+
+TEST_F(Nets, SwappingTwoClustersChangesThePose) {
+  const auto net = solver("net-grouped", grouped_->out);
+  const Problem p = small_problem(4.0, 0);
+  Problem q = p;
+  std::swap_ranges(q.corrs.begin() + q.cluster_begin[0], q.corrs.begin() + q.cluster_begin[1],
+                   q.corrs.begin() + q.cluster_begin[1]);
+  const Estimate a = net->solve(p), b = net->solve(q);
+  ASSERT_TRUE(a.success && b.success);
+  EXPECT_GT((a.R - b.R).norm() + (a.t - b.t).norm(), 1e-3);
+}
+
+TEST_F(Nets, UnequalClustersArePaddedInvisibly) {
+  // A cluster padded with copies of its own candidates pools to the same feature: duplicating candidates
+  // of a cluster (a problem with unequal cluster sizes) leaves the pose unchanged.
+  const auto net = solver("net-grouped", grouped_->out);
+  const Problem p = small_problem(4.0, 1);
+  Problem q = p;
+  q.corrs.insert(q.corrs.begin() + q.cluster_begin[4], q.corrs.begin() + q.cluster_begin[3],
+                 q.corrs.begin() + q.cluster_begin[3] + 3);
+  q.is_outlier.insert(q.is_outlier.begin(), 3, 0);
+  for (int k = 4; k <= q.num_keypoints(); ++k) q.cluster_begin[k] += 3;
+  ASSERT_EQ(q.validate(), "");
+  const Estimate a = net->solve(p), b = net->solve(q);
+  ASSERT_TRUE(a.success && b.success) << b.message;
+  EXPECT_LT((a.R - b.R).norm(), 1e-5);
+  EXPECT_LT((a.t - b.t).norm(), 1e-5);
+}
+
+TEST_F(Nets, SavedWeightsReproduceTheTrainedNetwork) {
+  // The last log row's validation error was computed by the in-memory network; the saved file must give
+  // the same number on the same validation problems.
+  const auto rows = read_csv(grouped_->log);
+  const double logged = std::stod(rows.back()[4]);
+  const auto net = solver("net-grouped", grouped_->out);
+  GeneratorOptions o;
+  o.cluster_size = kM;
+  o.noise_px = 5.0;
+  o.outlier_ratio = grouped_->val_outlier_ratio;
+  std::vector<Problem> val;
+  for (int i = 0; i < grouped_->val_samples; ++i)
+    val.push_back(generate_problem(o, grouped_->val_seed, 0, i));
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : val) ptrs.push_back(&p);
+  const std::vector<Estimate> est = net->solve_batch(ptrs, 1);
+  double sum = 0;
+  for (size_t i = 0; i < val.size(); ++i) {
+    ASSERT_TRUE(est[i].success);
+    Pose pose;
+    pose.R = est[i].R;
+    pose.t = est[i].t;
+    sum += pose_errors(val[i], pose).err3d;
+  }
+  EXPECT_NEAR(sum / val.size(), logged, 1e-6 * logged);
+  // Two loads of one file give bit-identical poses.
+  const auto again = solver("net-grouped", grouped_->out);
+  const Estimate a = net->solve(val[0]), b = again->solve(val[0]);
+  EXPECT_EQ(a.R, b.R);
+  EXPECT_EQ(a.t, b.t);
+}
+
+TEST_F(Nets, WeightFilesRecordWhatTheyHold) {
+  const NetFile f = read_net_file(grouped_->out);
+  EXPECT_EQ(f.kind, "weights");
+  EXPECT_EQ(f.get("arch"), "grouped");
+  EXPECT_EQ(f.get("corr_type"), "point");
+  EXPECT_EQ(f.get("preset"), "paper");
+  EXPECT_EQ(f.get("normalisation"), kNormalisation);
+  EXPECT_EQ(f.get("seed"), "5");
+  EXPECT_EQ(f.get("samples_seen"), "2400");
+  EXPECT_EQ(f.get("train_config"), grouped_->to_toml());
+}
+
+void expect_error(const std::function<void()>& f, const std::string& needle) {
+  try {
+    f();
+    ADD_FAILURE() << "no error; expected one containing '" << needle << "'";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+  }
+}
+
+TEST_F(Nets, BadWeightFilesAreClearErrors) {
+  const std::string bytes = read(grouped_->out);
+  const std::string truncated = tmp("truncated.pnw"), foreign = tmp("foreign.pnw"),
+                    corrupt = tmp("corrupt.pnw");
+  for (size_t cut : {size_t{5}, size_t{40}, bytes.size() / 2, bytes.size() - 1}) {
+    write(truncated, bytes.substr(0, cut));
+    expect_error([&] { solver("net-grouped", truncated); },
+                 cut < 8 ? "not a pnpbench network file" : "truncated");
+  }
+  write(foreign, "name = \"not a network\"\n");
+  expect_error([&] { solver("net-grouped", foreign); }, "not a pnpbench network file");
+  std::string flipped = bytes;
+  flipped[bytes.size() / 2] ^= 0x20;
+  write(corrupt, flipped);
+  expect_error([&] { solver("net-grouped", corrupt); }, "checksum");
+  expect_error([&] { solver("net-grouped", tmp("missing.pnw")); }, "cannot open");
+  // Right file, wrong solver; a checkpoint is not a weight file.
+  expect_error([&] { solver("net-grouped", ungrouped_->out); }, "holds a ungrouped network");
+  expect_error([&] { solver("net-ungrouped-wide", ungrouped_->out); }, "needs a ungrouped-wide one");
+  expect_error([&] { solver("net-grouped", grouped_->checkpoint); }, "not network weights");
+}
+
+TEST_F(Nets, ProblemsThatDoNotFitTheWeightsFailWithTheReason) {
+  const auto net = solver("net-grouped", grouped_->out);
+  EXPECT_TRUE(net->accepts(CorrType::kPoint));
+  EXPECT_FALSE(net->accepts(CorrType::kVector));
+  Estimate e = net->solve(small_problem(1.0, 0, CorrType::kVector));
+  EXPECT_FALSE(e.success);
+  EXPECT_NE(e.message.find("no weights for vector"), std::string::npos) << e.message;
+  Problem cube = make_problem(1.0, 0.1, 0, CorrType::kPoint, Preset::kReference, kM);
+  e = net->solve(cube);
+  EXPECT_FALSE(e.success);
+  EXPECT_NE(e.message.find("'paper' preset"), std::string::npos) << e.message;
+  Problem cam = small_problem(1.0, 0);
+  cam.camera.fx = 500;
+  e = net->solve(cam);
+  EXPECT_FALSE(e.success);
+  EXPECT_NE(e.message.find("protocol camera"), std::string::npos) << e.message;
+}
+
+TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
+  const TrainConfig whole = tiny_config("whole", NetArch::kGrouped, 40);
+  train(whole, {false, 0, false});
+  TrainConfig parts = tiny_config("parts", NetArch::kGrouped, 40);
+  parts.name = whole.name;  // same run, other files
+  const TrainSummary first = train(parts, {false, 15, false});
+  EXPECT_FALSE(first.finished);
+  EXPECT_EQ(first.steps, 15);
+  const TrainSummary rest = train(parts, {true, 0, false});
+  EXPECT_TRUE(rest.finished);
+  const auto a = read_csv(whole.log), b = read_csv(parts.log);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t r = 0; r < a.size(); ++r)
+    for (size_t col = 0; col + 1 < a[r].size(); ++col)  // all but elapsed_s
+      EXPECT_EQ(a[r][col], b[r][col]) << "row " << r << " column " << col;
+  EXPECT_EQ(read_net_file(whole.out).payload, read_net_file(parts.out).payload);
+  // A checkpoint of another config is refused.
+  TrainConfig other = parts;
+  other.lr = 5e-4;
+  expect_error([&] { train(other, {true, 0, false}); }, "different training config");
+}
+
+TEST(TrainConfig, ParsesAndRejectsBadFiles) {
+  const std::string base =
+      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\n";
+  const TrainConfig c = parse_train_config(base, "t.toml");
+  EXPECT_EQ(c.batch_size, 32);
+  EXPECT_EQ(c.checkpoint, "a.pnw.ckpt");
+  EXPECT_EQ(parse_train_config(c.to_toml(), "round trip").to_toml(), c.to_toml());
+  expect_error([&] { parse_train_config(base + "lr_typo = 1\n", "t.toml"); },
+               "t.toml: unknown key 'lr_typo'");
+  expect_error([&] { parse_train_config("arch = \"grouped\"\n", "t.toml"); }, "missing key");
+  expect_error([&] { parse_train_config(base + "lr = \"fast\"\n", "t.toml"); }, "'lr' must be a number");
+  expect_error([&] { parse_train_config(base + "lr_milestones = [0.9, 0.5]\n", "t.toml"); }, "increasing");
+  expect_error([&] { parse_train_config(base + "noise_max_px = -1\n", "t.toml"); }, "noise_max_px");
+  expect_error([&] { parse_train_config(base + "name = [\n", "t.toml"); }, "line");
+  std::string deep = base;
+  deep.replace(deep.find("grouped"), 7, "deep");
+  expect_error([&] { parse_train_config(deep, "t.toml"); }, "unknown network");
+}
+
+TEST(TrainConfig, MultiStepSchedule) {
+  TrainConfig c;
+  c.samples = 3200;  // 100 steps of 32
+  c.lr = 1e-3;
+  c.lr_milestones = {0.5, 0.8, 0.9};
+  EXPECT_DOUBLE_EQ(c.lr_at(0), 1e-3);
+  EXPECT_DOUBLE_EQ(c.lr_at(49), 1e-3);
+  EXPECT_DOUBLE_EQ(c.lr_at(50), 1e-4);
+  EXPECT_DOUBLE_EQ(c.lr_at(80), 1e-5);
+  EXPECT_NEAR(c.lr_at(99), 1e-6, 1e-18);
+}
+
+TEST(NetFormat, DecodesTheProtocolTranslationBox) {
+  const float out[7] = {1, 0, 0, 0, -0.5f, 0.5f, 0};
+  const Pose p = decode_pose(out);
+  EXPECT_LT((p.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(p.t.x(), -2.0, 1e-6);
+  EXPECT_NEAR(p.t.y(), 2.0, 1e-6);
+  EXPECT_NEAR(p.t.z(), 6.0, 1e-6);
+}
+
+TEST(NetSolvers, DefaultWeightsNameTheFileAndTheCommand) {
+  EXPECT_NE(default_weights_path(NetArch::kGrouped, CorrType::kVector)
+                .find("results/models/net-grouped-vector.pnw"),
+            std::string::npos);
+  EXPECT_EQ(default_weights_command(NetArch::kUngroupedWide, CorrType::kPoint),
+            "pnpbench train --config experiments/train_ungrouped_wide_point.toml");
+}
+
+}  // namespace
+}  // namespace pnpbench
