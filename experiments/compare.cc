@@ -201,7 +201,9 @@ std::string format_compare_report(const CompareReport& r) {
       } else if (std::isnan(g.now)) {
         out << "no successful solve\n";
       } else {
-        out << (g.baseline > 0 ? "+" + fmt(100 * (g.now / g.baseline - 1)) + " %" : "from 0") << '\n';
+        char pct[32];
+        std::snprintf(pct, sizeof pct, "+%.1f %%", 100 * (g.now / g.baseline - 1));
+        out << (g.baseline > 0 ? std::string(pct) : std::string("from 0")) << '\n';
       }
     }
   }

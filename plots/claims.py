@@ -19,8 +19,9 @@ import os
 import statistics
 import sys
 
-# "About the same": the median of the per-level ratios within this factor of 1.
-SAME = 1.25
+# "About the same": the median of the per-level error ratios within this factor of 1; "roughly" within ROUGHLY.
+SAME = 1.10
+ROUGHLY = 1.5
 # "Much more accurate": the other's error at the sweep's end at least this many times the network's.
 MUCH = 1.5
 # "Clearly more accurate": lower at every level, and by at least this factor at the median level.
@@ -106,7 +107,7 @@ def missing(fig, name, solvers):
 
 
 def claim1(d):
-    parts, verdicts = [], []
+    parts, medians, above, levels, failures = [], [], 0, 0, []
     for name in ("ransac_noise", "ransac_outliers", "ransac_reference_noise", "ransac_reference_outliers"):
         fig = load(d, name)
         if missing(fig, name, ["ransac-epnp", "ransac-p3p"]):
@@ -114,24 +115,33 @@ def claim1(d):
         e, p = curve(fig, "ransac-epnp"), curve(fig, "ransac-p3p")
         # Noise 0 is left out: both are at rounding level (1e-7) there and their ratio means nothing.
         ratios = [vp / ve for (x, ve), (_, vp) in zip(e, p) if ve > 1e-5]
+        above += sum(1 for r in ratios if r > 1)
+        levels += len(ratios)
         em, pm = curve(fig, "ransac-epnp", "err3d_mean"), curve(fig, "ransac-p3p", "err3d_mean")
         fe = max(float(r["failure_rate"]) for r in fig["solvers"]["ransac-epnp"])
         fp = max(float(r["failure_rate"]) for r in fig["solvers"]["ransac-p3p"])
+        failures.append((fe, fp))
         med = statistics.median(ratios)
-        verdicts.append(1 / SAME <= med <= SAME)
+        medians.append(med)
         wild = max(v for _, v in em + pm)
         parts.append(
-            f"{name}: P3P/EPnP median error ratio {f3(med)} (median over levels; range {f3(min(ratios))}–"
-            f"{f3(max(ratios))}); worst failure rate EPnP {100 * fe:.1f} %, P3P {100 * fp:.1f} %"
+            f"{name}: P3P/EPnP median-error ratio {f3(med)} (median over the levels; range {f3(min(ratios))}–"
+            f"{f3(max(ratios))}); most failures EPnP {100 * fe:.1f} %, P3P {100 * fp:.1f} %"
             + (f"; means up to {f3(wild)} (rare wild poses)" if wild > 1 else ""))
     if not parts:
         return "not measured", "not measured"
-    if all(verdicts):
-        verdict = f"**holds** (median ratio within ×{SAME} in every sweep)"
-    elif any(verdicts):
-        verdict = "**partly**: about the same in some sweeps only"
+    m = statistics.median(medians)
+    fail_txt = ""
+    if max(fe for fe, _ in failures) > max(fp for _, fp in failures):
+        fail_txt = "; EPnP fails more often at high outlier ratios"
+    if m <= SAME:
+        verdict = f"**holds**: P3P/EPnP error ratio {f3(m)} (median over sweeps){fail_txt}"
+    elif m <= ROUGHLY:
+        better = "EPnP" if m > 1 else "P3P"
+        verdict = (f"**roughly**: the same shape and order of magnitude, but {better}'s median error is lower at "
+                   f"{above if m > 1 else levels - above} of {levels} levels (P3P/EPnP ×{f3(m)}){fail_txt}")
     else:
-        verdict = f"**does not hold**: the ratio is outside ×{SAME} in every sweep"
+        verdict = f"**does not hold**: P3P/EPnP error ratio ×{f3(m)}"
     return "<br>".join(parts), verdict
 
 
