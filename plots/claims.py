@@ -173,7 +173,8 @@ def claim2(d):
         return t1, "not measured"
     low_ok, c_med, _, end_ratio = r1
     if low_ok and c_med is not None and end_ratio >= MUCH:
-        verdict = f"**holds**: RANSAC better at σ ≤ 1 px, the network from σ = {c_med:g} px, ×{f3(end_ratio)} at 30 px"
+        verdict = (f"**holds**: RANSAC better at σ ≤ 1 px, the network from σ = {c_med:g} px, "
+                   f"×{f3(end_ratio)} at 30 px")
     elif c_med is not None:
         verdict = (f"**partly**: the network wins from σ = {c_med:g} px (×{f3(end_ratio)} at 30 px)"
                    + ("" if low_ok else ", but RANSAC is not better at the lowest noise"))

@@ -107,7 +107,7 @@ def draw(path, out_dir):
                     for v in series(rs, variable, c)[1] if math.isfinite(v)] or [1.0])
     positive = [v for rs in solvers.values() for c in ("err3d_q25", "err3d_median")
                 for v in series(rs, variable, c)[1] if math.isfinite(v) and v > 0]
-    tops = [1.25 * band_top, 20 * band_top]
+    tops = [1.25 * band_top, 3 * band_top]
     for col, log in enumerate([False, True]):
         ax = upper[col]
         top = tops[col]
