@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <set>
+#include <tuple>
 
 #include "synth/generator.h"
 #include "tests/test_problems.h"
@@ -206,6 +207,32 @@ TEST(Problem, ValidateNamesTheDefect) {
   q.keypoints_obj.resize(3);
   q.cluster_begin.resize(4);
   EXPECT_NE(q.validate().find("at least 4 keypoints"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pnpbench
+
+namespace pnpbench {
+namespace {
+
+TEST(Generator, ShuffledCopyKeepsEveryClusterAsASet) {
+  const Problem p = testing::make_problem(3.0, 0.2, 9);
+  const Problem q = shuffled_copy(p, 42);
+  ASSERT_EQ(q.validate(), "");
+  EXPECT_NE(q.seed, p.seed);
+  EXPECT_EQ(q.flat_order.size(), p.corrs.size());
+  bool moved = false;
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    std::multiset<std::tuple<double, double, double, double, int>> a, b;
+    for (int j = 0; j < p.cluster_size(k); ++j) {
+      const int i = p.cluster_begin[k] + j;
+      a.insert({p.corrs[i].x, p.corrs[i].y, p.corrs[i].dx, p.corrs[i].dy, p.is_outlier[i]});
+      b.insert({q.corrs[i].x, q.corrs[i].y, q.corrs[i].dx, q.corrs[i].dy, q.is_outlier[i]});
+      moved = moved || p.corrs[i].dx != q.corrs[i].dx;
+    }
+    EXPECT_EQ(a, b) << "cluster " << k;
+  }
+  EXPECT_TRUE(moved);
 }
 
 }  // namespace

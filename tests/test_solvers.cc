@@ -195,6 +195,10 @@ INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
                                            Regression{"ransac-epnp", 15, 0.1, 0.075, 0.05992},
                                            Regression{"ransac-p3p", 15, 0.1, 0.103, 0.08242},
                                            Regression{"ransac-epnp", 5, 0.3, 0.018, 0.01445},
+                                           Regression{"magsac", 5, 0.1, 0.0134, 0.01074},
+                                           Regression{"opengv-p3p", 5, 0.1, 0.0204, 0.01631},
+                                           Regression{"ransac-epnp+lm", 5, 0.1, 0.00313, 0.002505},
+                                           Regression{"ransac-epnp+lm", 15, 0.3, 0.0148, 0.01187},
                                            Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
                          [](const ::testing::TestParamInfo<Regression>& info) {
                            std::string s = std::string(info.param.solver) + "_s" +

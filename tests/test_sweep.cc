@@ -211,3 +211,71 @@ TEST(Metrics, PoseErrorsOfKnownPerturbations) {
 
 }  // namespace
 }  // namespace pnpbench
+
+namespace pnpbench {
+namespace {
+
+TEST(Repeatability, OrderIndependentSolversShowNoSpreadAndRansacDoes) {
+  register_all_solvers();
+  SweepConfig c = parse_sweep_config(R"(
+seed = 3
+samples = 12
+repeats = 3
+solvers = ["epnp-all", "ransac-epnp"]
+[sweep]
+variable = "noise_px"
+values = [5]
+outlier_ratio = 0.3
+)",
+                                     "repeat.toml");
+  SweepRunOptions opts;
+  opts.progress = false;
+  const SweepResults r = run_sweep(c, opts);
+  const LevelSummary epnp = summarize(r.results[0][0], c.failure_policy);
+  const LevelSummary ransac = summarize(r.results[1][0], c.failure_policy);
+  // EPnP on all points is a deterministic function of the set of correspondences: only rounding differs.
+  EXPECT_LT(epnp.repeat_spread, 1e-9);
+  // RANSAC's answer depends on the order of its input (the paper's Fig. 1b).
+  EXPECT_GT(ransac.repeat_spread, 1e-6);
+  // Repeats never change the first solve's numbers.
+  c.repeats = 1;
+  const SweepResults once = run_sweep(c, opts);
+  EXPECT_EQ(summarize(once.results[1][0], c.failure_policy).err3d_mean, ransac.err3d_mean);
+  EXPECT_TRUE(std::isnan(summarize(once.results[1][0], c.failure_policy).repeat_spread));
+}
+
+TEST(Tuning, TunedRansacRecordsItsChoicePerLevel) {
+  register_all_solvers();
+  const SweepConfig c = parse_sweep_config(R"(
+seed = 4
+samples = 10
+solvers = ["ransac-epnp-tuned"]
+[solver_options.ransac-epnp-tuned]
+tuning_samples = 8
+[sweep]
+variable = "noise_px"
+values = [0, 12]
+outlier_ratio = 0.1
+)",
+                                           "tuned.toml");
+  SweepRunOptions opts;
+  opts.progress = false;
+  const SweepResults r = run_sweep(c, opts);
+  for (int l = 0; l < 2; ++l) {
+    EXPECT_EQ(r.notes[0][l].rfind("iterations=", 0), 0u) << r.notes[0][l];
+    EXPECT_NE(r.notes[0][l].find(";reprojection_px="), std::string::npos);
+  }
+  // The note travels through shard files to the merged CSV.
+  SweepRunOptions shard = opts;
+  shard.shard_count = 2;
+  std::vector<std::string> parts;
+  for (int k = 1; k <= 2; ++k) {
+    shard.shard_index = k;
+    parts.push_back(temp_path("tuned" + std::to_string(k) + ".csv"));
+    write_part_csv(run_sweep(c, shard), parts.back());
+  }
+  EXPECT_EQ(merge_parts(parts).notes, r.notes);
+}
+
+}  // namespace
+}  // namespace pnpbench
