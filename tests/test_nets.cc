@@ -109,8 +109,8 @@ TEST_F(Nets, ShortTrainingLowersTheLoss) {
   const auto rows = read_csv(grouped_->log);
   ASSERT_EQ(rows.size(), 30u);  // a row every 10 of 300 steps
   const double first = std::stod(rows.front()[3]), last = std::stod(rows.back()[3]);
-  // Measured: about 2.6 at the start (an untrained network is off by more than the object's size), about
-  // 0.5 after 300 steps of 8 samples.
+  // Measured: 2.90 in the first row (an untrained network is off by more than the object's size), 1.07 in
+  // the last after 300 steps of 8 samples (ratio 0.37).
   EXPECT_LT(last, 0.6 * first) << "first " << first << ", last " << last;
   // The last row validates: err3d_mean over the diameter at sigma = 5 and 15 px.
   EXPECT_FALSE(rows.back()[4].empty());
