@@ -198,8 +198,8 @@ int main_impl(int argc, char** argv) {
       "Run every sweep of experiments/paper/ (the paper's synthetic figures), write OUT_DIR/NAME.csv, "
       "draw each as PNG and SVG; solvers that cannot be made here are left out and named");
   repro_cmd->add_flag("--quick", repro.quick,
-                      "200 problems per level instead of 2000, the noise sweeps at every other level "
-                      "(sigma = 0, 2, ..., 30), into results/quick/paper/ (the main job)");
+                      "200 problems per level instead of 2000 at fewer levels (sigma = 0, 3, ..., 30 px; "
+                      "r = 0, 0.1, ..., 0.5), into results/quick/paper/ (the main job)");
   repro_cmd->add_option("--out-dir", repro.out_dir,
                         "Output folder (default: results/paper, results/quick/paper)");
   repro_cmd->add_option("--configs", repro.config_dir, "Folder of sweep configs")->capture_default_str();
@@ -214,6 +214,7 @@ int main_impl(int argc, char** argv) {
   repro_cmd->add_option("--cache", repro.cache_dir,
                         "Keep each figure's per-solver rows here and reuse those whose sweep is unchanged "
                         "(clear it after changing a solver or its weights)");
+  repro_cmd->add_option("--exclude", repro.exclude, "Leave this solver out of every figure (repeatable)");
   bool repro_no_plots = false, repro_quiet = false;
   repro_cmd->add_flag("--no-plots", repro_no_plots, "Write the CSVs only");
   repro_cmd->add_flag("--quiet", repro_quiet, "No progress lines");

@@ -21,7 +21,21 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 constexpr int kProbeProblems = 4;
-constexpr int kQuickMaxLevels = 11;
+// --quick: at most this many levels per noise sweep and per outlier sweep, evenly spaced, both ends kept
+// (sigma = 0, 3, ..., 30 px; r = 0, 0.1, ..., 0.5 for the paper's sweeps).
+constexpr int kQuickNoiseLevels = 11;
+constexpr int kQuickOutlierLevels = 6;
+
+std::vector<double> quick_levels(const SweepConfig& config) {
+  const int n = config.num_levels();
+  const int most = config.variable == SweepVariable::kNoise ? kQuickNoiseLevels : kQuickOutlierLevels;
+  if (n <= most) return config.values;
+  const int stride = (n - 1 + most - 2) / (most - 1);  // ceil((n - 1) / (most - 1))
+  std::vector<double> kept;
+  for (int l = 0; l < n; ++l)
+    if (l % stride == 0 || l + 1 == n) kept.push_back(config.values[l]);
+  return kept;
+}
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -158,13 +172,7 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
     const auto tc = Clock::now();
     SweepConfig config = configs[c];
     config.samples = options.resolved_samples(config.samples);
-    if (options.quick && config.num_levels() > kQuickMaxLevels) {
-      // Every other level, and the last: the curve's shape at half the cost.
-      std::vector<double> thinned;
-      for (int l = 0; l < config.num_levels(); ++l)
-        if (l % 2 == 0 || l + 1 == config.num_levels()) thinned.push_back(config.values[l]);
-      config.values = thinned;
-    }
+    if (options.quick) config.values = quick_levels(config);
     ReproducedFigure fig;
     fig.name = config.name;
     fig.config_path = paths[c];
@@ -173,7 +181,9 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
     fig.levels = config.num_levels();
     std::vector<std::string> kept;
     for (const std::string& name : config.solvers) {
-      const std::string why = solver_unavailable_reason(config, name);
+      const bool excluded =
+          std::find(options.exclude.begin(), options.exclude.end(), name) != options.exclude.end();
+      const std::string why = excluded ? "excluded by --exclude" : solver_unavailable_reason(config, name);
       if (why.empty()) {
         kept.push_back(name);
       } else {

@@ -18,8 +18,8 @@ constexpr int64_t kQuickSamples = 200;
 struct ReproduceOptions {
   std::string config_dir = "experiments/paper";
   std::string out_dir;  // empty: results/paper, or results/quick/paper with `quick`
-  // kQuickSamples problems per level, into results/quick/paper, and a sweep of more than 11 levels (the
-  // noise sweeps, sigma = 0..30) at every other level.
+  // kQuickSamples problems per level, into results/quick/paper, and fewer levels: at most 11 per noise sweep
+  // (sigma = 0, 3, ..., 30) and 6 per outlier sweep (r = 0, 0.1, ..., 0.5), evenly spaced.
   bool quick = false;
   int64_t samples = 0;  // problems per level; 0: each config's (2000), or kQuickSamples with `quick`
   int threads = 0;      // 0: all cores
@@ -31,6 +31,9 @@ struct ReproduceOptions {
   // seed, protocol, solver options), and reused instead of run again. Empty: no cache, everything runs.
   // The cache trusts its files: clear it after changing a solver's code or a network's weights.
   std::string cache_dir;
+  // Solvers to leave out of every figure (named in the summary like those that cannot be made), e.g. the
+  // networks where their inference would not fit the time at hand.
+  std::vector<std::string> exclude;
   std::string check() const;
   std::string resolved_out_dir() const;
   int64_t resolved_samples(int64_t config_samples) const;

@@ -121,6 +121,19 @@ TEST_F(Reproduce, TheCacheGivesTheSameCsvAndFollowsTheConfig) {
   EXPECT_TRUE(reproduce(options).figures[0].cached.empty());
 }
 
+TEST_F(Reproduce, ExcludedSolversAreLeftOutAndNamed) {
+  const std::string configs = fresh_dir("exclude_configs");
+  write(configs + "/e.toml", config_text("e", "\"ransac-epnp\", \"ransac-p3p\"", "0"));
+  ReproduceOptions options = options_for(configs, fresh_dir("exclude_out"));
+  options.plots = false;
+  options.exclude = {"ransac-p3p"};
+  const ReproduceReport report = reproduce(options);
+  EXPECT_EQ(report.figures[0].solvers, std::vector<std::string>{"ransac-epnp"});
+  ASSERT_EQ(report.figures[0].left_out.size(), 1u);
+  EXPECT_EQ(report.figures[0].left_out[0].reason, "excluded by --exclude");
+  EXPECT_EQ(read_summary_csv(report.figures[0].csv_path).rows.size(), 1u);
+}
+
 TEST_F(Reproduce, NamesWhyASolverCannotRun) {
   SweepConfig config = parse_sweep_config(config_text("x", "\"ransac-epnp\"", "0"), "x.toml");
   EXPECT_EQ(solver_unavailable_reason(config, "ransac-epnp"), "");
@@ -142,12 +155,12 @@ TEST_F(Reproduce, QuickThinsLongSweepsAndDrawsWhereMatplotlibIs) {
   options.samples = 3;
   const ReproduceReport report = reproduce(options);
   ASSERT_EQ(report.figures.size(), 1u);
-  EXPECT_EQ(report.figures[0].levels, 16);  // sigma = 0, 2, ..., 30
+  EXPECT_EQ(report.figures[0].levels, 11);  // sigma = 0, 3, ..., 30
   EXPECT_EQ(report.figures[0].samples, 3);
   const SummaryTable table = read_summary_csv(out + "/long.csv");
-  ASSERT_EQ(table.rows.size(), 16u);
-  EXPECT_EQ(table.rows[1].at("noise_px"), "2");
-  EXPECT_EQ(table.rows[15].at("noise_px"), "30");
+  ASSERT_EQ(table.rows.size(), 11u);
+  EXPECT_EQ(table.rows[1].at("noise_px"), "3");
+  EXPECT_EQ(table.rows[10].at("noise_px"), "30");
 
   const bool matplotlib = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
   if (matplotlib) {
