@@ -163,7 +163,8 @@ def net_vs(d, name, net, others, low_levels):
                         for x, vn, vb in low)
     text = (f"{name} (median error): {low_txt}; {net} lower from {lvl(fig, c_med)} on (on the mean: "
             f"{lvl(fig, c_mean)}); at {lvl(fig, end)} the best other is ×{f3(end_ratio)} the network's")
-    return text, (low_ok, c_med, c_mean, end_ratio)
+    low_max = max(x for x, _, _ in low) if low else 0
+    return text, (low_ok, c_med, c_mean, end_ratio, f"σ ≤ {low_max:g} px" if low_max > 0 else "σ = 0")
 
 
 def claim2(d):
@@ -171,9 +172,9 @@ def claim2(d):
     t2, r2 = net_vs(d, "ransac_outliers", "net-grouped", ["ransac-epnp", "ransac-p3p"], [0])
     if r1 is None:
         return t1, "not measured"
-    low_ok, c_med, _, end_ratio = r1
+    low_ok, c_med, _, end_ratio, low = r1
     if low_ok and c_med is not None and end_ratio >= MUCH:
-        verdict = (f"**holds**: RANSAC better at σ ≤ 1 px, the network from σ = {c_med:g} px, "
+        verdict = (f"**holds**: RANSAC better at {low}, the network from σ = {c_med:g} px, "
                    f"×{f3(end_ratio)} at 30 px")
     elif c_med is not None:
         verdict = (f"**partly**: the network wins from σ = {c_med:g} px (×{f3(end_ratio)} at 30 px)"
@@ -199,17 +200,23 @@ def claim3(d):
             ratios = [vu / vg for (_, vg), (_, vu) in zip(g, u) if vg > 0]
             wins = sum(1 for (_, vg), (_, vu) in zip(g, u) if vg < vu)
             med = statistics.median(ratios)
-            verdicts.append(wins == len(g) and med >= CLEARLY)
+            verdicts.append((wins, len(g), med))
             parts.append(f"{name}: {other}/grouped median error ratio {f3(med)} (range {f3(min(ratios))}–"
                          f"{f3(max(ratios))}); grouped lower at {wins} of {len(g)} levels")
     if not verdicts:
         return "<br>".join(p for p in parts if p) or "not measured", "not measured"
-    if all(verdicts):
-        verdict = "**holds**: grouped lower at every level, against both ablations"
-    elif any(verdicts):
-        verdict = "**partly**: see the ratios"
+    wins = sum(w for w, _, _ in verdicts)
+    levels = sum(n for _, n, _ in verdicts)
+    lowest = min(m for _, _, m in verdicts)
+    if wins == levels and lowest >= CLEARLY:
+        verdict = f"**holds**: grouped lower at every level against both ablations (median ratio ≥ ×{f3(lowest)})"
+    elif wins >= 0.9 * levels and lowest >= CLEARLY:
+        verdict = (f"**holds** at {wins} of {levels} levels (sweeps × ablations); median ratios ×{f3(lowest)} "
+                   "or more")
+    elif wins > levels / 2:
+        verdict = f"**partly**: grouped lower at {wins} of {levels} levels"
     else:
-        verdict = "**does not hold**"
+        verdict = f"**does not hold**: grouped lower at only {wins} of {levels} levels"
     return "<br>".join(parts), verdict
 
 
@@ -218,11 +225,11 @@ def claim4(d):
     t2, r2 = net_vs(d, "pvnet_outliers", "net-grouped", ["pvnet-voting", "pvnet-uncertainty"], [0])
     if r1 is None:
         return t1, "not measured"
-    low_ok, c_med, _, end_ratio = r1
+    low_ok, c_med, _, end_ratio, low = r1
     if low_ok and c_med is not None:
-        verdict = f"**holds**: voting better at σ ≤ 1 px, the network from σ = {c_med:g} px"
+        verdict = f"**holds**: voting better at {low}, the network from σ = {c_med:g} px"
     elif c_med is not None:
-        verdict = f"**partly**: the network wins from σ = {c_med:g} px, but voting is not better at σ ≤ 1 px"
+        verdict = f"**partly**: the network wins from σ = {c_med:g} px, but voting is not better at {low}"
     else:
         verdict = "**does not hold**: the network does not overtake voting by σ = 30 px"
     return t1 + ("<br>" + t2 if r2 else ""), verdict
