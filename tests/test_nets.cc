@@ -2,6 +2,7 @@
 // cluster-order semantics, a short training run lowering the loss, save/load, bad weight files, resume.
 // Budgets are tiny (m = 16, batch 8) so that the whole file runs in seconds.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -25,8 +26,10 @@ using testing::make_problem;
 
 constexpr int kM = 16;
 
+// CTest runs each test in its own process, several at once, and each process trains the suite's tiny
+// networks: the process id keeps their files apart.
 std::string tmp(const std::string& name) {
-  return std::string(::testing::TempDir()) + "/pnpbench_nets_" + name;
+  return std::string(::testing::TempDir()) + "/pnpbench_nets_" + std::to_string(getpid()) + "_" + name;
 }
 
 std::string read(const std::string& path) {
