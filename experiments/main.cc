@@ -58,6 +58,9 @@ int run_list() {
       std::cout << '\n';
     }
   }
+  std::cout
+      << "NAME+lm\n    any solver above that takes point correspondences, then robust LM refinement (Ceres, "
+         "Cauchy loss)\n    options: lm_loss lm_scale_px lm_iterations, and NAME's own\n";
   return 0;
 }
 
@@ -65,7 +68,8 @@ int run_sweep_command(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
   SweepRunOptions options;
   set_sweep_options_from_cli(cli, &options);
-  const std::string out = cli.out.empty() ? config.name + (cli.shard.empty() ? ".csv" : ".part.csv") : cli.out;
+  const std::string out =
+      cli.out.empty() ? config.name + (cli.shard.empty() ? ".csv" : ".part.csv") : cli.out;
   const SweepResults results = run_sweep(config, options);
   if (cli.shard.empty()) {
     write_summary_csv(results, out);
@@ -114,17 +118,19 @@ SolverParams parse_option_flags(const std::vector<std::string>& options) {
 
 int run_solve(const std::string& solver_name, const std::string& in, const std::string& out,
               const std::vector<std::string>& option_flags, int threads) {
-  const std::unique_ptr<Solver> solver = SolverRegistry::instance().make(solver_name, parse_option_flags(option_flags));
+  const std::unique_ptr<Solver> solver =
+      SolverRegistry::instance().make(solver_name, parse_option_flags(option_flags));
   const std::vector<ProblemRecord> records = read_problems_csv(in);
   std::vector<const Problem*> ptrs;
   for (const ProblemRecord& r : records) {
     if (!solver->accepts(r.problem.corr_type))
       throw std::invalid_argument(in + ": problem " + std::to_string(r.id) + " has " +
-                                  to_string(r.problem.corr_type) + " correspondences, which solver '" + solver_name +
-                                  "' does not accept");
+                                  to_string(r.problem.corr_type) + " correspondences, which solver '" +
+                                  solver_name + "' does not accept");
     ptrs.push_back(&r.problem);
   }
-  const std::vector<Estimate> estimates = solver->solve_batch(ptrs, threads > 0 ? threads : cv::getNumberOfCPUs());
+  const std::vector<Estimate> estimates =
+      solver->solve_batch(ptrs, threads > 0 ? threads : cv::getNumberOfCPUs());
   write_estimates_csv(records, solver_name, estimates, out);
   int failures = 0;
   for (const Estimate& e : estimates) failures += e.success ? 0 : 1;
@@ -158,7 +164,8 @@ int main_impl(int argc, char** argv) {
   // Sweeps parallelise over problems; OpenCV's own threads inside each solve would only compete.
   cv::setNumThreads(1);
 
-  CLI::App app{"pnpbench: classical and learned PnP solvers on the synthetic protocol of Hu et al. (CVPR 2020)"};
+  CLI::App app{
+      "pnpbench: classical and learned PnP solvers on the synthetic protocol of Hu et al. (CVPR 2020)"};
   app.require_subcommand(1);
 
   app.add_subcommand("list", "List every registered solver with a one-line description");
@@ -167,18 +174,21 @@ int main_impl(int argc, char** argv) {
   CLI::App* sweep_cmd = app.add_subcommand("sweep", "Run a sweep config and write its summary CSV");
   add_sweep_config_flags(sweep_cmd, &sweep);
   sweep_cmd->add_option("--out", sweep.out, "Output CSV (default: NAME.csv, or NAME.part.csv with --shard)");
-  sweep_cmd->add_option("--threads", sweep.threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  sweep_cmd->add_option("--threads", sweep.threads, "Threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
   sweep_cmd->add_option("--shard", sweep.shard, "Run shard K of N (K/N) and write a part file for `merge`");
   sweep_cmd->add_flag("--quiet", sweep.quiet, "No progress line");
 
   std::string merge_out;
   std::vector<std::string> merge_parts_in;
-  CLI::App* merge_cmd = app.add_subcommand("merge", "Join the part files of a sharded sweep into its summary CSV");
+  CLI::App* merge_cmd =
+      app.add_subcommand("merge", "Join the part files of a sharded sweep into its summary CSV");
   merge_cmd->add_option("--out", merge_out, "Output CSV")->required();
   merge_cmd->add_option("parts", merge_parts_in, "Part files")->required()->check(CLI::ExistingFile);
 
   SweepCli gen;
-  CLI::App* gen_cmd = app.add_subcommand("generate", "Write the problems of a sweep config to a problems CSV");
+  CLI::App* gen_cmd =
+      app.add_subcommand("generate", "Write the problems of a sweep config to a problems CSV");
   add_sweep_config_flags(gen_cmd, &gen);
   gen_cmd->add_option("--out", gen.out, "Output problems CSV")->required();
 
@@ -190,7 +200,8 @@ int main_impl(int argc, char** argv) {
   solve_cmd->add_option("--in", solve_in, "Problems CSV")->required()->check(CLI::ExistingFile);
   solve_cmd->add_option("--out", solve_out, "Estimates CSV")->required();
   solve_cmd->add_option("--option", solve_options, "Solver option KEY=VALUE (repeatable)");
-  solve_cmd->add_option("--threads", solve_threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  solve_cmd->add_option("--threads", solve_threads, "Threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
 
   ReproduceOptions repro;
   CLI::App* repro_cmd = app.add_subcommand(
@@ -240,13 +251,13 @@ int main_impl(int argc, char** argv) {
   gen_cmd->callback([&] { exit_code = run_generate(gen); });
   solve_cmd->callback(
       [&] { exit_code = run_solve(solver_name, solve_in, solve_out, solve_options, solve_threads); });
-  add_net_commands(app, &exit_code);
   repro_cmd->callback([&] {
     repro.plots = !repro_no_plots;
     repro.progress = !repro_quiet;
     exit_code = run_reproduce(repro);
   });
   compare_cmd->callback([&] { exit_code = run_compare(compare_baseline, compare_new, compare_tolerance); });
+  add_net_commands(app, &exit_code);
 
   try {
     app.parse(argc, argv);
