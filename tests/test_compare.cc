@@ -2,7 +2,6 @@
 // missing rows and malformed files are named; and pnpbench's own classical solvers, swept quickly, still
 // match the committed baseline (tests/data/quick_baseline.csv).
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <fstream>
@@ -10,33 +9,21 @@
 #include <stdexcept>
 #include <string>
 
+#include "tests/run_cli.h"
+
 #include "experiments/compare.h"
 
 namespace pnpbench {
 namespace {
 
-struct Result {
-  int rc;
-  std::string out;  // stdout and stderr
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(PNPBENCH_EXE) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (!pipe) return {-1, "popen failed"};
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using Result = pnpbench::testing::CliResult;
+Result run(const std::string& args) { return pnpbench::testing::run_cli(args); }
 
 std::string tmp(const std::string& name) {
   return std::string(::testing::TempDir()) + "/pnpbench_compare_" + name;
 }
 
-void write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+void write(const std::string& path, const std::string& text) { pnpbench::testing::write_text(path, text); }
 
 // Two solvers at two levels, with an extra column the comparison must ignore and the columns in an order
 // of their own: the reader goes by name.
