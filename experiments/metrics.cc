@@ -53,20 +53,11 @@ SampleResult score(const Problem& problem, const Estimate& estimate, int64_t ind
   r.inliers = estimate.inliers;
   r.ms = estimate.ms;
   if (estimate.success) {
-    Pose p;
-    p.R = estimate.R;
-    p.t = estimate.t;
-    r.errors = pose_errors(problem, p);
+    r.errors = pose_errors(problem, estimate.pose());
   } else if (policy == FailurePolicy::kFallback) {
     r.errors = pose_errors(problem, fallback_pose());
   }
   return r;
-}
-
-double pose_distance(const Problem& problem, const Pose& a, const Pose& b) {
-  double d = 0;
-  for (const Eigen::Vector3d& X : problem.keypoints_obj) d += (a.apply(X) - b.apply(X)).norm();
-  return d / (problem.num_keypoints() * problem.diameter);
 }
 
 double quantile(std::vector<double> v, double q) {

@@ -54,9 +54,6 @@ struct LevelSummary {
 // the work was split. Statistics with no contributing sample are NaN.
 LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy policy);
 
-// Mean keypoint distance between two poses of the problem's object, over its diameter.
-double pose_distance(const Problem& problem, const Pose& a, const Pose& b);
-
 // Linear-interpolation quantile (the default of numpy and R type 7) of unsorted values; NaN when empty.
 double quantile(std::vector<double> values, double q);
 

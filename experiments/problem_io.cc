@@ -251,10 +251,7 @@ void write_estimates_csv(const std::vector<ProblemRecord>& problems, const std::
       for (int c = 0; c < 3; ++c) out << ',' << (e.success ? exact(e.R(r, c)) : "");
     for (int r = 0; r < 3; ++r) out << ',' << (e.success ? exact(e.t[r]) : "");
     if (e.success && problems[i].problem.has_ground_truth) {
-      Pose p;
-      p.R = e.R;
-      p.t = e.t;
-      const PoseErrors err = pose_errors(problems[i].problem, p);
+      const PoseErrors err = pose_errors(problems[i].problem, e.pose());
       out << ',' << exact(err.err3d) << ',' << exact(err.err2d_px) << ',' << exact(err.rot_deg) << ','
           << exact(err.trans_pct);
     } else {

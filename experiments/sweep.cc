@@ -120,11 +120,7 @@ void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& proble
   for (size_t i = 0; i < n; ++i) {
     std::vector<Pose> poses;
     auto add = [&](const Estimate& e) {
-      if (!e.success) return;
-      Pose p;
-      p.R = e.R;
-      p.t = e.t;
-      poses.push_back(p);
+      if (e.success) poses.push_back(e.pose());
     };
     add(first[i]);
     for (int r = 1; r < repeats; ++r) add(est[i * (repeats - 1) + (r - 1)]);
@@ -133,7 +129,7 @@ void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& proble
     int pairs = 0;
     for (size_t a = 0; a < poses.size(); ++a)
       for (size_t b = a + 1; b < poses.size(); ++b, ++pairs)
-        sum += pose_distance(problems[i], poses[a], poses[b]);
+        sum += problems[i].pose_distance(poses[a], poses[b]);
     (*results)[results->size() - n + i].spread = sum / pairs;
   }
 }

@@ -8,6 +8,8 @@
 #include <opengv/sac_problems/absolute_pose/AbsolutePoseSacProblem.hpp>
 #include <stdexcept>
 
+#include "solvers/opencv_pnp.h"
+
 namespace pnpbench {
 
 std::string OpenGvP3pOptions::check() const {
@@ -52,20 +54,18 @@ class OpenGvP3pSolver final : public Solver {
   bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
   Estimate solve(const Problem& problem) const override {
     const Camera& cam = problem.camera;
-    const int total = static_cast<int>(problem.corrs.size());
+    // The same flat list (and order) as the OpenCV solvers see, as bearing vectors.
+    std::vector<cv::Point3d> obj;
+    std::vector<cv::Point2d> img;
+    point_pairs(problem, &obj, &img);
     opengv::bearingVectors_t bearings;
     opengv::points_t points;
-    bearings.reserve(total);
-    points.reserve(total);
-    std::vector<int> cluster_of(total);
-    for (int k = 0; k < problem.num_keypoints(); ++k)
-      for (int i = problem.cluster_begin[k]; i < problem.cluster_begin[k + 1]; ++i) cluster_of[i] = k;
-    for (int f = 0; f < total; ++f) {
-      const int i = problem.flat_order.empty() ? f : problem.flat_order[f];
-      const Correspondence& c = problem.corrs[i];
+    bearings.reserve(obj.size());
+    points.reserve(obj.size());
+    for (size_t i = 0; i < obj.size(); ++i) {
       bearings.push_back(
-          Eigen::Vector3d((c.x + c.dx - cam.cx) / cam.fx, (c.y + c.dy - cam.cy) / cam.fy, 1.0).normalized());
-      points.push_back(problem.keypoints_obj[cluster_of[i]]);
+          Eigen::Vector3d((img[i].x - cam.cx) / cam.fx, (img[i].y - cam.cy) / cam.fy, 1.0).normalized());
+      points.emplace_back(obj[i].x, obj[i].y, obj[i].z);
     }
     opengv::absolute_pose::CentralAbsoluteAdapter adapter(bearings, points);
     auto sac_problem = std::make_shared<SeededSacProblem>(adapter, problem.seed);

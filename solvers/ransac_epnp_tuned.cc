@@ -25,11 +25,7 @@ RansacTuningOptions RansacTuningOptions::from_params(const SolverParams& params)
 namespace {
 
 double err3d(const Problem& p, const Estimate& e) {
-  if (!e.success) return 1.0;
-  double d = 0;
-  for (const Eigen::Vector3d& X : p.keypoints_obj)
-    d += ((e.R * X + e.t) - (p.cam_from_obj.R * X + p.cam_from_obj.t)).norm();
-  return d / (p.num_keypoints() * p.diameter);
+  return e.success ? p.pose_distance(e.pose(), p.cam_from_obj) : 1.0;
 }
 
 class RansacEpnpTunedSolver final : public Solver {

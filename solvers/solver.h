@@ -17,9 +17,10 @@ struct Estimate {
   bool success = false;  // false: no pose; R and t are then unset and must not be read
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // cam_from_obj
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  int inliers = -1;     // consensus size where the method has one, else -1
-  double ms = 0.0;      // wall time of this solve (for a batch: its share of the batch)
-  std::string message;  // why it failed, when it did
+  int inliers = -1;                     // consensus size where the method has one, else -1
+  double ms = 0.0;                      // wall time of this solve (for a batch: its share of the batch)
+  std::string message;                  // why it failed, when it did
+  Pose pose() const { return {R, t}; }  // meaningful only when success
 };
 
 // Solver options as strings from a config table; each solver reads what it knows. The registry rejects

@@ -30,6 +30,12 @@ Eigen::Vector2d Camera::project(const Eigen::Vector3d& x_cam) const {
   return {fx * x_cam.x() / x_cam.z() + cx, fy * x_cam.y() / x_cam.z() + cy};
 }
 
+double Problem::pose_distance(const Pose& a, const Pose& b) const {
+  double d = 0;
+  for (const Eigen::Vector3d& X : keypoints_obj) d += (a.apply(X) - b.apply(X)).norm();
+  return d / (num_keypoints() * diameter);
+}
+
 std::string Problem::validate() const {
   const int n = num_keypoints();
   if (n < 4) return "a problem needs at least 4 keypoints, this one has " + std::to_string(n);

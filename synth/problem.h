@@ -58,6 +58,8 @@ struct Problem {
   int num_keypoints() const { return static_cast<int>(keypoints_obj.size()); }
   int cluster_size(int k) const { return cluster_begin[k + 1] - cluster_begin[k]; }
   const Correspondence& corr(int k, int j) const { return corrs[cluster_begin[k] + j]; }
+  // Mean distance of the keypoints under two poses, over the diameter: err3d when one of them is the truth.
+  double pose_distance(const Pose& a, const Pose& b) const;
   // Empty string when the problem is well formed, else a description of the first defect
   // (too few keypoints, inconsistent offsets, NaN or infinite values, ...).
   std::string validate() const;

@@ -183,10 +183,7 @@ TEST_F(Nets, SavedWeightsReproduceTheTrainedNetwork) {
   double sum = 0;
   for (size_t i = 0; i < val.size(); ++i) {
     ASSERT_TRUE(est[i].success);
-    Pose pose;
-    pose.R = est[i].R;
-    pose.t = est[i].t;
-    sum += pose_errors(val[i], pose).err3d;
+    sum += pose_errors(val[i], est[i].pose()).err3d;
   }
   EXPECT_NEAR(sum / val.size(), logged, 1e-6 * logged);
   // Two loads of one file give bit-identical poses.

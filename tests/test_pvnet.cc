@@ -11,6 +11,7 @@
 #include "solvers/pvnet_voting.h"
 #include "solvers/registry.h"
 #include "synth/rng.h"
+#include "tests/accuracy_regression.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -26,12 +27,7 @@ Eigen::Vector2d true_projection(const Problem& p, int k) {
   return p.camera.project(p.cam_from_obj.apply(p.keypoints_obj[k]));
 }
 
-double err3d(const Problem& p, const Estimate& e) {
-  Pose pose;
-  pose.R = e.R;
-  pose.t = e.t;
-  return pose_errors(p, pose).err3d;
-}
+double err3d(const Problem& p, const Estimate& e) { return pose_errors(p, e.pose()).err3d; }
 
 void expect_proper_pose(const Estimate& e) {
   EXPECT_TRUE(e.R.allFinite());
@@ -350,44 +346,23 @@ TEST(PvnetOptions, RejectsBadValuesAndUnknownKeys) {
   EXPECT_NE(o.check().find("min_inliers"), std::string::npos);
 }
 
-// Accuracy regression: err3d_mean (over the diameter) of 200 problems, seed kTestSeed, indices 1000..1199;
-// each bound about 1.25x the value measured when it was set, written beside it.
-struct Regression {
-  const char* solver;
-  double noise_px, outlier_ratio, bound, measured;
-};
+// Accuracy regression (tests/accuracy_regression.h): vector problems, each bound about 1.25x the value
+// measured when it was set, written beside it.
+using testing::Regression;
 
 class PvnetAccuracy : public ::testing::TestWithParam<Regression> {};
 
-TEST_P(PvnetAccuracy, Err3dMeanWithinBound) {
-  const Regression r = GetParam();
-  const auto solver = make(r.solver);
-  std::vector<SampleResult> results;
-  for (int i = 0; i < 200; ++i) {
-    const Problem p = vector_problem(r.noise_px, r.outlier_ratio, 1000 + i);
-    results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
-  }
-  const LevelSummary s = summarize(results, FailurePolicy::kExclude);
-  EXPECT_EQ(s.failures, 0);
-  EXPECT_LT(s.err3d_mean, r.bound) << r.solver << " at sigma " << r.noise_px << ", r " << r.outlier_ratio
-                                   << " (measured " << r.measured << " when the bound was set)";
-}
+TEST_P(PvnetAccuracy, Err3dMeanWithinBound) { testing::expect_err3d_mean_within_bound(GetParam()); }
 
-INSTANTIATE_TEST_SUITE_P(Levels, PvnetAccuracy,
-                         ::testing::Values(Regression{"pvnet-voting", 5, 0.1, 0.029, 0.02304},
-                                           Regression{"pvnet-uncertainty", 5, 0.1, 0.027, 0.02184},
-                                           Regression{"pvnet-voting", 20, 0.1, 0.225, 0.18015},
-                                           Regression{"pvnet-uncertainty", 20, 0.1, 0.198, 0.15850},
-                                           Regression{"pvnet-voting", 5, 0.4, 0.042, 0.03362},
-                                           Regression{"pvnet-uncertainty", 5, 0.4, 0.038, 0.03045}),
-                         [](const ::testing::TestParamInfo<Regression>& info) {
-                           std::string s = std::string(info.param.solver) + "_s" +
-                                           std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
-                                           std::to_string(static_cast<int>(info.param.outlier_ratio * 100));
-                           for (char& c : s)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return s;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Levels, PvnetAccuracy,
+    ::testing::Values(Regression{"pvnet-voting", 5, 0.1, 0.029, 0.02304, CorrType::kVector},
+                      Regression{"pvnet-uncertainty", 5, 0.1, 0.027, 0.02184, CorrType::kVector},
+                      Regression{"pvnet-voting", 20, 0.1, 0.225, 0.18015, CorrType::kVector},
+                      Regression{"pvnet-uncertainty", 20, 0.1, 0.198, 0.15850, CorrType::kVector},
+                      Regression{"pvnet-voting", 5, 0.4, 0.042, 0.03362, CorrType::kVector},
+                      Regression{"pvnet-uncertainty", 5, 0.4, 0.038, 0.03045, CorrType::kVector}),
+    testing::regression_test_name);
 
 }  // namespace
 }  // namespace pnpbench

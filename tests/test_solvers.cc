@@ -8,6 +8,7 @@
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
 #include "solvers/registry.h"
+#include "tests/accuracy_regression.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -64,10 +65,7 @@ TEST_P(SolverProperties, RecoversThePoseOnNoiselessInlierData) {
       const Problem p = make_problem(0.0, 0.0, i, type);
       const Estimate e = timed_solve(*solver_, p);
       ASSERT_TRUE(e.success) << to_string(type) << " problem " << i << ": " << e.message;
-      Pose est;
-      est.R = e.R;
-      est.t = e.t;
-      EXPECT_LT(pose_errors(p, est).err3d, bound) << to_string(type) << " problem " << i;
+      EXPECT_LT(pose_errors(p, e.pose()).err3d, bound) << to_string(type) << " problem " << i;
     }
   }
 }
@@ -133,10 +131,7 @@ TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
 
 INSTANTIATE_TEST_SUITE_P(AllRegistered, SolverProperties, ::testing::ValuesIn(registered_names()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
-                           std::string s = info.param;
-                           for (char& c : s)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return s;
+                           return testing::test_name(info.param);
                          });
 
 TEST(Registry, RejectsUnknownSolversAndOptions) {
@@ -158,34 +153,13 @@ TEST(Registry, RejectsUnknownSolversAndOptions) {
   EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
 }
 
-// Accuracy regression bounds for the paper's baselines: err3d_mean (over the diameter) of 200 problems at
-// fixed (sigma, outlier ratio), seed kTestSeed. Each bound is about 1.25x the value measured when it was set
-// (the last field); at sigma = 0 the bound is the foundation issue's 1e-4.
-struct Regression {
-  const char* solver;
-  double noise_px, outlier_ratio, bound, measured;
-};
-
-void PrintTo(const Regression& r, std::ostream* os) {
-  *os << r.solver << " at sigma " << r.noise_px << " px, outlier ratio " << r.outlier_ratio;
-}
+// Accuracy regression bounds for the paper's baselines and the strong classical solvers (see
+// tests/accuracy_regression.h); at sigma = 0 the bound is the foundation issue's 1e-4.
+using testing::Regression;
 
 class AccuracyRegression : public ::testing::TestWithParam<Regression> {};
 
-TEST_P(AccuracyRegression, Err3dMeanWithinBound) {
-  register_all_solvers();
-  const Regression r = GetParam();
-  const auto solver = SolverRegistry::instance().make(r.solver);
-  std::vector<SampleResult> results;
-  for (int i = 0; i < 200; ++i) {
-    const Problem p = make_problem(r.noise_px, r.outlier_ratio, 1000 + i);
-    results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
-  }
-  const LevelSummary s = summarize(results, FailurePolicy::kExclude);
-  EXPECT_EQ(s.failures, 0);
-  EXPECT_LT(s.err3d_mean, r.bound) << r.solver << " at sigma " << r.noise_px << ", r " << r.outlier_ratio
-                                   << " (measured " << r.measured << " when the bound was set)";
-}
+TEST_P(AccuracyRegression, Err3dMeanWithinBound) { testing::expect_err3d_mean_within_bound(GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
                          ::testing::Values(Regression{"ransac-epnp", 0, 0, 1e-4, 6.09e-8},
@@ -200,14 +174,7 @@ INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
                                            Regression{"ransac-epnp+lm", 5, 0.1, 0.00313, 0.002505},
                                            Regression{"ransac-epnp+lm", 15, 0.3, 0.0148, 0.01187},
                                            Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
-                         [](const ::testing::TestParamInfo<Regression>& info) {
-                           std::string s = std::string(info.param.solver) + "_s" +
-                                           std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
-                                           std::to_string(static_cast<int>(info.param.outlier_ratio * 100));
-                           for (char& c : s)
-                             if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-                           return s;
-                         });
+                         testing::regression_test_name);
 
 }  // namespace
 }  // namespace pnpbench
