@@ -10,6 +10,7 @@
 #include <thread>
 #include <vector>
 
+#include "nets/local_mlp.h"
 #include "nets/net_solvers.h"
 #include "nets/train.h"
 
@@ -80,13 +81,19 @@ int run_bench(const BenchCli& cli) {
       " min %.0f, max %.0f)\n  %s\n",
       median(train), cli.repeats, cli.train_steps, *std::min_element(train.begin(), train.end()),
       *std::max_element(train.begin(), train.end()), report.c_str());
-  const std::vector<double> inf =
-      bench_inference(arch, CorrType::kPoint, cli.problems, cli.threads, cli.repeats);
-  std::printf(
-      "inference: median %.0f problems/s (1600 correspondences each, batches of 256, %d problems per repeat,"
-      " %d repeats; min %.0f, max %.0f)\n",
-      median(inf), cli.problems, cli.repeats, *std::min_element(inf.begin(), inf.end()),
-      *std::max_element(inf.begin(), inf.end()));
+  for (const bool bf16 : {false, true}) {
+    const std::vector<double> inf =
+        bench_inference(arch, CorrType::kPoint, cli.problems, cli.threads, cli.repeats, bf16);
+    std::printf(
+        "inference (precision %s): median %.0f problems/s (1600 correspondences each, batches of 256, %d "
+        "problems"
+        " per repeat, %d repeats; min %.0f, max %.0f)\n",
+        bf16 ? (LocalMlp::native(Precision::kBf16) ? "bf16, AVX-512 BF16 kernel"
+                                                   : "bf16, portable kernel: no AVX-512 BF16")
+             : (LocalMlp::native(Precision::kFp32) ? "fp32, AVX-512 kernel" : "fp32, portable kernel"),
+        median(inf), cli.problems, cli.repeats, *std::min_element(inf.begin(), inf.end()),
+        *std::max_element(inf.begin(), inf.end()));
+  }
   return 0;
 }
 

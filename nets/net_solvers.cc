@@ -19,8 +19,10 @@ constexpr int kInferenceBatch = 256;
 
 class NetSolver : public Solver {
  public:
-  NetSolver(std::string name, std::vector<LoadedNet> nets, int batch)
-      : name_(std::move(name)), nets_(std::move(nets)), batch_(batch) {}
+  NetSolver(std::string name, std::vector<LoadedNet> nets, int batch, Precision precision)
+      : name_(std::move(name)), nets_(std::move(nets)), batch_(batch) {
+    for (const LoadedNet& net : nets_) mlps_.push_back(net.net->local_mlp(precision));
+  }
 
   std::string name() const override { return name_; }
 
@@ -31,7 +33,8 @@ class NetSolver : public Solver {
   std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const override {
     set_torch_threads(threads > 0 ? threads : 1);
     std::vector<Estimate> out(problems.size());
-    for (const LoadedNet& net : nets_) {
+    for (size_t which = 0; which < nets_.size(); ++which) {
+      const LoadedNet& net = nets_[which];
       // The problems this network can take; the others fail with the reason.
       std::vector<size_t> todo;
       for (size_t i = 0; i < problems.size(); ++i) {
@@ -52,7 +55,7 @@ class NetSolver : public Solver {
         chunk.clear();
         for (size_t i = 0; i < count; ++i) chunk.push_back(problems[todo[b + i]]);
         raw.resize(count * kNetOutputs);
-        infer(const_cast<PoseNet&>(net.net), net.contract, chunk.data(), static_cast<int>(count), raw.data());
+        infer(net.net, net.contract, chunk.data(), static_cast<int>(count), raw.data(), mlps_[which]);
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / count;
         for (size_t i = 0; i < count; ++i) {
@@ -81,8 +84,17 @@ class NetSolver : public Solver {
 
   std::string name_;
   std::vector<LoadedNet> nets_;
+  std::vector<LocalMlp> mlps_;  // per net
   int batch_;
 };
+
+// Solver option `precision`: "fp32" (the default) or "bf16" (the shared MLP's products in bfloat16).
+Precision parse_precision(const SolverParams& params) {
+  const std::string p = params.get_string("precision", "fp32");
+  if (p != "fp32" && p != "bf16")
+    throw std::invalid_argument("solver option 'precision' must be \"fp32\" or \"bf16\", got \"" + p + "\"");
+  return p == "bf16" ? Precision::kBf16 : Precision::kFp32;
+}
 
 std::string config_stem(NetArch arch) {
   std::string s = to_string(arch);
@@ -119,7 +131,7 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
                                   ": no weights: option 'weights' is not set and no shipped " +
                                   "weight file exists:" + missing);
   }
-  return std::make_unique<NetSolver>(solver_name(arch), std::move(nets), batch);
+  return std::make_unique<NetSolver>(solver_name(arch), std::move(nets), batch, parse_precision(params));
 }
 
 }  // namespace
@@ -148,14 +160,15 @@ void register_net_solvers(SolverRegistry& registry) {
     const NetArch arch = archs[i];
     registry.add({solver_name(arch),
                   std::string(what[i]) + "; option weights=FILE (default results/models/" +
-                      solver_name(arch) + "-TYPE.pnw)",
-                  {"weights", "batch"},
+                      solver_name(arch) + "-TYPE.pnw), precision=fp32|bf16",
+                  {"weights", "batch", "precision"},
                   [arch](const SolverParams& p) { return make_net_solver(arch, p); },
                   bound[i]});
   }
 }
 
-std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats) {
+std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,
+                                    bool bf16) {
   set_torch_threads(threads);
   torch::manual_seed(0);
   LoadedNet net;
@@ -164,7 +177,8 @@ std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, i
   net.net->eval();
   std::vector<LoadedNet> nets;
   nets.push_back(std::move(net));
-  const NetSolver solver(solver_name(arch), std::move(nets), kInferenceBatch);
+  const NetSolver solver(solver_name(arch), std::move(nets), kInferenceBatch,
+                         bf16 ? Precision::kBf16 : Precision::kFp32);
   GeneratorOptions opts;
   opts.corr_type = type;
   opts.noise_px = 5.0;

@@ -151,25 +151,56 @@ torch::Tensor PoseNetImpl::pooled_features(const torch::Tensor& x) {
   return grouped ? f.reshape({B, -1}) : f;  // grouped: the n cluster features in keypoint order
 }
 
+LocalMlp PoseNetImpl::local_mlp(Precision precision) const {
+  const auto c = [](const torch::Tensor& t) { return t.detach().contiguous(); };
+  const torch::Tensor w1 = c(local1_w_), b1 = c(local1_b_), w2 = c(local2_w_), b2 = c(local2_b_),
+                      w3 = c(local3_w_), b3 = c(local3_b_);
+  return LocalMlp(precision, static_cast<int>(w1.size(0)), kLocalWidth, static_cast<int>(w3.size(1)),
+                  w1.data_ptr<float>(), b1.data_ptr<float>(), w2.data_ptr<float>(), b2.data_ptr<float>(),
+                  w3.data_ptr<float>(), b3.data_ptr<float>(), kLeakySlope);
+}
+
 torch::Tensor PoseNetImpl::forward(const torch::Tensor& x) {
+  return global_forward(torch::GradMode::is_enabled() ? pooled_features(x) : blocked_pooled_features(x));
+}
+
+torch::Tensor PoseNetImpl::blocked_pooled_features(const torch::Tensor& x) {
+  // Without autograd nothing needs the activations afterwards: run the MLP a few problems at a time so that
+  // they stay in cache and are never allocated at the size of the whole batch.
   const int64_t B = x.size(0), rows = x.size(1) * x.size(2);
-  torch::Tensor f;
-  if (torch::GradMode::is_enabled()) {
-    f = pooled_features(x);
-  } else {
-    // Without autograd nothing needs the activations afterwards: run the MLP a few problems at a time so
-    // that they stay in cache and are never allocated at the size of the whole batch.
-    const int64_t per_block = std::max<int64_t>(1, 8192 / std::max<int64_t>(rows, 1));
-    std::vector<torch::Tensor> parts;
-    for (int64_t b = 0; b < B; b += per_block)
-      parts.push_back(pooled_features(x.slice(0, b, std::min(B, b + per_block))));
-    f = parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
-  }
+  const int64_t per_block = std::max<int64_t>(1, 8192 / std::max<int64_t>(rows, 1));
+  std::vector<torch::Tensor> parts;
+  for (int64_t b = 0; b < B; b += per_block)
+    parts.push_back(pooled_features(x.slice(0, b, std::min(B, b + per_block))));
+  return parts.size() == 1 ? parts[0] : torch::cat(parts, 0);
+}
+
+torch::Tensor PoseNetImpl::global_forward(torch::Tensor f) {
   f = torch::addmm(fc1_b_, f, fc1_w_);
   torch::leaky_relu_(f, kLeakySlope);
   f = torch::addmm(fc2_b_, f, fc2_w_);
   torch::leaky_relu_(f, kLeakySlope);
   return torch::addmm(fc3_b_, f, fc3_w_);
+}
+
+void PoseNetImpl::global_forward_rows(const float* f, int64_t rows, float* out) const {
+  const auto c = [](const torch::Tensor& t) { return t.detach().contiguous(); };
+  const torch::Tensor w1 = c(fc1_w_), b1 = c(fc1_b_), w2 = c(fc2_w_), b2 = c(fc2_b_);
+  // The last layer's 7 columns padded to 16 with zeros.
+  constexpr int kPad = 16;
+  const torch::Tensor w3 = torch::zeros({fc3_w_.size(0), kPad}), b3 = torch::zeros({kPad});
+  w3.slice(1, 0, kNetOutputs).copy_(fc3_w_.detach());
+  b3.slice(0, 0, kNetOutputs).copy_(fc3_b_.detach());
+  const int in = static_cast<int>(w1.size(0)), n1 = static_cast<int>(w1.size(1)),
+            n2 = static_cast<int>(w2.size(1));
+  at::parallel_for(0, rows, 16, [&](int64_t a, int64_t b) {
+    std::vector<float> h1((b - a) * n1), h2((b - a) * n2), o((b - a) * kPad);
+    dense_rows(f + a * in, b - a, in, w1.data_ptr<float>(), b1.data_ptr<float>(), n1, kLeakySlope, h1.data());
+    dense_rows(h1.data(), b - a, n1, w2.data_ptr<float>(), b2.data_ptr<float>(), n2, kLeakySlope, h2.data());
+    dense_rows(h2.data(), b - a, n2, w3.data_ptr<float>(), b3.data_ptr<float>(), kPad, 0.0f, o.data());
+    for (int64_t r = 0; r < b - a; ++r)
+      std::copy(o.begin() + r * kPad, o.begin() + r * kPad + kNetOutputs, out + (a + r) * kNetOutputs);
+  });
 }
 
 torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor& keypoints_obj) {
@@ -266,7 +297,8 @@ void save_weights(const PoseNet& net, const NetContract& contract, std::map<std:
   write_net_file(file, path);
 }
 
-void infer(PoseNet& net, const NetContract& contract, const Problem* const* problems, int count, float* out) {
+void infer(const PoseNet& net, const NetContract& contract, const Problem* const* problems, int count,
+           float* out, const LocalMlp& mlp) {
   if (count == 0) return;
   const int n = net->num_keypoints(), dim = net_input_dim(contract.arch);
   int m_pad = 1;
@@ -274,12 +306,19 @@ void infer(PoseNet& net, const NetContract& contract, const Problem* const* prob
     for (int k = 0; k < n; ++k) m_pad = std::max(m_pad, problems[i]->cluster_size(k));
   const size_t per_problem = static_cast<size_t>(n) * m_pad * dim;
   std::vector<float> input(per_problem * count);
-  for (int i = 0; i < count; ++i)
-    encode_problem(*problems[i], contract.arch, m_pad, input.data() + per_problem * i);
-  torch::InferenceMode guard;
-  const torch::Tensor x = torch::from_blob(input.data(), {count, n, m_pad, dim}, torch::kFloat32);
-  const torch::Tensor y = net->forward(x).contiguous();
-  std::memcpy(out, y.data_ptr<float>(), sizeof(float) * kNetOutputs * count);
+  at::parallel_for(0, count, 16, [&](int64_t a, int64_t b) {
+    for (int64_t i = a; i < b; ++i)
+      encode_problem(*problems[i], contract.arch, m_pad, input.data() + per_problem * i);
+  });
+  // Grouped: one pooled row per cluster, in keypoint order; ungrouped: one per problem.
+  const bool grouped = contract.arch == NetArch::kGrouped;
+  const int64_t groups = grouped ? int64_t{count} * n : count, m = grouped ? m_pad : int64_t{n} * m_pad;
+  const int64_t width = mlp.pooled_dim();
+  std::vector<float> pooled(groups * width);
+  at::parallel_for(0, groups, grouped ? 8 : 1, [&](int64_t a, int64_t b) {
+    mlp.pool(input.data() + a * m * dim, b - a, m, pooled.data() + a * width);
+  });
+  net->global_forward_rows(pooled.data(), count, out);
 }
 
 void set_torch_threads(int threads) {

@@ -8,6 +8,7 @@
 
 #include <string>
 
+#include "nets/local_mlp.h"
 #include "nets/net_format.h"
 
 namespace pnpbench {
@@ -19,6 +20,15 @@ class PoseNetImpl : public torch::nn::Module {
   torch::Tensor forward(const torch::Tensor& x);
   // The pooled feature the FC layers see: [B, n * 128] (grouped) or [B, 128 or 1024].
   torch::Tensor pooled_features(const torch::Tensor& x);
+  // The same without autograd, a few problems at a time (cache-sized blocks).
+  torch::Tensor blocked_pooled_features(const torch::Tensor& x);
+  // The FC layers on pooled features: [B, n * 128 or 128 or 1024] -> raw outputs [B, 7].
+  torch::Tensor global_forward(torch::Tensor f);
+  // The same for inference, on `rows` rows of pooled features, with dense_rows (nets/local_mlp.h): a
+  // problem's pose does not depend on the batch it came in or on the thread count.
+  void global_forward_rows(const float* f, int64_t rows, float* out) const;
+  // The shared MLP and its max-pool for inference (weights copied, and packed for bf16).
+  LocalMlp local_mlp(Precision precision) const;
   NetArch arch() const { return arch_; }
   int num_keypoints() const { return num_keypoints_; }
 
@@ -59,8 +69,11 @@ LoadedNet load_weights(const std::string& path);
 void save_weights(const PoseNet& net, const NetContract& contract, std::map<std::string, std::string> meta,
                   const std::string& path);
 
-// Runs the network on `count` problems in inference mode: fills `out` with count x 7 floats.
-void infer(PoseNet& net, const NetContract& contract, const Problem* const* problems, int count, float* out);
+// Runs the network on `count` problems: fills `out` with count x 7 floats. The shared MLP and the pooling
+// run on `mlp` (made by net->local_mlp()), split by cluster (grouped) or by problem across LibTorch's
+// threads, the FC layers on dense_rows in fp32: the result does not depend on the thread count or batch.
+void infer(const PoseNet& net, const NetContract& contract, const Problem* const* problems, int count,
+           float* out, const LocalMlp& mlp);
 
 // Once per process: intra-op threads for LibTorch and a single inter-op thread.
 void set_torch_threads(int threads);

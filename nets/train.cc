@@ -317,10 +317,12 @@ class Trainer {
     std::vector<float> out(problems.size() * kNetOutputs);
     std::vector<const Problem*> ptrs;
     for (const Problem& p : problems) ptrs.push_back(&p);
+    // The solvers' inference path (fp32), so that a saved network gives the logged numbers exactly.
+    const LocalMlp mlp = net_->local_mlp(Precision::kFp32);
     constexpr int kChunk = 256;
     for (size_t i = 0; i < ptrs.size(); i += kChunk) {
       const int count = static_cast<int>(std::min<size_t>(kChunk, ptrs.size() - i));
-      infer(net_, contract_, ptrs.data() + i, count, out.data() + i * kNetOutputs);
+      infer(net_, contract_, ptrs.data() + i, count, out.data() + i * kNetOutputs, mlp);
     }
     double sum = 0;
     for (size_t i = 0; i < problems.size(); ++i) {

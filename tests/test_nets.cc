@@ -5,14 +5,17 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
+#include "nets/local_mlp.h"
 #include "nets/net_format.h"
 #include "nets/net_solvers.h"
 #include "nets/train.h"
@@ -97,9 +100,11 @@ class Nets : public ::testing::Test {
     delete grouped_;
     delete ungrouped_;
   }
-  static std::unique_ptr<Solver> solver(const std::string& name, const std::string& weights) {
+  static std::unique_ptr<Solver> solver(const std::string& name, const std::string& weights,
+                                        const std::string& precision = "") {
     SolverParams p;
     p.values["weights"] = weights;
+    if (!precision.empty()) p.values["precision"] = precision;
     return SolverRegistry::instance().make(name, p);
   }
   static TrainConfig* grouped_;
@@ -133,6 +138,50 @@ TEST_F(Nets, PermutingCandidatesInsideAClusterLeavesThePoseUnchanged) {
     ASSERT_TRUE(a.success && b.success) << a.message << b.message;
     EXPECT_LT((a.R - b.R).norm(), 1e-5);
     EXPECT_LT((a.t - b.t).norm(), 1e-5);
+  }
+}
+
+// precision = "bf16": close to fp32 (bf16 keeps 8 significant bits of the activations and weights), the
+// same cluster semantics, and bit-identical poses for any thread count.
+TEST_F(Nets, Bf16PrecisionIsCloseToFp32AndKeepsTheClusterSemantics) {
+  const auto fp32 = solver("net-grouped", grouped_->out), bf16 = solver("net-grouped", grouped_->out, "bf16");
+  std::vector<Problem> set;
+  for (uint64_t i = 0; i < 6; ++i) set.push_back(small_problem(4.0, i));
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : set) ptrs.push_back(&p);
+  const std::vector<Estimate> a = fp32->solve_batch(ptrs, 1), b = bf16->solve_batch(ptrs, 1),
+                              b2 = bf16->solve_batch(ptrs, 2), a2 = fp32->solve_batch(ptrs, 2);
+  for (size_t i = 0; i < set.size(); ++i) {
+    ASSERT_TRUE(a[i].success && b[i].success) << b[i].message;
+    const double d = set[i].pose_distance(a[i].pose(), b[i].pose());
+    const double err = pose_errors(set[i], a[i].pose()).err3d;
+    // Measured: at most 3.2e-3 of the diameter between the two (this net is barely trained), against an
+    // error of ~0.3 of the net.
+    EXPECT_LT(d, 0.01) << i;
+    EXPECT_LT(d, 0.05 * err) << i;
+    EXPECT_EQ(b[i].R, b2[i].R);
+    EXPECT_EQ(b[i].t, b2[i].t);
+    EXPECT_EQ(a[i].R, a2[i].R) << "fp32";
+    EXPECT_EQ(a[i].t, a2[i].t) << "fp32";
+  }
+  Problem q = set[0];
+  for (int k = 0; k < q.num_keypoints(); ++k)
+    std::reverse(q.corrs.begin() + q.cluster_begin[k], q.corrs.begin() + q.cluster_begin[k + 1]);
+  const Estimate r = bf16->solve(q);
+  EXPECT_EQ(r.R, b[0].R);  // each row is computed on its own: the max-pool sees the same values
+  EXPECT_EQ(r.t, b[0].t);
+  Problem swapped = set[0];
+  std::swap_ranges(swapped.corrs.begin() + swapped.cluster_begin[0],
+                   swapped.corrs.begin() + swapped.cluster_begin[1],
+                   swapped.corrs.begin() + swapped.cluster_begin[1]);
+  const Estimate s = bf16->solve(swapped);
+  EXPECT_GT((s.R - b[0].R).norm() + (s.t - b[0].t).norm(), 1e-3);
+  try {
+    solver("net-grouped", grouped_->out, "fp16");
+    ADD_FAILURE() << "precision fp16 accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("'precision' must be \"fp32\" or \"bf16\""), std::string::npos)
+        << e.what();
   }
 }
 
@@ -274,6 +323,76 @@ TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
   TrainConfig other = parts;
   other.lr = 5e-4;
   expect_error([&] { train(other, {true, 0, false}); }, "different training config");
+}
+
+// The inference MLP kernels against a float64 evaluation of the same weights, and the AVX-512 kernels
+// against the portable ones, on random weights of the network's shapes (grouped 4 -> 128 -> 128 -> 128,
+// wide 7 -> 128 -> 128 -> 1024), groups of 200 rows (not a multiple of the 6-row tile).
+TEST(LocalMlp, MatchesAFloat64EvaluationAndThePortableKernels) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  const auto random = [&](size_t n) {
+    std::vector<float> v(n);
+    for (float& x : v) x = u(rng);
+    return v;
+  };
+  for (const auto& [in, pooled] : {std::pair<int, int>{4, 128}, std::pair<int, int>{7, 1024}}) {
+    const int width = 128, groups = 3, m = 200;
+    const auto w1 = random(in * width), b1 = random(width), w2 = random(width * width), b2 = random(width),
+               w3 = random(width * pooled), b3 = random(pooled), x = random(groups * m * in);
+    // The float64 reference.
+    std::vector<double> ref(groups * pooled, -1e300);
+    for (int g = 0; g < groups; ++g)
+      for (int r = 0; r < m; ++r) {
+        const float* xr = x.data() + (g * m + r) * in;
+        std::vector<double> h1(width), h2(width);
+        for (int c = 0; c < width; ++c) {
+          double s = b1[c];
+          for (int k = 0; k < in; ++k) s += double{xr[k]} * w1[k * width + c];
+          h1[c] = s > 0 ? s : 0.1 * s;
+        }
+        for (int c = 0; c < width; ++c) {
+          double s = b2[c];
+          for (int k = 0; k < width; ++k) s += h1[k] * w2[k * width + c];
+          h2[c] = s > 0 ? s : 0.1 * s;
+        }
+        for (int c = 0; c < pooled; ++c) {
+          double s = b3[c];
+          for (int k = 0; k < width; ++k) s += h2[k] * w3[k * pooled + c];
+          ref[g * pooled + c] = std::max(ref[g * pooled + c], s);
+        }
+      }
+    for (const Precision precision : {Precision::kFp32, Precision::kBf16}) {
+      const bool bf16 = precision == Precision::kBf16;
+      LocalMlp mlp(precision, in, width, pooled, w1.data(), b1.data(), w2.data(), b2.data(), w3.data(),
+                   b3.data(), 0.1f);
+      std::vector<float> fast(groups * pooled), portable(groups * pooled);
+      mlp.pool(x.data(), groups, m, fast.data());
+      mlp.set_portable(true);
+      mlp.pool(x.data(), groups, m, portable.data());
+      double worst_ref = 0, worst_kernels = 0, scale = 0;
+      for (int i = 0; i < groups * pooled; ++i) {
+        scale = std::max(scale, std::fabs(ref[i]));
+        worst_ref = std::max(worst_ref, std::fabs(fast[i] - ref[i]));
+        worst_kernels = std::max(worst_kernels, double{std::fabs(fast[i] - portable[i])});
+      }
+      // Measured, outputs of magnitude ~2: bf16 5e-3 from float64 (it keeps 8 bits) and 3e-5 (4 inputs) or
+      // 6e-4 (1024 wide) between its kernels, which sum in different orders; fp32 ~1e-6, kernels identical.
+      EXPECT_LT(worst_ref, (bf16 ? 0.01 : 1e-5) * scale) << in << (bf16 ? " bf16" : " fp32");
+      if (LocalMlp::native(precision) && bf16) {
+        EXPECT_LT(worst_kernels, 2e-3 * scale) << in;
+      } else if (LocalMlp::native(precision)) {
+        EXPECT_EQ(worst_kernels, 0.0) << in;
+      }
+      if (bf16) {
+        EXPECT_GT(worst_ref, 1e-4 * scale);  // the rounding is really there: not the fp32 path
+      }
+    }
+  }
+  EXPECT_EQ(to_bf16(1.0f), 0x3f80);
+  EXPECT_EQ(from_bf16(to_bf16(1.00390625f)), 1.0f);  // halfway, rounds to even
+  EXPECT_EQ(from_bf16(to_bf16(1.01171875f)), 1.015625f);
+  EXPECT_TRUE(std::isnan(from_bf16(to_bf16(std::nanf("")))));
 }
 
 TEST(TrainConfig, ParsesAndRejectsBadFiles) {
