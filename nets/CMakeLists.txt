@@ -8,6 +8,10 @@ target_link_libraries(pnpbench_nets
 target_include_directories(pnpbench_nets SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_definitions(pnpbench_nets PRIVATE PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 pnpbench_target_defaults(pnpbench_nets)
+# at::parallel_for is a header template: LibTorch's OpenMP backend only splits work in a translation unit
+# compiled with OpenMP; without it every at::parallel_for here ran on one thread (measured: 104 % CPU).
+find_package(OpenMP REQUIRED)
+target_link_libraries(pnpbench_nets PRIVATE OpenMP::OpenMP_CXX)
 # Ceres pulls ATLAS's libf77blas into every executable, and its sgemm_ would then shadow the OpenBLAS that
 # LibTorch was built against (3 to 5 times slower here, measured). Linking OpenBLAS directly puts it first.
 find_library(PNPBENCH_OPENBLAS NAMES openblas libopenblas.so.0 REQUIRED)
