@@ -224,7 +224,7 @@ int main_impl(int argc, char** argv) {
       ->capture_default_str();
   repro_cmd->add_option("--cache", repro.cache_dir,
                         "Keep each figure's per-solver rows here and reuse those whose sweep is unchanged "
-                        "(clear it after changing a solver or its weights)");
+                        "(the learned solvers are never cached; clear it after changing a classical solver)");
   repro_cmd->add_option("--exclude", repro.exclude, "Leave this solver out of every figure (repeatable)");
   bool repro_no_plots = false, repro_quiet = false;
   repro_cmd->add_flag("--no-plots", repro_no_plots, "Write the CSVs only");
