@@ -378,13 +378,28 @@ class Trainer {
     const NetFile file = read_net_file(path);
     if (file.kind != "checkpoint")
       throw std::runtime_error(path + ": holds '" + file.kind + "', not a checkpoint");
-    // With a constant learning rate neither the data stream nor any step depends on the budget, so a
-    // finished or stopped run may be extended to a larger one; with a schedule the configs must match.
+    // Neither the data stream nor a step depends on the budget or the schedule except through each step's
+    // learning rate: a run may continue under a config that differs only in `samples` and `lr_milestones`
+    // if every step already taken had the learning rate this config gives it. Then the result is exactly
+    // that of this config run from the start (a constant-rate run extended, or given a late decay).
+    const TrainConfig old = parse_train_config(file.get("config"), path);
+    const int64_t done = std::stoll(file.get("step"));
     TrainConfig same = c_;
-    if (c_.lr_milestones.empty()) same.samples = parse_train_config(file.get("config"), path).samples;
+    same.samples = old.samples;
+    same.lr_milestones = old.lr_milestones;
+    int64_t differs = -1;
+    for (int64_t s = 0; s < done && differs < 0; ++s)
+      if (old.lr_at(s) != c_.lr_at(s)) differs = s;
     if (file.get("config") != same.to_toml())
-      throw std::runtime_error(path + ": the checkpoint was written by a different training config:\n" +
-                               file.get("config"));
+      throw std::runtime_error(
+          path +
+          ": the checkpoint was written by a different training config (only samples and "
+          "lr_milestones may change):\n" +
+          file.get("config"));
+    if (differs >= 0)
+      throw std::runtime_error(path + ": step " + std::to_string(differs) + " of the checkpoint ran at lr " +
+                               fmt_double(old.lr_at(differs)) + ", this config gives it " +
+                               fmt_double(c_.lr_at(differs)) + ": it cannot continue this run");
     module_from_bytes(net_, file.payload, path);
     try {
       torch::serialize::InputArchive archive;

@@ -323,6 +323,33 @@ TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
   TrainConfig other = parts;
   other.lr = 5e-4;
   expect_error([&] { train(other, {true, 0, false}); }, "different training config");
+  // ... and so is one whose schedule would have given a step already taken another rate (milestone 0.25 of
+  // 40 steps = step 10 < 15).
+  other = parts;
+  other.lr_milestones = {0.25};
+  ASSERT_EQ(train(parts, {false, 15, false}).steps, 15);
+  expect_error([&] { train(other, {true, 0, false}); }, "step 10 of the checkpoint ran at lr");
+}
+
+// A finished constant-rate run continued under a config with a later budget and a decay after the steps
+// taken (the shipped networks' way to a schedule) equals that config run from the start.
+TEST_F(Nets, ALateDecayContinuesAConstantRun) {
+  TrainConfig decayed = tiny_config("decayed", NetArch::kGrouped, 40);
+  decayed.lr_milestones = {0.75};  // step 30
+  train(decayed, {false, 0, false});
+  TrainConfig constant = tiny_config("constant", NetArch::kGrouped, 30);
+  constant.name = decayed.name;
+  constant.lr_milestones = {};
+  ASSERT_TRUE(train(constant, {false, 0, false}).finished);
+  TrainConfig continued = decayed;
+  continued.out = constant.out;
+  continued.log = constant.log;
+  continued.checkpoint = constant.checkpoint;
+  ASSERT_TRUE(train(continued, {true, 0, false}).finished);
+  EXPECT_EQ(read_net_file(decayed.out).payload, read_net_file(continued.out).payload);
+  const auto a = read_csv(decayed.log), b = read_csv(continued.log);
+  ASSERT_FALSE(b.empty());
+  EXPECT_EQ(a.back()[3], b.back()[3]);  // the last logged loss
 }
 
 // The inference MLP kernels against a float64 evaluation of the same weights, and the AVX-512 kernels
