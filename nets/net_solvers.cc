@@ -151,10 +151,9 @@ void register_net_solvers(SolverRegistry& registry) {
       "Ungrouped ablation: 3D keypoint appended to each correspondence, one max-pool over all (128 wide)",
       "Ungrouped ablation with a 1024-wide pooled feature (width-matched to the grouped concatenation)"};
   const NetArch archs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide};
-  // What the shipped weights reach on noiseless inlier data (max err3d over the diameter on the property
-  // suite's 10 problems, measured with results/models/*.pnw: grouped 0.335 point, 0.339 vector; ungrouped
-  // 1.24; wide 0.569), with a margin. A network trained to 128 000 samples is far from exact; see
-  // results/README.md, "Learned solvers".
+  // Loose guards for the property suite (max err3d over the diameter on its 10 noiseless problems), set with
+  // the first 128 000-sample weights (grouped 0.335 point, 0.339 vector; ungrouped 1.24; wide 0.569); the
+  // shipped networks are held to tight bounds by tests/test_solvers.cc, ShippedNetworks.
   const double bound[] = {0.5, 1.6, 0.8};
   for (int i = 0; i < 3; ++i) {
     const NetArch arch = archs[i];

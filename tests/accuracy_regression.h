@@ -50,7 +50,8 @@ inline std::string test_name(std::string s) {
 inline std::string regression_test_name(const ::testing::TestParamInfo<Regression>& info) {
   return test_name(std::string(info.param.solver) + "_s" +
                    std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
-                   std::to_string(static_cast<int>(info.param.outlier_ratio * 100)));
+                   std::to_string(static_cast<int>(info.param.outlier_ratio * 100)) +
+                   (info.param.corr_type == CorrType::kVector ? "_vector" : ""));
 }
 
 }  // namespace pnpbench::testing

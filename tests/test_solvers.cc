@@ -176,5 +176,17 @@ INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
                                            Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
                          testing::regression_test_name);
 
+// The shipped networks (results/models/*.pnw): a retrained or damaged weight file, or a change to the
+// inference path, that loses accuracy fails here.
+INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
+                         ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.116, 0.09244},
+                                           Regression{"net-grouped", 20, 0.1, 0.132, 0.10583},
+                                           Regression{"net-grouped", 5, 0.1, 0.182, 0.14559,
+                                                      CorrType::kVector},
+                                           Regression{"net-ungrouped", 5, 0.1, 0.204, 0.16325},
+                                           Regression{"net-ungrouped-wide", 5, 0.1, 0.352, 0.28132},
+                                           Regression{"net-grouped+lm", 5, 0.1, 0.00311, 0.002489}),
+                         testing::regression_test_name);
+
 }  // namespace
 }  // namespace pnpbench
