@@ -246,8 +246,8 @@ def claim5(d):
     vals = {s: ms(d, f, s) for f, s in (("ransac_noise", "net-grouped"), ("pvnet_noise", "pvnet-voting"),
                                         ("ransac_noise", "ransac-epnp"), ("ransac_noise", "ransac-p3p"))}
     text = "; ".join(f"{s} {f3(v)} ms" if v is not None else f"{s} not measured" for s, v in vals.items())
-    text = ("ms_per_solve averaged over the noise sweep's levels (CPU, the 2 shared cores of the reproduce run, "
-            "batched inference for the network; no image pipeline, no GPU): " + text)
+    text = ("ms_per_solve averaged over the noise sweep's levels (CPU, 2 cores, as the runs that made the rows "
+            "measured it, cached rows included; batched inference for the network; no image pipeline, no GPU): " + text)
     n, v, e = vals["net-grouped"], vals["pvnet-voting"], vals["ransac-epnp"]
     if n is None:
         return text, "not measured (the network's time is missing); not a like-for-like test in any case"
