@@ -7,15 +7,14 @@
 #include <string>
 
 #include "tests/run_cli.h"
+#include "tests/temp_path.h"
 
 namespace {
 
 using Result = pnpbench::testing::CliResult;
 Result run(const std::string& args) { return pnpbench::testing::run_cli(args); }
 
-std::string tmp(const std::string& name) {
-  return std::string(::testing::TempDir()) + "/pnpbench_cli_" + name;
-}
+std::string tmp(const std::string& name) { return pnpbench::testing::temp_path("cli_" + name); }
 
 void write(const std::string& path, const std::string& text) { pnpbench::testing::write_text(path, text); }
 

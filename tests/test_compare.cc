@@ -10,6 +10,7 @@
 #include <string>
 
 #include "tests/run_cli.h"
+#include "tests/temp_path.h"
 
 #include "experiments/compare.h"
 
@@ -19,9 +20,7 @@ namespace {
 using Result = pnpbench::testing::CliResult;
 Result run(const std::string& args) { return pnpbench::testing::run_cli(args); }
 
-std::string tmp(const std::string& name) {
-  return std::string(::testing::TempDir()) + "/pnpbench_compare_" + name;
-}
+std::string tmp(const std::string& name) { return pnpbench::testing::temp_path("compare_" + name); }
 
 void write(const std::string& path, const std::string& text) { pnpbench::testing::write_text(path, text); }
 

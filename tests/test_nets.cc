@@ -20,6 +20,7 @@
 #include "nets/net_solvers.h"
 #include "nets/train.h"
 #include "solvers/registry.h"
+#include "tests/temp_path.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -31,9 +32,7 @@ constexpr int kM = 16;
 
 // CTest runs each test in its own process, several at once, and each process trains the suite's tiny
 // networks: the process id keeps their files apart.
-std::string tmp(const std::string& name) {
-  return std::string(::testing::TempDir()) + "/pnpbench_nets_" + std::to_string(getpid()) + "_" + name;
-}
+std::string tmp(const std::string& name) { return pnpbench::testing::temp_path("nets_" + name); }
 
 std::string read(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -13,6 +13,7 @@
 #include "experiments/register_all.h"
 #include "experiments/reproduce.h"
 #include "experiments/sweep.h"
+#include "tests/temp_path.h"
 
 namespace pnpbench {
 namespace {
@@ -20,7 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string fresh_dir(const std::string& name) {
-  const fs::path dir = fs::path(::testing::TempDir()) / ("pnpbench_reproduce_" + name);
+  const fs::path dir = fs::path(pnpbench::testing::temp_path("reproduce_" + name));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();

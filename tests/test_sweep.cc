@@ -11,6 +11,7 @@
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
 #include "experiments/sweep.h"
+#include "tests/temp_path.h"
 
 namespace pnpbench {
 namespace {
@@ -26,9 +27,7 @@ values = [0, 10]
 outlier_ratio = 0.2
 )";
 
-std::string temp_path(const std::string& name) {
-  return (std::string(::testing::TempDir()) + "/pnpbench_" + name);
-}
+std::string temp_path(const std::string& name) { return pnpbench::testing::temp_path(name); }
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
