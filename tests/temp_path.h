@@ -1,5 +1,5 @@
-// A path in GoogleTest's temporary folder that no other test process can be using: CTest runs each test in its
-// own process, several at once, so a fixed name would be written by one test while another reads it.
+// A path in GoogleTest's temporary folder that no other test process can be using: CTest runs each test in
+// its own process, several at once, so a fixed name would be written by one test while another reads it.
 #pragma once
 
 #include <gtest/gtest.h>
