@@ -27,7 +27,14 @@ values = [0, 10]
 outlier_ratio = 0.2
 )";
 
-std::string temp_path(const std::string& name) { return pnpbench::testing::temp_path(name); }
+using pnpbench::testing::temp_path;
+
+// Run options without progress lines (the defaults otherwise).
+SweepRunOptions quiet() {
+  SweepRunOptions o;
+  o.progress = false;
+  return o;
+}
 
 std::string read_file(const std::string& path) {
   std::ifstream in(path);
@@ -109,10 +116,9 @@ class SweepDeterminism : public ::testing::Test {
 };
 
 TEST_F(SweepDeterminism, ThreadCountDoesNotChangeAnyNumber) {
-  SweepRunOptions one, two;
+  SweepRunOptions one = quiet(), two = quiet();
   one.threads = 1;
   two.threads = 2;
-  one.progress = two.progress = false;
   two.chunk = 7;  // a different split into chunks too
   const SweepResults a = run_sweep(config_, one), b = run_sweep(config_, two);
   for (size_t s = 0; s < a.results.size(); ++s)
@@ -133,8 +139,7 @@ TEST_F(SweepDeterminism, ThreadCountDoesNotChangeAnyNumber) {
 }
 
 TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
-  SweepRunOptions opts;
-  opts.progress = false;
+  const SweepRunOptions opts = quiet();
   write_summary_csv(run_sweep(config_, opts), temp_path("full.csv"));
   std::vector<std::string> parts;
   for (int k = 3; k >= 1; --k) {  // any order
@@ -227,8 +232,7 @@ values = [5]
 outlier_ratio = 0.3
 )",
                                      "repeat.toml");
-  SweepRunOptions opts;
-  opts.progress = false;
+  const SweepRunOptions opts = quiet();
   const SweepResults r = run_sweep(c, opts);
   const LevelSummary epnp = summarize(r.results[0][0], c.failure_policy);
   const LevelSummary ransac = summarize(r.results[1][0], c.failure_policy);
@@ -257,8 +261,7 @@ values = [0, 12]
 outlier_ratio = 0.1
 )",
                                            "tuned.toml");
-  SweepRunOptions opts;
-  opts.progress = false;
+  const SweepRunOptions opts = quiet();
   const SweepResults r = run_sweep(c, opts);
   for (int l = 0; l < 2; ++l) {
     EXPECT_EQ(r.notes[0][l].rfind("iterations=", 0), 0u) << r.notes[0][l];
