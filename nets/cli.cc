@@ -81,19 +81,20 @@ int run_bench(const BenchCli& cli) {
       " min %.0f, max %.0f)\n  %s\n",
       median(train), cli.repeats, cli.train_steps, *std::min_element(train.begin(), train.end()),
       *std::max_element(train.begin(), train.end()), report.c_str());
-  for (const bool bf16 : {false, true}) {
+  for (const Precision precision : {Precision::kFp32, Precision::kBf16}) {
+    const bool bf16 = precision == Precision::kBf16;
     const std::vector<double> inf =
-        bench_inference(arch, CorrType::kPoint, cli.problems, cli.threads, cli.repeats, bf16);
+        bench_inference(arch, CorrType::kPoint, cli.problems, cli.threads, cli.repeats, precision);
+    const char* kernel = LocalMlp::native(precision)
+                             ? (bf16 ? "bf16, AVX-512 BF16 kernel" : "fp32, AVX-512 kernel")
+                             : (bf16 ? "bf16, portable kernel: no AVX-512 BF16" : "fp32, portable kernel");
     std::printf(
         "inference (precision %s): median %.0f problems/s (1600 correspondences each, batches of 256, %d "
-        "problems"
-        " per repeat, %d repeats; min %.0f, max %.0f)\n",
-        bf16 ? (LocalMlp::native(Precision::kBf16) ? "bf16, AVX-512 BF16 kernel"
-                                                   : "bf16, portable kernel: no AVX-512 BF16")
-             : (LocalMlp::native(Precision::kFp32) ? "fp32, AVX-512 kernel" : "fp32, portable kernel"),
-        median(inf), cli.problems, cli.repeats, *std::min_element(inf.begin(), inf.end()),
+        "problems per repeat, %d repeats; min %.0f, max %.0f)\n",
+        kernel, median(inf), cli.problems, cli.repeats, *std::min_element(inf.begin(), inf.end()),
         *std::max_element(inf.begin(), inf.end()));
   }
+
   return 0;
 }
 

@@ -167,7 +167,7 @@ void register_net_solvers(SolverRegistry& registry) {
 }
 
 std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,
-                                    bool bf16) {
+                                    Precision precision) {
   set_torch_threads(threads);
   torch::manual_seed(0);
   LoadedNet net;
@@ -176,8 +176,7 @@ std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, i
   net.net->eval();
   std::vector<LoadedNet> nets;
   nets.push_back(std::move(net));
-  const NetSolver solver(solver_name(arch), std::move(nets), kInferenceBatch,
-                         bf16 ? Precision::kBf16 : Precision::kFp32);
+  const NetSolver solver(solver_name(arch), std::move(nets), kInferenceBatch, precision);
   GeneratorOptions opts;
   opts.corr_type = type;
   opts.noise_px = 5.0;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "nets/local_mlp.h"
 #include "nets/net_format.h"
 #include "solvers/registry.h"
 
@@ -20,9 +21,9 @@ std::string default_weights_path(NetArch arch, CorrType type);
 std::string default_weights_command(NetArch arch, CorrType type);
 
 // Batched-inference throughput of a freshly initialised network of `arch` on `problems` problems
-// (noise 5 px, 10 % outliers, m = 200): `repeats` timings of one solve_batch over all of them, in fp32 or
-// with the solver option precision = "bf16".
+// (noise 5 px, 10 % outliers, m = 200): `repeats` timings of one solve_batch over all of them, at the solver
+// option `precision`.
 std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,
-                                    bool bf16);
+                                    Precision precision);
 
 }  // namespace pnpbench
