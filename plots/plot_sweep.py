@@ -11,7 +11,6 @@ looked up by name. Needs matplotlib (Debian: python3-matplotlib).
 """
 
 import argparse
-import csv
 import math
 import os
 import sys
@@ -21,6 +20,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from summary_csv import by_solver, number, read_summary, swept_variable  # noqa: E402
+
 # The paper's panel titles, by the config name's prefix (experiments/paper/).
 PANELS = [
     ("ransac_reference", "Comparison with RANSAC PnP (reference protocol)"),
@@ -28,34 +29,7 @@ PANELS = [
     ("clustering", "Importance of correspondence clustering"),
     ("pvnet", "Comparison with PVNet's voting-based PnP"),
 ]
-REQUIRED = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "failure_rate",
-            "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75"]
 COLORS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f"]
-
-
-def number(text):
-    try:
-        return float(text)
-    except ValueError:
-        return math.nan
-
-
-def read_summary(path):
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(row for row in f if not row.startswith("#")))
-    if not rows:
-        raise ValueError(f"{path}: no rows")
-    missing = [c for c in REQUIRED if c not in rows[0]]
-    if missing:
-        raise ValueError(f"{path}: not a pnpbench summary CSV, missing column(s) {', '.join(missing)}")
-    return rows
-
-
-def swept_variable(rows):
-    for column in ("noise_px", "outlier_ratio"):
-        if len({number(r[column]) for r in rows}) > 1:
-            return column
-    return "noise_px"
 
 
 def title_of(path, rows, variable):
@@ -76,15 +50,6 @@ def x_label(rows, variable):
         return f"noise σ (px), at {100 * fixed:g} % outliers"
     fixed = number(rows[0]["noise_px"])
     return f"outlier ratio (fraction of all correspondences), at σ = {fixed:g} px"
-
-
-def by_solver(rows, variable):
-    solvers = {}
-    for r in rows:
-        solvers.setdefault(r["solver"], []).append(r)
-    for name in solvers:
-        solvers[name].sort(key=lambda r: number(r[variable]))
-    return solvers
 
 
 def series(rs, variable, column):
