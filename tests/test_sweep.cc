@@ -2,7 +2,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <memory>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -11,6 +13,7 @@
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
 #include "experiments/sweep.h"
+#include "solvers/registry.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -84,6 +87,32 @@ TEST(SweepConfig, ParsesTheShippedConfigs) {
   EXPECT_EQ(noise.num_levels(), 31);
   EXPECT_DOUBLE_EQ(noise.outlier_ratio(30), 0.1);
   EXPECT_DOUBLE_EQ(noise.noise_px(30), 30);
+}
+
+// Every sweep config shipped under experiments/ (all but the train_*.toml) loads, passes its check, and names
+// only solvers that this build can make with the config's options and that take its correspondences.
+TEST(SweepConfig, EveryShippedSweepConfigLoadsAndItsSolversCanBeMade) {
+  register_all_solvers();
+  int checked = 0;
+  for (const auto& entry :
+       std::filesystem::recursive_directory_iterator(std::string(PNPBENCH_SOURCE_DIR) + "/experiments")) {
+    const std::filesystem::path& path = entry.path();
+    if (path.extension() != ".toml" || path.filename().string().rfind("train_", 0) == 0) continue;
+    SCOPED_TRACE(path.string());
+    SweepConfig c;
+    ASSERT_NO_THROW(c = load_sweep_config(path.string()));
+    EXPECT_EQ(c.check(), "");
+    for (const std::string& name : c.solvers) {
+      const auto it = c.solver_options.find(name);
+      std::unique_ptr<Solver> solver;
+      ASSERT_NO_THROW(solver = SolverRegistry::instance().make(
+                          name, it == c.solver_options.end() ? SolverParams{} : it->second))
+          << name;
+      EXPECT_TRUE(solver->accepts(c.corr_type)) << name;
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 17);  // experiments/*.toml, experiments/paper/ and experiments/beyond/
 }
 
 TEST(SweepConfig, RejectsMissingUnknownAndBadKeys) {
