@@ -98,6 +98,11 @@ GeneratorOptions SweepConfig::level_options(int level) const {
   return o;
 }
 
+SolverParams SweepConfig::solver_params(const std::string& solver) const {
+  const auto it = solver_options.find(solver);
+  return it == solver_options.end() ? SolverParams{} : it->second;
+}
+
 std::string SweepConfig::fingerprint() const {
   std::ostringstream os;
   os.precision(17);
@@ -107,9 +112,7 @@ std::string SweepConfig::fingerprint() const {
   for (double v : values) os << '|' << v;
   for (const std::string& s : solvers) {
     os << '|' << s;
-    auto it = solver_options.find(s);
-    if (it != solver_options.end())
-      for (const auto& kv : it->second.values) os << ';' << kv.first << '=' << kv.second;
+    for (const auto& kv : solver_params(s).values) os << ';' << kv.first << '=' << kv.second;
   }
   uint64_t h = 0x243f6a8885a308d3ULL;
   for (char c : os.str()) h = mix64(h ^ static_cast<unsigned char>(c));

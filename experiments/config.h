@@ -39,6 +39,8 @@ struct SweepConfig {
   }
   // A stable digest of everything that determines the numbers (not samples-per-shard, threads or timing).
   std::string fingerprint() const;
+  // The [solver_options."name"] table of `solver`, or no options.
+  SolverParams solver_params(const std::string& solver) const;
 };
 
 // Throws std::runtime_error with "FILE: what is wrong" (parse errors with line and column, missing or

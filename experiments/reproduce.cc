@@ -130,10 +130,9 @@ int64_t ReproduceOptions::resolved_samples(int64_t config_samples) const {
 std::string solver_unavailable_reason(const SweepConfig& config, const std::string& name) {
   const SolverRegistry& registry = SolverRegistry::instance();
   if (!registry.contains(name)) return "not registered in this build";
-  const auto it = config.solver_options.find(name);
   std::unique_ptr<Solver> solver;
   try {
-    solver = registry.make(name, it == config.solver_options.end() ? SolverParams{} : it->second);
+    solver = registry.make(name, config.solver_params(name));
   } catch (const std::exception& e) {
     return one_line(e.what());
   }

@@ -166,6 +166,14 @@ bool in_shard(int64_t index, int shard_index, int shard_count) {
   return index % shard_count == shard_index - 1;
 }
 
+std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name) {
+  std::unique_ptr<Solver> solver = SolverRegistry::instance().make(name, config.solver_params(name));
+  if (!solver->accepts(config.corr_type))
+    throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.corr_type) +
+                                " correspondences");
+  return solver;
+}
+
 SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options) {
   const std::string err = options.check();
   if (!err.empty()) throw std::invalid_argument(err);
@@ -174,14 +182,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   const int threads = options.threads > 0 ? options.threads : omp_get_num_procs();
 
   std::vector<std::unique_ptr<Solver>> solvers;
-  for (const std::string& name : config.solvers) {
-    auto it = config.solver_options.find(name);
-    solvers.push_back(SolverRegistry::instance().make(
-        name, it == config.solver_options.end() ? SolverParams{} : it->second));
-    if (!solvers.back()->accepts(config.corr_type))
-      throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.corr_type) +
-                                  " correspondences");
-  }
+  for (const std::string& name : config.solvers) solvers.push_back(make_sweep_solver(config, name));
 
   SweepResults out;
   out.config = config;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,11 @@ struct SweepResults {
   std::vector<std::vector<std::string>> notes;
 };
 
-// Throws std::invalid_argument for an unknown solver or option, or a solver that does not accept the
-// config's correspondence type.
+// Solver `name` of the config, with its options. Throws std::invalid_argument for an unknown solver or
+// option, or a solver that does not accept the config's correspondence type.
+std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name);
+
+// Throws what make_sweep_solver throws, for any solver of the config.
 SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options);
 
 // The indices of level problems that shard K of N solves.

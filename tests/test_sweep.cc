@@ -4,7 +4,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <memory>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -13,7 +12,6 @@
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
 #include "experiments/sweep.h"
-#include "solvers/registry.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -102,14 +100,7 @@ TEST(SweepConfig, EveryShippedSweepConfigLoadsAndItsSolversCanBeMade) {
     SweepConfig c;
     ASSERT_NO_THROW(c = load_sweep_config(path.string()));
     EXPECT_EQ(c.check(), "");
-    for (const std::string& name : c.solvers) {
-      const auto it = c.solver_options.find(name);
-      std::unique_ptr<Solver> solver;
-      ASSERT_NO_THROW(solver = SolverRegistry::instance().make(
-                          name, it == c.solver_options.end() ? SolverParams{} : it->second))
-          << name;
-      EXPECT_TRUE(solver->accepts(c.corr_type)) << name;
-    }
+    for (const std::string& name : c.solvers) EXPECT_NO_THROW(make_sweep_solver(c, name)) << name;
     ++checked;
   }
   EXPECT_GE(checked, 17);  // experiments/*.toml, experiments/paper/ and experiments/beyond/
