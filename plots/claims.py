@@ -13,11 +13,12 @@ level. The crossover of A against B is the smallest level from which A's error s
 higher level of the sweep; "none" when A is not below B at the last level.
 """
 
-import csv
 import math
 import os
 import statistics
 import sys
+
+from summary_csv import by_solver, read_summary
 
 # "About the same": the median of the per-level error ratios within this factor of 1; "roughly" within ROUGHLY.
 SAME = 1.10
@@ -32,15 +33,9 @@ def load(directory, name):
     path = os.path.join(directory, name + ".csv")
     if not os.path.exists(path):
         return None
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(r for r in f if not r.startswith("#")))
+    rows = read_summary(path)
     variable = "noise_px" if len({r["noise_px"] for r in rows}) > 1 else "outlier_ratio"
-    by = {}
-    for r in rows:
-        by.setdefault(r["solver"], []).append(r)
-    for rs in by.values():
-        rs.sort(key=lambda r: float(r[variable]))
-    return {"variable": variable, "solvers": by, "name": name}
+    return {"variable": variable, "solvers": by_solver(rows, variable), "name": name}
 
 
 def curve(fig, solver, column="err3d_median"):
@@ -277,7 +272,11 @@ def main():
     print("| # | The paper's claim | What pnpbench measured | Verdict |")
     print("|---|---|---|---|")
     for i, (claim, check) in enumerate(CLAIMS, 1):
-        measured, verdict = check(d)
+        try:
+            measured, verdict = check(d)
+        except (OSError, ValueError) as e:
+            print(f"claims: error: {e}", file=sys.stderr)
+            return 1
         print(f"| {i} | {claim} | {measured} | {verdict} |")
     return 0
 
