@@ -13,6 +13,7 @@
 #include "nets/local_mlp.h"
 #include "nets/net_solvers.h"
 #include "nets/train.h"
+#include "nets/train_kernels.h"
 
 namespace pnpbench {
 namespace {
@@ -74,13 +75,24 @@ int run_bench(const BenchCli& cli) {
   config.seed = 1;
   config.threads = cli.threads;
   config.out = config.log = config.checkpoint = "unused";
-  std::string report;
-  const std::vector<double> train = bench_training(config, 3, cli.train_steps, cli.repeats, &report);
-  std::printf(
-      "training:  median %.0f samples/s (batch 32, m = 200, 1600 correspondences; %d repeats of %d steps;"
-      " min %.0f, max %.0f)\n  %s\n",
-      median(train), cli.repeats, cli.train_steps, *std::min_element(train.begin(), train.end()),
-      *std::max_element(train.begin(), train.end()), report.c_str());
+  double kernels_median = 0;
+  for (const TrainPath path : {TrainPath::kKernels, TrainPath::kLibTorch}) {
+    const bool libtorch = path == TrainPath::kLibTorch;
+    std::string report;
+    const std::vector<double> train = bench_training(config, path, 3, cli.train_steps, cli.repeats, &report);
+    const char* kernel = libtorch                 ? "libtorch: autograd and torch::optim::Adam"
+                         : train_kernels_native() ? "kernels: pnpbench's own, AVX-512"
+                                                  : "kernels: pnpbench's own, portable (no AVX-512)";
+    std::printf(
+        "training (%s): median %.0f samples/s (batch 32, m = 200, 1600 correspondences; %d repeats of %d "
+        "steps; min %.0f, max %.0f)\n  %s\n",
+        kernel, median(train), cli.repeats, cli.train_steps, *std::min_element(train.begin(), train.end()),
+        *std::max_element(train.begin(), train.end()), report.c_str());
+    if (!libtorch) kernels_median = median(train);
+    if (libtorch)
+      std::printf("training: kernels / libtorch = %.2f (medians of this run)\n",
+                  kernels_median / median(train));
+  }
   for (const Precision precision : {Precision::kFp32, Precision::kBf16}) {
     const bool bf16 = precision == Precision::kBf16;
     const std::vector<double> inf =

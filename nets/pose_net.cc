@@ -10,6 +10,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "nets/train.h"
+
 namespace pnpbench {
 
 namespace {
@@ -223,6 +225,87 @@ torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor&
 torch::Tensor reconstruction_loss(const torch::Tensor& out, const torch::Tensor& keypoints_obj,
                                   const torch::Tensor& target) {
   return (predicted_keypoints(out, keypoints_obj) - target).norm(2, {2}).mean();
+}
+
+NetParams params_of(const PoseNet& net) {
+  NetParams params(net->arch(), net->num_keypoints());
+  std::map<std::string, std::vector<float>*> by_name;
+  for (auto& t : params.tensors()) by_name[t.first] = t.second;
+  for (const auto& p : net->named_parameters()) {
+    std::vector<float>* dst = by_name.at(p.key());
+    const torch::Tensor t = p.value().detach().contiguous();
+    if (static_cast<size_t>(t.numel()) != dst->size())
+      throw std::logic_error("params_of: parameter '" + p.key() + "' has an unexpected size");
+    std::copy(t.data_ptr<float>(), t.data_ptr<float>() + t.numel(), dst->begin());
+  }
+  return params;
+}
+
+void set_params(PoseNet& net, const NetParams& params) {
+  std::map<std::string, const std::vector<float>*> by_name;
+  for (const auto& t : params.tensors()) by_name[t.first] = t.second;
+  torch::NoGradGuard no_grad;
+  for (auto& p : net->named_parameters()) {
+    const std::vector<float>* src = by_name.at(p.key());
+    if (static_cast<size_t>(p.value().numel()) != src->size() || !p.value().is_contiguous())
+      throw std::logic_error("set_params: parameter '" + p.key() + "' has an unexpected size");
+    std::copy(src->begin(), src->end(), p.value().data_ptr<float>());
+  }
+}
+
+double reference_loss_and_gradients(const NetParams& params, const float* input, const float* target,
+                                    const float* keypoints, BatchShape shape, NetParams* grads) {
+  PoseNet net(params.arch, params.num_keypoints);
+  set_params(net, params);
+  const int64_t B = shape.batch, n = params.num_keypoints;
+  const torch::Tensor x = torch::from_blob(const_cast<float*>(input), {B, n, shape.m, params.in_dim});
+  const torch::Tensor y = torch::from_blob(const_cast<float*>(target), {B, n, 3});
+  const torch::Tensor kp = torch::from_blob(const_cast<float*>(keypoints), {n, 3});
+  torch::AutoGradMode grad_mode(true);
+  torch::Tensor loss = reconstruction_loss(net->forward(x), kp, y);
+  loss.backward();
+  std::map<std::string, std::vector<float>*> by_name;
+  for (auto& t : grads->tensors()) by_name[t.first] = t.second;
+  for (const auto& p : net->named_parameters()) {
+    const torch::Tensor g = p.value().grad().contiguous();
+    std::copy(g.data_ptr<float>(), g.data_ptr<float>() + g.numel(), by_name.at(p.key())->begin());
+  }
+  return loss.item<double>();
+}
+
+void reference_adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state) {
+  PoseNet net(params->arch, params->num_keypoints);
+  set_params(net, *params);
+  torch::optim::Adam adam(net->parameters(), torch::optim::AdamOptions(lr));
+  const auto g = grads.tensors();
+  const auto m = state->exp_avg.tensors(), v = state->exp_avg_sq.tensors();
+  auto tensor = [](const std::vector<float>& a) {
+    return torch::from_blob(const_cast<float*>(a.data()), {static_cast<int64_t>(a.size())}).clone();
+  };
+  size_t i = 0;
+  for (auto& p : net->named_parameters()) {
+    p.value().mutable_grad() = tensor(*g[i].second).view(p.value().sizes());
+    if (state->step > 0) {
+      auto st = std::make_unique<torch::optim::AdamParamState>();
+      st->step(state->step);
+      st->exp_avg(tensor(*m[i].second).view(p.value().sizes()));
+      st->exp_avg_sq(tensor(*v[i].second).view(p.value().sizes()));
+      adam.state()[c10::guts::to_string(p.value().unsafeGetTensorImpl())] = std::move(st);
+    }
+    ++i;
+  }
+  adam.step();
+  *params = params_of(net);
+  i = 0;
+  for (auto& p : net->named_parameters()) {
+    auto& st = static_cast<torch::optim::AdamParamState&>(
+        *adam.state()[c10::guts::to_string(p.value().unsafeGetTensorImpl())]);
+    const torch::Tensor a = st.exp_avg().contiguous(), b = st.exp_avg_sq().contiguous();
+    std::copy(a.data_ptr<float>(), a.data_ptr<float>() + a.numel(), m[i].second->begin());
+    std::copy(b.data_ptr<float>(), b.data_ptr<float>() + b.numel(), v[i].second->begin());
+    ++i;
+  }
+  ++state->step;
 }
 
 std::string module_to_bytes(const PoseNet& net) {

@@ -10,6 +10,7 @@
 
 #include "nets/local_mlp.h"
 #include "nets/net_format.h"
+#include "nets/train_kernels.h"
 
 namespace pnpbench {
 
@@ -52,6 +53,10 @@ torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor&
 // The 3D reconstruction loss: mean over the batch and the keypoints of || pred_i - target_i ||.
 torch::Tensor reconstruction_loss(const torch::Tensor& out, const torch::Tensor& keypoints_obj,
                                   const torch::Tensor& target);
+
+// The module's parameters as flat arrays (nets/train_kernels.h), and back.
+NetParams params_of(const PoseNet& net);
+void set_params(PoseNet& net, const NetParams& params);
 
 // Parameters as LibTorch archive bytes, and back (shapes are checked against the module's).
 std::string module_to_bytes(const PoseNet& net);

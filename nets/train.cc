@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -267,7 +268,17 @@ class Trainer {
     net_ = PoseNet(c_.arch, n_);
     optimizer_ = std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(c_.lr));
     contract_ = NetContract{c_.arch, c_.corr_type, c_.preset};
+    params_ = params_of(net_);
+    grads_ = NetParams(c_.arch, n_);
+    adam_ = make_adam_state(params_);
+    ws_ = make_train_workspace();
+    const torch::Tensor kp = keypoints_.contiguous();
+    keypoints_flat_.assign(kp.data_ptr<float>(), kp.data_ptr<float>() + kp.numel());
   }
+
+  // The reference path: LibTorch autograd and torch::optim::Adam on the module (for bench-nets; a run
+  // must not switch paths midway).
+  void use_libtorch() { libtorch_ = true; }
 
   // Sample g of the run: sigma and r drawn from their own stream, the problem from synth/.
   Problem training_problem(int64_t g) const {
@@ -293,8 +304,21 @@ class Trainer {
     }
   }
 
-  // One Adam step at the lr of `step`; returns the batch loss.
+  // One Adam step at the lr of `step`; returns the batch loss. The times: loss and gradients (fwd_s), the
+  // update (bwd_s; LibTorch: the backward pass and the update).
   double train_step(int64_t step, Batch& batch, double* fwd_s = nullptr, double* bwd_s = nullptr) {
+    if (!libtorch_) {
+      const auto t0 = Clock::now();
+      const double loss =
+          loss_and_gradients(params_, batch.input.data(), batch.target.data(), keypoints_flat_.data(),
+                             BatchShape{c_.batch_size, c_.cluster_size}, c_.threads, &grads_, ws_.get());
+      const auto t1 = Clock::now();
+      adam_step(&params_, grads_, c_.lr_at(step), &adam_, c_.threads);
+      module_stale_ = true;
+      if (fwd_s) *fwd_s += std::chrono::duration<double>(t1 - t0).count();
+      if (bwd_s) *bwd_s += seconds_since(t1);
+      return loss;
+    }
     for (auto& group : optimizer_->param_groups())
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(c_.lr_at(step));
     const int64_t B = c_.batch_size;
@@ -314,6 +338,7 @@ class Trainer {
 
   // Mean err3d (over the diameter) of the current network on `problems`.
   double validate(const std::vector<Problem>& problems) {
+    sync_module();
     std::vector<float> out(problems.size() * kNetOutputs);
     std::vector<const Problem*> ptrs;
     for (const Problem& p : problems) ptrs.push_back(&p);
@@ -352,7 +377,8 @@ class Trainer {
   }
 
   void save_checkpoint(int64_t step, double elapsed_s, double loss_sum, int64_t loss_count,
-                       const std::string& path) const {
+                       const std::string& path) {
+    sync_module();
     NetFile file;
     file.kind = "checkpoint";
     file.meta["config"] = c_.to_toml();
@@ -363,11 +389,14 @@ class Trainer {
     std::snprintf(hex, sizeof(hex), "%a", loss_sum);
     file.meta["loss_sum"] = hex;
     file.meta["loss_count"] = std::to_string(loss_count);
-    torch::serialize::OutputArchive archive;
-    optimizer_->save(archive);
-    std::ostringstream os;
-    archive.save_to(os);
-    file.meta["optimizer"] = os.str();
+    // Adam's state: its step count, then exp_avg and exp_avg_sq of every parameter in registration order,
+    // as raw little-endian floats.
+    file.meta["adam_step"] = std::to_string(adam_.step);
+    std::string state;
+    for (const NetParams* moments : {&adam_.exp_avg, &adam_.exp_avg_sq})
+      for (const auto& t : moments->tensors())
+        state.append(reinterpret_cast<const char*>(t.second->data()), t.second->size() * sizeof(float));
+    file.meta["adam_state"] = std::move(state);
     file.payload = module_to_bytes(net_);
     ensure_parent(path);
     write_net_file(file, path);
@@ -387,29 +416,40 @@ class Trainer {
     TrainConfig same = c_;
     same.samples = old.samples;
     same.lr_milestones = old.lr_milestones;
+    same.threads = old.threads;  // the kernels compute the same bits for every thread count
     int64_t differs = -1;
     for (int64_t s = 0; s < done && differs < 0; ++s)
       if (old.lr_at(s) != c_.lr_at(s)) differs = s;
     if (file.get("config") != same.to_toml())
       throw std::runtime_error(
           path +
-          ": the checkpoint was written by a different training config (only samples and "
-          "lr_milestones may change):\n" +
+          ": the checkpoint was written by a different training config (only samples, lr_milestones and "
+          "threads may change):\n" +
           file.get("config"));
     if (differs >= 0)
       throw std::runtime_error(path + ": step " + std::to_string(differs) + " of the checkpoint ran at lr " +
                                fmt_double(old.lr_at(differs)) + ", this config gives it " +
                                fmt_double(c_.lr_at(differs)) + ": it cannot continue this run");
     module_from_bytes(net_, file.payload, path);
-    try {
-      torch::serialize::InputArchive archive;
-      std::istringstream is(file.get("optimizer"));
-      archive.load_from(is);
-      optimizer_->load(archive);
-    } catch (const std::exception& e) {
-      throw std::runtime_error(path + ": unreadable optimiser state (" +
-                               std::string(e.what()).substr(0, 200) + ")");
-    }
+    params_ = params_of(net_);
+    module_stale_ = false;
+    if (!file.meta.count("adam_state"))
+      throw std::runtime_error(path +
+                               ": a checkpoint of the LibTorch trainer of an earlier build (no adam_state); "
+                               "this build cannot continue it: train afresh without --resume");
+    const std::string& state = file.meta.at("adam_state");
+    if (state.size() != 2 * params_.size() * sizeof(float))
+      throw std::runtime_error(path + ": adam_state holds " + std::to_string(state.size()) +
+                               " bytes, this network needs " +
+                               std::to_string(2 * params_.size() * sizeof(float)));
+    adam_ = make_adam_state(params_);
+    adam_.step = std::stoll(file.get("adam_step"));
+    size_t at = 0;
+    for (NetParams* moments : {&adam_.exp_avg, &adam_.exp_avg_sq})
+      for (auto& t : moments->tensors()) {
+        std::memcpy(t.second->data(), state.data() + at, t.second->size() * sizeof(float));
+        at += t.second->size() * sizeof(float);
+      }
     *elapsed_s = std::stod(file.get("elapsed_s"));
     if (file.meta.count("loss_sum")) {  // absent in checkpoints of the first builds: the window restarts
       *loss_sum = std::strtod(file.get("loss_sum").c_str(), nullptr);
@@ -418,13 +458,15 @@ class Trainer {
     return std::stoll(file.get("step"));
   }
 
-  void save_final(int64_t steps, const std::string& path) const {
+  void save_final(int64_t steps, const std::string& path) {
+    sync_module();
     std::map<std::string, std::string> meta;
     meta["train_config"] = c_.to_toml();
     meta["seed"] = std::to_string(c_.seed);
     meta["samples_seen"] = std::to_string(steps * c_.batch_size);
     meta["steps"] = std::to_string(steps);
     meta["cluster_size"] = std::to_string(c_.cluster_size);
+    meta["trainer"] = "pnpbench kernels (nets/train_kernels.h)";
     ensure_parent(path);
     save_weights(net_, contract_, meta, path);
   }
@@ -436,6 +478,18 @@ class Trainer {
   PoseNet net_{nullptr};
   std::unique_ptr<torch::optim::Adam> optimizer_;
   NetContract contract_;
+  // The kernel path's state: the parameters (the module holds a copy, refreshed before it is used), their
+  // gradients, Adam's moments, buffers.
+  NetParams params_, grads_;
+  AdamState adam_;
+  TrainWorkspacePtr ws_;
+  std::vector<float> keypoints_flat_;
+  bool libtorch_ = false, module_stale_ = false;
+
+  void sync_module() {
+    if (!libtorch_ && module_stale_) set_params(net_, params_);
+    module_stale_ = false;
+  }
 };
 
 std::string log_header(const TrainConfig& c) {
@@ -587,9 +641,10 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
   return summary;
 }
 
-std::vector<double> bench_training(const TrainConfig& config, int warmup, int steps, int repeats,
-                                   std::string* report) {
+std::vector<double> bench_training(const TrainConfig& config, TrainPath path, int warmup, int steps,
+                                   int repeats, std::string* report) {
   Trainer trainer(config);
+  if (path == TrainPath::kLibTorch) trainer.use_libtorch();
   Batch batch, next;
   trainer.make_batch(0, &batch);
   int64_t step = 0;
@@ -617,9 +672,13 @@ std::vector<double> bench_training(const TrainConfig& config, int warmup, int st
     const double per = 1e3 / (static_cast<double>(steps) * repeats);
     std::ostringstream os;
     os.precision(3);
-    os << "per step (batch " << config.batch_size << "): forward+loss " << fwd_s * per
-       << " ms, backward+Adam " << bwd_s * per << " ms, data generation (overlapped, own thread) "
-       << gen_s * per << " ms";
+    if (path == TrainPath::kLibTorch)
+      os << "per step (batch " << config.batch_size << "): forward+loss " << fwd_s * per
+         << " ms, backward+Adam " << bwd_s * per << " ms";
+    else
+      os << "per step (batch " << config.batch_size << "): forward+loss+backward " << fwd_s * per
+         << " ms, Adam " << bwd_s * per << " ms";
+    os << ", data generation (overlapped, own thread) " << gen_s * per << " ms";
     *report = os.str();
   }
   return rates;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "nets/net_format.h"
+#include "nets/train_kernels.h"
 
 namespace pnpbench {
 
@@ -62,9 +63,18 @@ struct TrainSummary {
 TrainSummary train(const TrainConfig& config, const TrainRunOptions& options);
 
 // Training throughput of `config`'s network with a fresh initialisation: `repeats` timings of `steps`
-// steps each (data generation included, as in train()), after `warmup` steps. Returns samples/s per repeat
-// and prints a breakdown of one step's time to `report`.
-std::vector<double> bench_training(const TrainConfig& config, int warmup, int steps, int repeats,
-                                   std::string* report);
+// steps each (data generation included, as in train()), after `warmup` steps, on pnpbench's kernels (as
+// train() runs) or on the LibTorch reference path (autograd and torch::optim::Adam). Returns samples/s per
+// repeat and prints a breakdown of one step's time to `report`.
+enum class TrainPath { kKernels, kLibTorch };
+
+// The reference of nets/train_kernels.h on LibTorch: the loss of `params` on a batch and its gradients by
+// autograd (PoseNetImpl::forward and reconstruction_loss), and one torch::optim::Adam step (`state`
+// carries the moments in and out). For tests.
+double reference_loss_and_gradients(const NetParams& params, const float* input, const float* target,
+                                    const float* keypoints, BatchShape shape, NetParams* grads);
+void reference_adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state);
+std::vector<double> bench_training(const TrainConfig& config, TrainPath path, int warmup, int steps,
+                                   int repeats, std::string* report);
 
 }  // namespace pnpbench

@@ -1,0 +1,250 @@
+#include "nets/train_kernels.h"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+#include <vector>
+
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define PNPBENCH_TK_HAVE_NATIVE 1
+#endif
+
+namespace pnpbench {
+
+namespace {
+
+constexpr int kFc1 = 512, kFc2 = 256;  // widths of the FC layers (PoseNetImpl)
+constexpr int kOutPad = 16;            // the 7 outputs padded to one vector
+
+// The shapes of one step.
+struct Dims {
+  int n = 0, dim = 0, C = 0, gps = 0;  // keypoints, input width, pooled width, pooled groups per sample
+  int64_t rows = 0;                    // rows per pooled group: m (grouped) or n * m (ungrouped)
+  int64_t cap = 0;                     // active rows of a sample at most
+  // Offsets of a sample's gradient parts in SampleState::part: local1 w and b, local2 w and b, local3 w
+  // transposed ([C][128]) and b.
+  int64_t off_w1 = 0, off_b1 = 0, off_w2 = 0, off_b2 = 0, off_w3t = 0, off_b3 = 0, part_size = 0;
+};
+
+Dims make_dims(const NetParams& P, BatchShape shape) {
+  Dims d;
+  d.n = P.num_keypoints;
+  d.dim = P.in_dim;
+  d.C = P.pooled;
+  const bool grouped = P.arch == NetArch::kGrouped;
+  d.gps = grouped ? d.n : 1;
+  d.rows = grouped ? shape.m : int64_t{d.n} * shape.m;
+  d.cap = d.gps * std::min<int64_t>(d.C, d.rows);
+  d.off_w1 = 0;
+  d.off_b1 = d.off_w1 + int64_t{d.dim} * kLocalWidth;
+  d.off_w2 = d.off_b1 + kLocalWidth;
+  d.off_b2 = d.off_w2 + int64_t{kLocalWidth} * kLocalWidth;
+  d.off_w3t = d.off_b2 + kLocalWidth;
+  d.off_b3 = d.off_w3t + int64_t{d.C} * kLocalWidth;
+  d.part_size = d.off_b3 + d.C;
+  return d;
+}
+
+// What a sample's backward pass needs of its forward pass: the rows that attain a cluster's maximum in
+// some channel ("active", in cluster and row order), their inputs and activations, and for every cluster
+// and channel the index of its maximising row among them. part: the sample's gradient parts.
+struct SampleState {
+  std::vector<float> x, h1, h2, part;
+  std::vector<int32_t> act_of;
+  int count = 0;
+};
+
+// The loss (mean over the batch and keypoints of the keypoint distance) and its gradient with respect to
+// the raw outputs, in double: out and dout are [B][kOutPad], dout's last columns 0.
+double loss_backward(const float* out, const float* target, const float* keypoints, int B, int n,
+                     float* dout) {
+  const Eigen::Vector3d lo = translation_min(), hi = translation_max(), span = hi - lo;
+  const double scale = 1.0 / (static_cast<double>(B) * n);
+  double total = 0;
+  for (int b = 0; b < B; ++b) {
+    const float* o = out + b * kOutPad;
+    const double q[4] = {o[0], o[1], o[2], o[3]};
+    const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    const double nq = std::max(norm, 1e-8);
+    const double w = q[0] / nq, x = q[1] / nq, y = q[2] / nq, z = q[3] / nq;
+    Eigen::Matrix3d R;
+    R << 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y), 2 * (x * y + w * z),
+        1 - 2 * (x * x + z * z), 2 * (y * z - w * x), 2 * (x * z - w * y), 2 * (y * z + w * x),
+        1 - 2 * (x * x + y * y);
+    Eigen::Vector3d t;
+    for (int i = 0; i < 3; ++i) t[i] = (o[4 + i] + 0.5) * span[i] + lo[i];
+    Eigen::Matrix3d dR = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d dt = Eigen::Vector3d::Zero();
+    for (int k = 0; k < n; ++k) {
+      const Eigen::Vector3d p(keypoints[3 * k], keypoints[3 * k + 1], keypoints[3 * k + 2]);
+      const float* tk = target + (static_cast<size_t>(b) * n + k) * 3;
+      const Eigen::Vector3d diff = R * p + t - Eigen::Vector3d(tk[0], tk[1], tk[2]);
+      const double e = diff.norm();
+      total += e;
+      if (e == 0) continue;  // LibTorch's norm has gradient 0 there
+      const Eigen::Vector3d g = diff * (scale / e);
+      dt += g;
+      dR += g * p.transpose();
+    }
+    // d loss / d (w, x, y, z) of the unit quaternion, through R's entries.
+    const double gw = -2 * z * dR(0, 1) + 2 * y * dR(0, 2) + 2 * z * dR(1, 0) - 2 * x * dR(1, 2) -
+                      2 * y * dR(2, 0) + 2 * x * dR(2, 1);
+    const double gx = 2 * y * dR(0, 1) + 2 * z * dR(0, 2) + 2 * y * dR(1, 0) - 4 * x * dR(1, 1) -
+                      2 * w * dR(1, 2) + 2 * z * dR(2, 0) + 2 * w * dR(2, 1) - 4 * x * dR(2, 2);
+    const double gy = -4 * y * dR(0, 0) + 2 * x * dR(0, 1) + 2 * w * dR(0, 2) + 2 * x * dR(1, 0) +
+                      2 * z * dR(1, 2) - 2 * w * dR(2, 0) + 2 * z * dR(2, 1) - 4 * y * dR(2, 2);
+    const double gz = -4 * z * dR(0, 0) - 2 * w * dR(0, 1) + 2 * x * dR(0, 2) + 2 * w * dR(1, 0) -
+                      4 * z * dR(1, 1) + 2 * y * dR(1, 2) + 2 * x * dR(2, 0) + 2 * y * dR(2, 1);
+    const double u[4] = {w, x, y, z}, gu[4] = {gw, gx, gy, gz};
+    // Through q / max(|q|, 1e-8): the norm's gradient is cut where the clamp holds.
+    const double dot = u[0] * gu[0] + u[1] * gu[1] + u[2] * gu[2] + u[3] * gu[3];
+    float* d = dout + b * kOutPad;
+    for (int i = 0; i < 4; ++i)
+      d[i] = static_cast<float>(norm > 1e-8 ? (gu[i] - u[i] * dot) / norm : gu[i] / nq);
+    for (int i = 0; i < 3; ++i) d[4 + i] = static_cast<float>(dt[i] * span[i]);
+    for (int i = kNetOutputs; i < kOutPad; ++i) d[i] = 0.0f;
+  }
+  return total * scale;
+}
+
+}  // namespace
+
+struct TrainWorkspace {
+  std::vector<SampleState> samples;
+  std::vector<float> pooled, a1, a2, out, dout, tmp, da2, da1, dpool, sum;
+  std::vector<float> fc3p, fc3bp, fc3t, fc2t, fc1t, w2t, w3t;
+
+  void prepare(const Dims& d, int B) {
+    samples.resize(B);
+    for (SampleState& s : samples) {
+      s.x.resize(static_cast<size_t>(d.cap) * d.dim);
+      s.h1.resize(static_cast<size_t>(d.cap) * kLocalWidth);
+      s.h2.resize(static_cast<size_t>(d.cap) * kLocalWidth);
+      s.act_of.resize(static_cast<size_t>(d.gps) * d.C);
+      s.part.resize(d.part_size);
+    }
+    const size_t gi = static_cast<size_t>(d.gps) * d.C;
+    pooled.resize(B * gi);
+    dpool.resize(B * gi);
+    a1.resize(static_cast<size_t>(B) * kFc1);
+    da1.resize(a1.size());
+    a2.resize(static_cast<size_t>(B) * kFc2);
+    da2.resize(a2.size());
+    out.resize(static_cast<size_t>(B) * kOutPad);
+    dout.resize(out.size());
+    tmp.resize(static_cast<size_t>(kFc2) * kOutPad);
+    sum.resize(d.part_size);
+    fc3p.resize(static_cast<size_t>(kFc2) * kOutPad);
+    fc3bp.resize(kOutPad);
+    fc3t.resize(static_cast<size_t>(kNetOutputs) * kFc2);
+    fc2t.resize(static_cast<size_t>(kFc1) * kFc2);
+    fc1t.resize(gi * kFc1);
+    w2t.resize(static_cast<size_t>(kLocalWidth) * kLocalWidth);
+    w3t.resize(static_cast<size_t>(d.C) * kLocalWidth);
+  }
+};
+
+void TrainWorkspaceDeleter::operator()(TrainWorkspace* ws) const { delete ws; }
+TrainWorkspacePtr make_train_workspace() { return TrainWorkspacePtr(new TrainWorkspace); }
+
+#ifdef PNPBENCH_TK_HAVE_NATIVE
+// GCC 12's _mm512_max_ps starts from _mm512_undefined_ps(), which -Wmaybe-uninitialized misreports.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,fma")
+namespace tk_native {
+#define PNPBENCH_TK_NATIVE 1
+#include "nets/train_kernels_impl.inc"
+#undef PNPBENCH_TK_NATIVE
+}  // namespace tk_native
+#pragma GCC pop_options
+#pragma GCC diagnostic pop
+#endif
+
+namespace tk_portable {
+#define PNPBENCH_TK_NATIVE 0
+#include "nets/train_kernels_impl.inc"
+#undef PNPBENCH_TK_NATIVE
+}  // namespace tk_portable
+
+bool train_kernels_native() {
+#ifdef PNPBENCH_TK_HAVE_NATIVE
+  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
+                          __builtin_cpu_supports("fma");
+  return has;
+#else
+  return false;
+#endif
+}
+
+NetParams::NetParams(NetArch a, int n)
+    : arch(a), num_keypoints(n), in_dim(net_input_dim(a)), pooled(net_pooled_dim(a)) {
+  global_in = a == NetArch::kGrouped ? n * pooled : pooled;
+  const auto layer = [](std::vector<float>* w, std::vector<float>* b, int64_t in, int64_t out) {
+    w->assign(static_cast<size_t>(in * out), 0.0f);
+    b->assign(static_cast<size_t>(out), 0.0f);
+  };
+  layer(&local1_w, &local1_b, in_dim, kLocalWidth);
+  layer(&local2_w, &local2_b, kLocalWidth, kLocalWidth);
+  layer(&local3_w, &local3_b, kLocalWidth, pooled);
+  layer(&fc1_w, &fc1_b, global_in, kFc1);
+  layer(&fc2_w, &fc2_b, kFc1, kFc2);
+  layer(&fc3_w, &fc3_b, kFc2, kNetOutputs);
+}
+
+std::vector<std::pair<std::string, std::vector<float>*>> NetParams::tensors() {
+  return {{"local1_weight", &local1_w}, {"local1_bias", &local1_b},   {"local2_weight", &local2_w},
+          {"local2_bias", &local2_b},   {"local3_weight", &local3_w}, {"local3_bias", &local3_b},
+          {"fc1_weight", &fc1_w},       {"fc1_bias", &fc1_b},         {"fc2_weight", &fc2_w},
+          {"fc2_bias", &fc2_b},         {"fc3_weight", &fc3_w},       {"fc3_bias", &fc3_b}};
+}
+
+std::vector<std::pair<std::string, const std::vector<float>*>> NetParams::tensors() const {
+  std::vector<std::pair<std::string, const std::vector<float>*>> out;
+  for (const auto& t : const_cast<NetParams*>(this)->tensors()) out.emplace_back(t.first, t.second);
+  return out;
+}
+
+size_t NetParams::size() const {
+  size_t n = 0;
+  for (const auto& t : tensors()) n += t.second->size();
+  return n;
+}
+
+double loss_and_gradients(const NetParams& params, const float* input, const float* target,
+                          const float* keypoints, BatchShape shape, int threads, NetParams* grads,
+                          TrainWorkspace* ws, bool portable) {
+  if (shape.batch < 1 || shape.m < 1) throw std::invalid_argument("loss_and_gradients: empty batch");
+  if (grads->arch != params.arch || grads->num_keypoints != params.num_keypoints)
+    throw std::invalid_argument("loss_and_gradients: gradients of another network");
+  threads = std::max(threads, 1);
+#ifdef PNPBENCH_TK_HAVE_NATIVE
+  if (!portable && train_kernels_native())
+    return tk_native::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
+#endif
+  (void)portable;
+  return tk_portable::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
+}
+
+AdamState make_adam_state(const NetParams& params) {
+  AdamState s;
+  s.exp_avg = NetParams(params.arch, params.num_keypoints);
+  s.exp_avg_sq = NetParams(params.arch, params.num_keypoints);
+  return s;
+}
+
+void adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state, int threads) {
+  (void)threads;
+#ifdef PNPBENCH_TK_HAVE_NATIVE
+  if (train_kernels_native()) return tk_native::adam_impl(params, grads, lr, state);
+#endif
+  tk_portable::adam_impl(params, grads, lr, state);
+}
+
+}  // namespace pnpbench
