@@ -330,6 +330,49 @@ TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
   expect_error([&] { train(other, {true, 0, false}); }, "step 10 of the checkpoint ran at lr");
 }
 
+// Every architecture and correspondence type: a run in two pieces, the first on 2 threads and the rest on
+// 1, equals an uninterrupted run on 2 threads bit for bit (the kernels' sums do not depend on the thread
+// count, and the checkpoint carries Adam's state exactly).
+TEST_F(Nets, ResumeOnAnotherThreadCountEqualsAnUninterruptedRun) {
+  for (const NetArch arch : {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide})
+    for (const CorrType type : {CorrType::kPoint, CorrType::kVector}) {
+      const std::string tag = to_string(arch) + "_" + to_string(type);
+      TrainConfig whole = tiny_config("whole_" + tag, arch, 12);
+      whole.corr_type = type;
+      whole.threads = 2;
+      whole.log_every = 4;
+      whole.checkpoint_every = 4;
+      ASSERT_TRUE(train(whole, {false, 0, false}).finished) << tag;
+      TrainConfig parts = tiny_config("parts_" + tag, arch, 12);
+      parts.name = whole.name;
+      parts.corr_type = type;
+      parts.threads = 2;
+      parts.log_every = 4;
+      parts.checkpoint_every = 4;
+      ASSERT_EQ(train(parts, {false, 5, false}).steps, 5) << tag;
+      parts.threads = 1;
+      ASSERT_TRUE(train(parts, {true, 0, false}).finished) << tag;
+      EXPECT_EQ(read_net_file(whole.out).payload, read_net_file(parts.out).payload) << tag;
+      const auto a = read_csv(whole.log), b = read_csv(parts.log);
+      ASSERT_EQ(a.size(), b.size()) << tag;
+      for (size_t r = 0; r < a.size(); ++r)
+        for (size_t col = 0; col + 1 < a[r].size(); ++col)  // all but elapsed_s
+          EXPECT_EQ(a[r][col], b[r][col]) << tag << " row " << r << " column " << col;
+    }
+}
+
+// A checkpoint without the kernels' Adam state (the LibTorch trainer of earlier builds) is refused with
+// the reason.
+TEST_F(Nets, ACheckpointOfTheLibTorchTrainerIsRefused) {
+  TrainConfig c = tiny_config("old_ckpt", NetArch::kGrouped, 10);
+  ASSERT_EQ(train(c, {false, 3, false}).steps, 3);
+  NetFile file = read_net_file(c.checkpoint);
+  file.meta.erase("adam_state");
+  file.meta["optimizer"] = "LibTorch archive bytes";
+  write_net_file(file, c.checkpoint);
+  expect_error([&] { train(c, {true, 0, false}); }, "LibTorch trainer of an earlier build");
+}
+
 // A finished constant-rate run continued under a config with a later budget and a decay after the steps
 // taken (the shipped networks' way to a schedule) equals that config run from the start.
 TEST_F(Nets, ALateDecayContinuesAConstantRun) {
