@@ -1,5 +1,6 @@
 #include "nets/train_kernels.h"
 
+#include <omp.h>
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -240,11 +241,11 @@ AdamState make_adam_state(const NetParams& params) {
 }
 
 void adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state, int threads) {
-  (void)threads;
+  threads = std::max(threads, 1);
 #ifdef PNPBENCH_TK_HAVE_NATIVE
-  if (train_kernels_native()) return tk_native::adam_impl(params, grads, lr, state);
+  if (train_kernels_native()) return tk_native::adam_impl(params, grads, lr, state, threads);
 #endif
-  tk_portable::adam_impl(params, grads, lr, state);
+  tk_portable::adam_impl(params, grads, lr, state, threads);
 }
 
 }  // namespace pnpbench

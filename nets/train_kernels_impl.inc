@@ -373,8 +373,9 @@ double step_impl(const NetParams& P, const float* input, const float* target, co
   return loss;
 }
 
-// One thread: elementwise and memory-bound, about 1 ms for the largest network.
-void adam_impl(NetParams* params, const NetParams& grads, double lr, AdamState* state) {
+// Elementwise, over all parameters as one index range split across the threads (each element is
+// updated by one thread, so the thread count changes nothing).
+void adam_impl(NetParams* params, const NetParams& grads, double lr, AdamState* state, int threads) {
   ++state->step;
   constexpr double kBeta1 = 0.9, kBeta2 = 0.999, kEps = 1e-8;
   const double bc1 = 1 - std::pow(kBeta1, static_cast<double>(state->step));
@@ -383,20 +384,37 @@ void adam_impl(NetParams* params, const NetParams& grads, double lr, AdamState* 
   const float one_b1 = static_cast<float>(1 - kBeta1), one_b2 = static_cast<float>(1 - kBeta2);
   const float sqrt_bc2 = static_cast<float>(std::sqrt(bc2)), eps = static_cast<float>(kEps);
   const float neg_step = static_cast<float>(-lr / bc1);
+  struct Span {
+    float *p, *m, *v;
+    const float* g;
+    int64_t begin, end;  // in the joint index range
+  };
+  std::vector<Span> spans;
   auto p = params->tensors();
   const auto g = grads.tensors();
   auto m = state->exp_avg.tensors(), v = state->exp_avg_sq.tensors();
+  int64_t total = 0;
   for (size_t t = 0; t < p.size(); ++t) {
-    float* pp = p[t].second->data();
-    const float* gg = g[t].second->data();
-    float *mm = m[t].second->data(), *vv = v[t].second->data();
     const int64_t n = static_cast<int64_t>(p[t].second->size());
-    for (int64_t e = 0; e < n; ++e) {
-      const float gv = gg[e];
-      mm[e] = fmaf_(one_b1, gv, mm[e] * b1);
-      vv[e] = vv[e] * b2 + one_b2 * gv * gv;
-      const float denom = std::sqrt(vv[e]) / sqrt_bc2 + eps;
-      pp[e] = fmaf_(neg_step, mm[e] / denom, pp[e]);
+    spans.push_back({p[t].second->data(), m[t].second->data(), v[t].second->data(), g[t].second->data(),
+                     total, total + n});
+    total += n;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    const int64_t nt = omp_get_num_threads(), id = omp_get_thread_num();
+    const int64_t lo = total * id / nt, hi = total * (id + 1) / nt;
+    for (const Span& s : spans) {
+      const int64_t a = std::max(lo, s.begin) - s.begin, b = std::min(hi, s.end) - s.begin;
+      float *pp = s.p, *mm = s.m, *vv = s.v;
+      const float* gg = s.g;
+      for (int64_t e = a; e < b; ++e) {
+        const float gv = gg[e];
+        mm[e] = fmaf_(one_b1, gv, mm[e] * b1);
+        vv[e] = vv[e] * b2 + one_b2 * gv * gv;
+        const float denom = std::sqrt(vv[e]) / sqrt_bc2 + eps;
+        pp[e] = fmaf_(neg_step, mm[e] / denom, pp[e]);
+      }
     }
   }
 }

@@ -1,19 +1,25 @@
 #!/bin/sh
-# The learning curve of the shipped networks: the validation rows (err3d_mean over the diameter on the fixed
-# validation sets of 500 problems at sigma = 5 and 15 px, 10 % outliers, val_seed 77) of their training logs.
-# Up to the decay of the learning rate (column lr: 0.001, then 0.0001 for the last 20 % of a run with
-# lr_milestones = [0.8]) the row at B samples is the network a constant-rate run with budget B ends with
-# (same data stream, same steps), so those rows are runs at doubling budgets; a row at lr 0.0001 is the
-# decayed network that ships, and its gain is over the last constant-rate row, not a doubling.
+# The learning curves of the shipped networks and of the recipe comparison: the validation rows (err3d_mean
+# over the diameter on the fixed validation sets of 500 problems at sigma = 5 and 15 px, 10 % outliers,
+# val_seed 77) of their training logs, one row per sample count, with the learning rate of the last step
+# (column lr) and the gain over the previous row in %.
+# With lr_milestones = [0.5, 0.8, 0.9] (the shipped configs and the recipe runs) the rows up to half the
+# budget see the constant rate, and such a row at B samples is the network a constant-rate run with budget B
+# ends with (same data stream, same steps); from half the budget on each row is the decayed run itself, so the
+# gain there is the schedule's, not a doubling's.
+# The models: results/models/NAME.log.csv (shipped) and results/models/recipe/NAME.log.csv (recipe runs,
+# named recipe/NAME). A log of a run still in progress gives the rows it has so far.
 # Usage: scripts/learning_curve.sh > results/learning_curve.csv
 set -e
 cd "$(dirname "$0")/.."
 echo "model,samples,lr,val_err3d_sigma5,val_err3d_sigma15,gain_sigma5_pct,gain_sigma15_pct"
-for m in net-grouped-point net-grouped-vector net-ungrouped-point net-ungrouped-wide-point; do
-  log=results/models/$m.log.csv
+for log in results/models/recipe/*.log.csv results/models/net-grouped-point.log.csv \
+  results/models/net-grouped-vector.log.csv results/models/net-ungrouped-point.log.csv \
+  results/models/net-ungrouped-wide-point.log.csv; do
   [ -f "$log" ] || continue
-  # One row per sample count (a resumed run may log its last validation twice), with the gain over the
-  # previous doubling in %.
+  m=${log#results/models/}
+  m=${m%.log.csv}
+  # One row per sample count (a resumed run may log its last validation twice).
   awk -F, -v m="$m" 'NR > 1 && $5 != "" && !seen[$2]++ {
     g5 = (p5 == "") ? "" : sprintf("%.1f", 100 * (p5 - $5) / p5);
     g15 = (p15 == "") ? "" : sprintf("%.1f", 100 * (p15 - $6) / p15);

@@ -136,8 +136,8 @@ TEST(TrainKernels, GradientsAreTheSameBitsForEveryThreadCountAndKernel) {
 }
 
 TEST(TrainKernels, AdamMatchesTorchOptimAdam) {
-  NetParams ours = random_params(NetArch::kGrouped, 13), ref = ours;
-  AdamState s_ours = make_adam_state(ours), s_ref = make_adam_state(ref);
+  NetParams ours = random_params(NetArch::kGrouped, 13), ref = ours, one_thread = ours;
+  AdamState s_ours = make_adam_state(ours), s_ref = make_adam_state(ref), s_one = make_adam_state(ours);
   std::mt19937 rng(5);
   std::normal_distribution<float> g(0.0f, 1e-2f);
   for (int step = 0; step < 3; ++step) {
@@ -145,8 +145,11 @@ TEST(TrainKernels, AdamMatchesTorchOptimAdam) {
     for (auto& t : grads.tensors())
       for (float& v : *t.second) v = g(rng);
     adam_step(&ours, grads, 1e-3, &s_ours, 2);
+    adam_step(&one_thread, grads, 1e-3, &s_one, 1);
     reference_adam_step(&ref, grads, 1e-3, &s_ref);
   }
+  EXPECT_TRUE(same_bits(ours, one_thread));
+  EXPECT_TRUE(same_bits(s_ours.exp_avg_sq, s_one.exp_avg_sq));
   EXPECT_EQ(s_ours.step, 3);
   EXPECT_EQ(s_ref.step, 3);
   const auto a = ours.tensors(), b = ref.tensors();
