@@ -23,3 +23,14 @@ add_dependencies(test_compare pnpbench_cli)
 pnpbench_add_test(test_reproduce test_reproduce.cc)
 pnpbench_add_test(test_nets test_nets.cc LIBS pnpbench_nets)
 pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets)
+
+# The Python scripts of plots/ (summary_csv, table, claims, plot_sweep), one CTest test per class of
+# test_plots.py, run by Debian's interpreter (the one `reproduce` draws with). Exit 77 is a skip: the
+# interpreter is missing, or (for PlotSweep) it cannot import matplotlib.
+set(PNPBENCH_TEST_PYTHON /usr/bin/python3 CACHE FILEPATH "Python interpreter of tests/test_plots.py")
+foreach(case SummaryCsv Table Claims PlotSweep)
+  add_test(NAME Plots.${case}
+    COMMAND sh -c "if [ -x \"$0\" ]; then exec \"$0\" \"$1\" \"$2\" -v; else echo \"SKIPPED: $0 not found\"; exit 77; fi"
+            "${PNPBENCH_TEST_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py" ${case}Test)
+  set_tests_properties(Plots.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+endforeach()
