@@ -13,6 +13,7 @@ function(pnpbench_add_test name)
 endfunction()
 
 pnpbench_add_test(test_generator test_generator.cc)
+pnpbench_add_test(test_generator_stats test_generator_stats.cc)
 pnpbench_add_test(test_solvers test_solvers.cc)
 pnpbench_add_test(test_sweep test_sweep.cc LIBS OpenMP::OpenMP_CXX)
 pnpbench_add_test(test_cli test_cli.cc)
