@@ -324,6 +324,17 @@ class ClaimsTest(unittest.TestCase):
             self.assertEqual(rows[4][3], "not measured (the network's time is missing); not a like-for-like test "
                                          "in any case")
 
+    def test_the_results_readme_table_is_what_claims_prints_on_results_paper(self):
+        # results/README.md, "The paper's claims": "python3 plots/claims.py results/paper prints this table".
+        with open(os.path.join(ROOT, "results", "README.md")) as f:
+            readme = f.read()
+        section = readme.split("## The paper's claims", 1)[1].split("\nWhat the table says", 1)[0]
+        committed = [line for line in section.splitlines() if line.startswith("|")]
+        r = run("claims.py", os.path.join(ROOT, "results", "paper"))
+        self.assertEqual((r.returncode, r.stderr), (0, ""))
+        self.assertEqual(len(committed), 7)
+        self.assertEqual(r.stdout.splitlines(), committed)
+
     def test_errors(self):
         missing = os.path.join(DATA, "no_such_directory")
         r = run("claims.py", missing)
@@ -379,13 +390,13 @@ class PlotSweepTest(unittest.TestCase):
                     exact = int((abs(pixels - c) < 2).all(axis=1).sum())
                     self.assertGreater(exact, 200, f"{png}: colour {c}")
 
-    def test_the_same_csv_gives_the_same_svg(self):
+    def test_the_same_csv_gives_the_same_files(self):
         with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
             for d in (a, b):
                 self.assertEqual(self.plot(d, data("table_outliers.csv")).returncode, 0)
-            with open(os.path.join(a, "table_outliers.svg"), "rb") as fa, \
-                    open(os.path.join(b, "table_outliers.svg"), "rb") as fb:
-                self.assertEqual(fa.read(), fb.read())
+            for name in ("table_outliers.svg", "table_outliers.png"):
+                with open(os.path.join(a, name), "rb") as fa, open(os.path.join(b, name), "rb") as fb:
+                    self.assertEqual(fa.read(), fb.read(), name)
 
     def test_a_malformed_csv_is_an_error_and_the_others_are_still_drawn(self):
         with tempfile.TemporaryDirectory() as tmp:
