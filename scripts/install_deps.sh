@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libopencv-dev libopengv-dev libceres-dev libtorch-dev
   libcli11-dev libgtest-dev libbenchmark-dev libtomlplusplus-dev
   libopenblas0-openmp python3-matplotlib
+  slurm-wlm munge
 )
 
 missing=()

@@ -35,3 +35,9 @@ foreach(case SummaryCsv Table Claims PlotSweep)
             "${PNPBENCH_TEST_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py" ${case}Test)
   set_tests_properties(Plots.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+
+# A sharded sweep on a real single-node Slurm (slurm-wlm and munge from Debian; skipped with a message
+# where they are not installed). It starts its own daemons on free loopback ports, so it runs alone.
+add_test(NAME Slurm.ShardedSweepEqualsUnsharded
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:pnpbench_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Slurm.ShardedSweepEqualsUnsharded PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
