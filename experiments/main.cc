@@ -60,7 +60,8 @@ int run_list() {
   }
   std::cout
       << "NAME+lm\n    any solver above that takes point correspondences, then robust LM refinement (Ceres, "
-         "Cauchy loss)\n    options: lm_loss lm_scale_px lm_iterations, and NAME's own\n";
+         "Cauchy loss, then lm_final: least squares on its inliers)\n    options: lm_loss lm_scale_px "
+         "lm_iterations lm_final (inliers | tukey | none), and NAME's own\n";
   return 0;
 }
 

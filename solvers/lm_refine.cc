@@ -4,7 +4,10 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace pnpbench {
@@ -13,6 +16,8 @@ std::string LmRefineOptions::check() const {
   if (loss != "cauchy" && loss != "huber" && loss != "none") return "lm_loss must be cauchy, huber or none";
   if (!(scale_px > 0)) return "lm_scale_px must be > 0";
   if (max_iterations < 1) return "lm_iterations must be at least 1";
+  if (final_step != "tukey" && final_step != "inliers" && final_step != "none")
+    return "lm_final must be tukey, inliers or none";
   return "";
 }
 
@@ -21,6 +26,7 @@ LmRefineOptions LmRefineOptions::from_params(const SolverParams& params) {
   o.loss = params.get_string("lm_loss", o.loss);
   o.scale_px = params.get_double("lm_scale_px", o.scale_px);
   o.max_iterations = params.get_int("lm_iterations", o.max_iterations);
+  o.final_step = params.get_string("lm_final", o.final_step);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;
@@ -84,6 +90,101 @@ class LmRefinedSolver final : public Solver {
 
 }  // namespace
 
+namespace {
+
+// The final step's cut-off over the residuals' scale: Tukey's biweight at 4.685 sigma (95 % efficiency
+// under Gaussian noise), the inlier polish at 3 sigma (a 2D Gaussian residual exceeds it with
+// probability exp(-4.5) = 1.1 %).
+constexpr double kTukeyK = 4.685;
+constexpr double kInlierK = 3.0;
+// sigma is estimated from the q-quantile of the residual norms, which holds while fewer than 1 - q of them
+// are outliers; a 2D Gaussian residual's norm is Rayleigh, whose q-quantile is sigma sqrt(-2 ln(1 - q)).
+constexpr double kScaleQuantile = 0.25;
+
+std::unique_ptr<ceres::LossFunction> make_loss(const std::string& loss, double scale_px) {
+  if (loss == "cauchy") return std::make_unique<ceres::CauchyLoss>(scale_px);
+  if (loss == "huber") return std::make_unique<ceres::HuberLoss>(scale_px);
+  return nullptr;
+}
+
+// Reprojection error vectors (px) of every correspondence at a pose, cluster-major; a keypoint at or behind
+// the camera gives infinite ones.
+std::vector<Eigen::Vector2d> reprojection_errors(const Problem& problem, const Pose& pose) {
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(problem.corrs.size());
+  const double inf = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    const Eigen::Vector3d p = pose.apply(problem.keypoints_obj[k]);
+    const bool in_front = p.z() > 0;
+    const Eigen::Vector2d uv = in_front ? problem.camera.project(p) : Eigen::Vector2d(inf, inf);
+    for (int j = 0; j < problem.cluster_size(k); ++j) {
+      const Correspondence& c = problem.corr(k, j);
+      out.push_back(in_front ? Eigen::Vector2d(uv.x() - c.x - c.dx, uv.y() - c.y - c.dy)
+                             : Eigen::Vector2d(inf, inf));
+    }
+  }
+  return out;
+}
+
+// Minimises sum rho(||r_i||^2) over the correspondences with use[i] (all when use is empty) from the pose in
+// rotation (angle-axis) and translation; false with the reason when Ceres gives no usable solution. `tight`:
+// converge to double rounding instead of Ceres's default tolerances (parameter steps of 1e-8 relative), so
+// that exact inliers give an exact pose.
+bool solve_lm(const Problem& problem, const std::vector<bool>& use, ceres::LossFunction* loss, int iterations,
+              bool tight, double rotation[3], double translation[3], std::string* why) {
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem lsq(problem_options);
+  size_t i = 0;
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    for (int j = 0; j < problem.cluster_size(k); ++j, ++i) {
+      if (!use.empty() && !use[i]) continue;
+      const Correspondence& c = problem.corr(k, j);
+      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 3, 3>(
+          new ReprojectionResidual(problem.keypoints_obj[k], {c.x + c.dx, c.y + c.dy}, problem.camera));
+      lsq.AddResidualBlock(cost, loss, rotation, translation);
+    }
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = iterations;
+  if (tight) {
+    solver_options.function_tolerance = 1e-15;
+    solver_options.gradient_tolerance = 1e-16;
+    solver_options.parameter_tolerance = 1e-15;
+  }
+  solver_options.num_threads = 1;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &lsq, &summary);
+  if (!summary.IsSolutionUsable()) *why = summary.message;
+  return summary.IsSolutionUsable();
+}
+
+Pose pose_of(const double rotation[3], const double translation[3]) {
+  const Eigen::Vector3d r(rotation[0], rotation[1], rotation[2]);
+  Pose pose;
+  pose.R = r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix()
+                        : Eigen::Matrix3d::Identity();
+  pose.t = Eigen::Vector3d(translation[0], translation[1], translation[2]);
+  return pose;
+}
+
+// The final step's cut-off c = max(scale_px, k sigma) for the reprojection errors at the robust solution.
+double final_cutoff(const std::vector<Eigen::Vector2d>& errors, double scale_px, double k) {
+  std::vector<double> norms;
+  norms.reserve(errors.size());
+  for (const Eigen::Vector2d& e : errors) norms.push_back(e.allFinite() ? e.norm() : 1e300);
+  if (norms.empty()) return scale_px;
+  const size_t q = static_cast<size_t>(kScaleQuantile * static_cast<double>(norms.size() - 1));
+  std::nth_element(norms.begin(), norms.begin() + q, norms.end());
+  const double sigma = norms[q] / std::sqrt(-2.0 * std::log(1.0 - kScaleQuantile));
+  return std::max(scale_px, k * sigma);
+}
+
+}  // namespace
+
 Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const LmRefineOptions& options) {
   if (!initial.success) return initial;
   if (problem.corr_type != CorrType::kPoint) throw std::invalid_argument("+lm needs point correspondences");
@@ -93,39 +194,46 @@ Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const L
     rotation[i] = aa.angle() * aa.axis()[i];
     translation[i] = initial.t[i];
   }
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem lsq(problem_options);
-  std::unique_ptr<ceres::LossFunction> loss;
-  if (options.loss == "cauchy") loss = std::make_unique<ceres::CauchyLoss>(options.scale_px);
-  if (options.loss == "huber") loss = std::make_unique<ceres::HuberLoss>(options.scale_px);
-  for (int k = 0; k < problem.num_keypoints(); ++k) {
-    for (int j = 0; j < problem.cluster_size(k); ++j) {
-      const Correspondence& c = problem.corr(k, j);
-      auto* cost = new ceres::AutoDiffCostFunction<ReprojectionResidual, 2, 3, 3>(
-          new ReprojectionResidual(problem.keypoints_obj[k], {c.x + c.dx, c.y + c.dy}, problem.camera));
-      lsq.AddResidualBlock(cost, loss.get(), rotation, translation);
-    }
-  }
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_iterations;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.minimizer_progress_to_stdout = false;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &lsq, &summary);
   Estimate est = initial;
-  if (!summary.IsSolutionUsable()) {
+  std::string why;
+  const std::unique_ptr<ceres::LossFunction> loss = make_loss(options.loss, options.scale_px);
+  bool usable = solve_lm(problem, {}, loss.get(), options.max_iterations, false, rotation, translation, &why);
+  if (usable && options.final_step == "tukey") {
+    const double c =
+        final_cutoff(reprojection_errors(problem, pose_of(rotation, translation)), options.scale_px, kTukeyK);
+    ceres::TukeyLoss tukey(c);
+    usable = solve_lm(problem, {}, &tukey, options.max_iterations, true, rotation, translation, &why);
+  } else if (usable && options.final_step == "inliers") {
+    const std::vector<Eigen::Vector2d> errors = reprojection_errors(problem, pose_of(rotation, translation));
+    const double c = final_cutoff(errors, options.scale_px, kInlierK);
+    std::vector<bool> use(errors.size());
+    for (size_t i = 0; i < errors.size(); ++i) use[i] = errors[i].allFinite() && errors[i].norm() < c;
+    // Fewer than 3 inliers cannot fix a pose: keep the robust solution.
+    if (std::count(use.begin(), use.end(), true) >= 3)
+      usable = solve_lm(problem, use, nullptr, options.max_iterations, true, rotation, translation, &why);
+  }
+  if (!usable) {
     est = Estimate{};
-    est.message = "LM refinement gave no usable solution: " + summary.message;
+    est.message = "LM refinement gave no usable solution: " + why;
     return est;
   }
-  const Eigen::Vector3d r(rotation[0], rotation[1], rotation[2]);
-  est.R = r.norm() > 0 ? Eigen::AngleAxisd(r.norm(), r.normalized()).toRotationMatrix()
-                       : Eigen::Matrix3d::Identity();
-  est.t = Eigen::Vector3d(translation[0], translation[1], translation[2]);
+  const Pose pose = pose_of(rotation, translation);
+  est.R = pose.R;
+  est.t = pose.t;
   return est;
+}
+
+double lm_robust_cost(const Problem& problem, const Pose& pose, const LmRefineOptions& options) {
+  const std::unique_ptr<ceres::LossFunction> loss = make_loss(options.loss, options.scale_px);
+  double cost = 0;
+  for (const Eigen::Vector2d& e : reprojection_errors(problem, pose)) {
+    const double s = e.squaredNorm();
+    if (!std::isfinite(s)) return std::numeric_limits<double>::infinity();
+    double rho[3] = {s, 1, 0};
+    if (loss) loss->Evaluate(s, rho);
+    cost += rho[0];
+  }
+  return cost;
 }
 
 std::unique_ptr<Solver> make_lm_refined(std::unique_ptr<Solver> base, const LmRefineOptions& options) {

@@ -1,7 +1,8 @@
 // Robust Levenberg-Marquardt refinement as a composable stage: `NAME+lm` runs solver NAME, then minimises
 // sum_i rho(||pi(R X_i + t) - (x_i + dx_i, y_i + dy_i)||^2) over all correspondences (Ceres; angle-axis
-// and translation), with rho a Cauchy or Huber loss of scale `lm_scale_px`. Point correspondences only; it
-// starts from the base solver's pose and never runs without one.
+// and translation), with rho a Cauchy or Huber loss of scale `lm_scale_px`, then a final step that removes
+// what influence the outliers keep under that loss (`lm_final`), so that a start on exact inliers stays
+// exact. Point correspondences only; it starts from the base solver's pose and never runs without one.
 #pragma once
 
 #include <memory>
@@ -16,8 +17,12 @@ struct LmRefineOptions {
   std::string loss = "cauchy";  // cauchy | huber | none
   double scale_px = 4.0;        // the loss's scale, pixels
   int max_iterations = 50;
+  // After the robust solve: "tukey" re-solves with Tukey's biweight (redescending: zero influence beyond c),
+  // "inliers" re-solves by least squares on the correspondences within c, "none" stops. c = max(scale_px,
+  // k sigma), sigma the residuals' scale estimated robustly at the robust solution (lm_refine.cc).
+  std::string final_step = "inliers";
   std::string check() const;
-  static std::vector<std::string> keys() { return {"lm_loss", "lm_scale_px", "lm_iterations"}; }
+  static std::vector<std::string> keys() { return {"lm_loss", "lm_scale_px", "lm_iterations", "lm_final"}; }
   static LmRefineOptions from_params(const SolverParams& params);
 };
 
@@ -25,6 +30,11 @@ constexpr const char* kLmSuffix = "+lm";
 
 // The refined pose, or a failure when `initial` is one or the optimisation gives no usable solution.
 Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const LmRefineOptions& options);
+
+// The refinement's robust cost of `pose`: sum over all correspondences of rho(squared reprojection error)
+// with the loss and scale of `options` (a keypoint behind the camera costs infinity). hybrid-lm compares
+// its candidates by it.
+double lm_robust_cost(const Problem& problem, const Pose& pose, const LmRefineOptions& options);
 
 std::unique_ptr<Solver> make_lm_refined(std::unique_ptr<Solver> base, const LmRefineOptions& options);
 

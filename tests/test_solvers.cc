@@ -171,8 +171,8 @@ INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
                                            Regression{"ransac-epnp", 5, 0.3, 0.018, 0.01445},
                                            Regression{"magsac", 5, 0.1, 0.0134, 0.01074},
                                            Regression{"opengv-p3p", 5, 0.1, 0.0204, 0.01631},
-                                           Regression{"ransac-epnp+lm", 5, 0.1, 0.00313, 0.002505},
-                                           Regression{"ransac-epnp+lm", 15, 0.3, 0.0148, 0.01187},
+                                           Regression{"ransac-epnp+lm", 5, 0.1, 0.0026, 0.002079},
+                                           Regression{"ransac-epnp+lm", 15, 0.3, 0.00967, 0.00774},
                                            Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
                          testing::regression_test_name);
 
@@ -185,7 +185,7 @@ INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
                                                       CorrType::kVector},
                                            Regression{"net-ungrouped", 5, 0.1, 0.204, 0.16325},
                                            Regression{"net-ungrouped-wide", 5, 0.1, 0.352, 0.28132},
-                                           Regression{"net-grouped+lm", 5, 0.1, 0.00311, 0.002489}),
+                                           Regression{"net-grouped+lm", 5, 0.1, 0.0026, 0.002081}),
                          testing::regression_test_name);
 
 }  // namespace
