@@ -209,9 +209,10 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
         one.solvers = {name};
         one.solver_options.clear();
         if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
-        // The fingerprint covers the config, not a network's weight file: the learned solvers (net-*, and
-        // their +lm hybrids) are never cached, so that new weights cannot meet rows of the old ones.
-        const bool learned = name.rfind("net-", 0) == 0;
+        // The fingerprint covers the config, not a network's weight file: the learned solvers (net-*, their
+        // +lm hybrids, and hybrid-lm*) are never cached, so that new weights cannot meet rows of the old
+        // ones.
+        const bool learned = name.rfind("net-", 0) == 0 || name.rfind("hybrid-lm", 0) == 0;
         const std::string cached = options.cache_dir.empty() || learned
                                        ? ""
                                        : (fs::path(options.cache_dir) /

@@ -1,6 +1,6 @@
 # LibTorch lives here only: the learned solvers, their training and benchmarks. Torch headers are
 # included by pose_net.cc, train.cc and net_solvers.cc only (they compile slowly).
-add_library(pnpbench_nets local_mlp.cc net_format.cc pose_net.cc train.cc net_solvers.cc cli.cc)
+add_library(pnpbench_nets local_mlp.cc net_format.cc pose_net.cc train.cc net_solvers.cc cli.cc hybrid_lm.cc)
 target_link_libraries(pnpbench_nets
   PUBLIC pnpbench_solvers pnpbench_synth
   PRIVATE ${TORCH_LIBRARIES} tomlplusplus::tomlplusplus CLI11::CLI11)

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include "nets/hybrid_lm.h"
 #include "nets/pose_net.h"
 #include "synth/generator.h"
 
@@ -164,6 +165,7 @@ void register_net_solvers(SolverRegistry& registry) {
                   [arch](const SolverParams& p) { return make_net_solver(arch, p); },
                   bound[i]});
   }
+  register_hybrid_lm(registry);
 }
 
 std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,

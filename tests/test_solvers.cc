@@ -185,7 +185,13 @@ INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
                                                       CorrType::kVector},
                                            Regression{"net-ungrouped", 5, 0.1, 0.204, 0.16325},
                                            Regression{"net-ungrouped-wide", 5, 0.1, 0.352, 0.28132},
-                                           Regression{"net-grouped+lm", 5, 0.1, 0.0026, 0.002081}),
+                                           Regression{"net-grouped+lm", 5, 0.1, 0.0026, 0.002081},
+                                           // hybrid-lm, measured at commit "hybrid-lm"
+                                           Regression{"hybrid-lm", 0, 0.1, 3.2e-7, 2.560e-7},
+                                           Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.002082},
+                                           Regression{"hybrid-lm", 15, 0.3, 0.00967, 0.007742},
+                                           Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.01049},
+                                           Regression{"hybrid-lm", 5, 0.5, 0.00396, 0.003174}),
                          testing::regression_test_name);
 
 }  // namespace

@@ -1,0 +1,144 @@
+#include "nets/hybrid_lm.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <stdexcept>
+
+#include "solvers/lm_refine.h"
+
+namespace pnpbench {
+namespace {
+
+constexpr const char* kNetPrefix = "net_";
+constexpr const char* kRansacPrefix = "ransac_";
+
+bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+
+class HybridLmSolver final : public Solver {
+ public:
+  HybridLmSolver(std::unique_ptr<Solver> net, std::unique_ptr<Solver> ransac, const LmRefineOptions& lm)
+      : net_(std::move(net)), ransac_(std::move(ransac)), lm_(lm) {}
+
+  std::string name() const override { return kHybridLmName; }
+  bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
+  Estimate solve(const Problem& problem) const override { return solve_batch({&problem}, 1).front(); }
+
+  // Both bases keep their batched paths (the network's batched inference); refinement and the choice run
+  // per problem.
+  std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const override {
+    const std::vector<Estimate> net = net_->solve_batch(problems, threads);
+    const std::vector<Estimate> ransac = ransac_->solve_batch(problems, threads);
+    std::vector<Estimate> out(problems.size());
+    const long n = static_cast<long>(problems.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
+    for (long i = 0; i < n; ++i) {
+      const auto start = std::chrono::steady_clock::now();
+      out[i] = choose(*problems[i], net[i], ransac[i]);
+      out[i].ms = net[i].ms + ransac[i].ms +
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    }
+    return out;
+  }
+
+ private:
+  // The refined candidate of lower robust cost; on a tie the RANSAC one. A failure names both reasons.
+  Estimate choose(const Problem& problem, const Estimate& net, const Estimate& ransac) const {
+    Estimate best;
+    double best_cost = std::numeric_limits<double>::infinity();
+    std::string why;
+    const std::pair<const Solver*, const Estimate*> candidates[] = {{ransac_.get(), &ransac},
+                                                                    {net_.get(), &net}};
+    for (const auto& [solver, base] : candidates) {
+      Estimate refined;
+      try {
+        refined = refine_pose_lm(problem, *base, lm_);
+      } catch (const std::exception& e) {
+        refined = Estimate{};
+        refined.message = e.what();
+      }
+      if (!refined.success || !refined.R.allFinite() || !refined.t.allFinite()) {
+        why += (why.empty() ? "" : "; ") + solver->name() + ": " +
+               (refined.message.empty() ? "non-finite pose" : refined.message);
+        continue;
+      }
+      const double cost = lm_robust_cost(problem, refined.pose(), lm_);
+      if (!best.success || cost < best_cost) {
+        best = refined;
+        best_cost = cost;
+      }
+    }
+    if (!best.success) best.message = std::string(kHybridLmName) + ": both bases failed: " + why;
+    return best;
+  }
+
+  std::unique_ptr<Solver> net_, ransac_;
+  LmRefineOptions lm_;
+};
+
+std::unique_ptr<Solver> make_base(const SolverRegistry& registry, const std::string& role,
+                                  const std::string& name, const SolverParams& params) {
+  const std::string where = std::string("solver '") + kHybridLmName + "', option '" + role + "solver': ";
+  const std::string suffix = kLmSuffix;
+  if (name == kHybridLmName ||
+      (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0))
+    throw std::invalid_argument(where + "'" + name + "' is refined already; name the unrefined solver (" +
+                                kHybridLmName + " refines both bases itself)");
+  std::unique_ptr<Solver> solver;
+  try {
+    solver = registry.make(name, params);
+  } catch (const std::exception& e) {
+    throw std::invalid_argument(where + e.what() + " (its options are given as " + role + "KEY)");
+  }
+  if (!solver->accepts(CorrType::kPoint))
+    throw std::invalid_argument(where + "'" + name + "' takes no point correspondences");
+  return solver;
+}
+
+std::unique_ptr<Solver> make_hybrid_lm(const SolverRegistry& registry, const SolverParams& params) {
+  std::string net_name = "net-grouped", ransac_name = "ransac-epnp";
+  SolverParams net_params, ransac_params, lm_params;
+  for (const auto& [key, value] : params.values) {
+    if (key == std::string(kNetPrefix) + "solver") {
+      net_name = value;
+    } else if (key == std::string(kRansacPrefix) + "solver") {
+      ransac_name = value;
+    } else if (starts_with(key, kNetPrefix)) {
+      net_params.values[key.substr(std::string(kNetPrefix).size())] = value;
+    } else if (starts_with(key, kRansacPrefix)) {
+      ransac_params.values[key.substr(std::string(kRansacPrefix).size())] = value;
+    } else {
+      lm_params.values[key] = value;  // the registry admits only the declared keys: these are lm_*
+    }
+  }
+  LmRefineOptions lm;
+  try {
+    lm = LmRefineOptions::from_params(lm_params);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("solver '") + kHybridLmName + "': " + e.what());
+  }
+  return std::make_unique<HybridLmSolver>(make_base(registry, kNetPrefix, net_name, net_params),
+                                          make_base(registry, kRansacPrefix, ransac_name, ransac_params), lm);
+}
+
+}  // namespace
+
+void register_hybrid_lm(SolverRegistry& registry) {
+  std::set<std::string> base_keys;
+  for (const SolverInfo& info : registry.list())
+    base_keys.insert(info.option_keys.begin(), info.option_keys.end());
+  std::vector<std::string> keys = {std::string(kNetPrefix) + "solver", std::string(kRansacPrefix) + "solver"};
+  for (const char* prefix : {kNetPrefix, kRansacPrefix})
+    for (const std::string& k : base_keys) keys.push_back(prefix + k);
+  for (const std::string& k : LmRefineOptions::keys()) keys.push_back(k);
+  registry.add(
+      {kHybridLmName,
+       "net_solver (default net-grouped) and ransac_solver (default ransac-epnp), each refined by the "
+       "robust LM of +lm; keeps the pose of lower robust cost over all correspondences; net_KEY and "
+       "ransac_KEY pass KEY to that base, lm_* as for +lm; fails only when both bases fail",
+       keys, [&registry](const SolverParams& p) { return make_hybrid_lm(registry, p); }});
+}
+
+}  // namespace pnpbench
