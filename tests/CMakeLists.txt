@@ -24,6 +24,8 @@ add_dependencies(test_compare pnpbench_cli)
 pnpbench_add_test(test_reproduce test_reproduce.cc)
 pnpbench_add_test(test_nets test_nets.cc LIBS pnpbench_nets)
 pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets)
+pnpbench_add_test(test_lm_refine test_lm_refine.cc)
+pnpbench_add_test(test_hybrid test_hybrid.cc)
 
 # The Python scripts of plots/ (summary_csv, table, claims, plot_sweep), one CTest test per class of
 # test_plots.py, run by Debian's interpreter (the one `reproduce` draws with). Exit 77 is a skip: the
