@@ -11,6 +11,7 @@
 #include <future>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -46,26 +47,67 @@ std::string fmt_double(double v) {
 // ---------------------------------------------------------------------------------------------------------
 // Config.
 
+namespace {
+
+// Sizes beyond which a run would need more memory or time than is sensible on one machine: refused up front.
+constexpr int64_t kMaxClusterSize = 4800;  // the paper preset's grid has 80 x 60 cells
+constexpr int64_t kMaxBatchSize = 4096;
+constexpr int64_t kMaxSamples = 10'000'000'000;  // 10^10: about four months at 1000 samples/s
+constexpr int64_t kMaxThreads = 256;
+constexpr int64_t kMaxValSamples = 100'000;
+constexpr int64_t kMaxEvery = 1'000'000'000;        // log_every, checkpoint_every, val_every
+constexpr double kMaxBatchBytes = 4.0 * (1 << 30);  // two batches of network input in memory
+
+std::string range_error(const std::string& key, int64_t lo, int64_t hi) {
+  return key + " must be an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
+}
+
+}  // namespace
+
 std::string TrainConfig::check() const {
   if (name.empty()) return "name must not be empty";
-  if (cluster_size < 1) return "cluster_size must be at least 1";
-  if (samples < 1) return "samples must be at least 1";
-  if (batch_size < 1) return "batch_size must be at least 1";
-  if (!(lr > 0)) return "lr must be positive";
+  if (cluster_size < 1 || cluster_size > kMaxClusterSize)
+    return range_error("cluster_size", 1, kMaxClusterSize);
+  if (samples < 1 || samples > kMaxSamples) return range_error("samples", 1, kMaxSamples);
+  if (batch_size < 1 || batch_size > kMaxBatchSize) return range_error("batch_size", 1, kMaxBatchSize);
+  const double batch_bytes = 2.0 * batch_size * static_cast<double>(preset_keypoints(preset).size()) *
+                             cluster_size * net_input_dim(arch) * sizeof(float);
+  if (batch_bytes > kMaxBatchBytes)
+    return "batch_size x cluster_size too large: two batches of input would take " +
+           std::to_string(static_cast<int64_t>(batch_bytes / (1 << 20))) + " MiB (at most " +
+           std::to_string(static_cast<int64_t>(kMaxBatchBytes / (1 << 20))) + ")";
+  if (!(lr > 0) || !std::isfinite(lr)) return "lr must be a finite number > 0";
   if (!(lr_gamma > 0 && lr_gamma <= 1)) return "lr_gamma must be in (0, 1]";
   for (double m : lr_milestones)
     if (!(m > 0 && m < 1)) return "lr_milestones must be fractions of the budget in (0, 1)";
   if (!std::is_sorted(lr_milestones.begin(), lr_milestones.end())) return "lr_milestones must be increasing";
-  if (!(noise_max_px >= 0)) return "noise_max_px must be non-negative";
+  if (!(noise_max_px >= 0) || !std::isfinite(noise_max_px))
+    return "noise_max_px must be a finite number >= 0";
   if (!(outlier_max >= 0 && outlier_max < 1)) return "outlier_max must be in [0, 1)";
-  if (threads < 1) return "threads must be at least 1";
-  if (log_every < 1) return "log_every must be at least 1";
-  if (checkpoint_every < 1) return "checkpoint_every must be at least 1";
-  if (val_every < 0 || curve_start < 0) return "val_every and curve_start must be non-negative";
-  if (val_samples < 1) return "val_samples must be at least 1";
+  if (threads < 1 || threads > kMaxThreads) return range_error("threads", 1, kMaxThreads);
+  if (log_every < 1 || log_every > kMaxEvery) return range_error("log_every", 1, kMaxEvery);
+  if (checkpoint_every < 1 || checkpoint_every > kMaxEvery)
+    return range_error("checkpoint_every", 1, kMaxEvery);
+  if (val_every < 0 || val_every > kMaxEvery) return range_error("val_every", 0, kMaxEvery);
+  if (curve_start < 0 || curve_start > kMaxSamples) return range_error("curve_start", 0, kMaxSamples);
+  if (val_samples < 1 || val_samples > kMaxValSamples) return range_error("val_samples", 1, kMaxValSamples);
   if (!(val_outlier_ratio >= 0 && val_outlier_ratio < 1)) return "val_outlier_ratio must be in [0, 1)";
   if (val_noise_px.empty()) return "val_noise_px must hold at least one level";
+  for (double v : val_noise_px)
+    if (!(v >= 0) || !std::isfinite(v)) return "val_noise_px must hold finite numbers >= 0";
   if (out.empty() || log.empty() || checkpoint.empty()) return "out, log and checkpoint must name files";
+  // Three different files: the run writes all three, and one must never replace another.
+  const auto same = [](const std::string& a, const std::string& b) {
+    std::error_code ec;
+    const auto canonical = [&](const std::string& p) {
+      return std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
+    };
+    return a == b || canonical(a) == canonical(b);
+  };
+
+  if (same(out, log) || same(out, checkpoint) || same(log, checkpoint))
+    return "out, log and checkpoint must be three different files (out = '" + out + "', log = '" + log +
+           "', checkpoint = '" + checkpoint + "')";
   GeneratorOptions g;
   g.preset = preset;
   g.corr_type = corr_type;
@@ -155,12 +197,19 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
       *dst = *v;
     }
   };
-  auto integer = [&](const char* key, int64_t lo, auto* dst) {
+  // An integer key in [lo, hi]; out of range (or of its type's range) is an error naming the key, the line
+  // and the range, never a wrap.
+  auto integer = [&](const char* key, int64_t lo, int64_t hi, auto* dst) {
+    using T = std::remove_pointer_t<decltype(dst)>;
+    hi = std::min<int64_t>(hi, std::numeric_limits<T>::max());
     if (const toml::node* n = root.get(key)) {
-      if (!n->is_integer()) fail(source, std::string("key '") + key + "' must be an integer");
+      const std::string at = "line " + std::to_string(n->source().begin.line) + ": ";
+      if (!n->is_integer()) fail(source, at + "key '" + key + "' must be an integer");
       const int64_t v = n->as_integer()->get();
-      if (v < lo) fail(source, std::string("key '") + key + "' must be at least " + std::to_string(lo));
-      *dst = static_cast<std::remove_pointer_t<decltype(dst)>>(v);
+      if (v < lo || v > hi)
+        fail(source, at + "key '" + key + "' = " + std::to_string(v) + " is out of range: allowed " +
+                         std::to_string(lo) + " to " + std::to_string(hi));
+      *dst = static_cast<T>(v);
     }
   };
   auto number = [&](const toml::node* n, const std::string& what) {
@@ -194,25 +243,25 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
-  integer("cluster_size", 1, &c.cluster_size);
+  integer("cluster_size", 1, kMaxClusterSize, &c.cluster_size);
   int64_t seed = 0;
-  integer("seed", 0, &seed);
+  integer("seed", 0, std::numeric_limits<int64_t>::max(), &seed);
   c.seed = static_cast<uint64_t>(seed);
-  integer("samples", 1, &c.samples);
-  integer("batch_size", 1, &c.batch_size);
+  integer("samples", 1, kMaxSamples, &c.samples);
+  integer("batch_size", 1, kMaxBatchSize, &c.batch_size);
   real("lr", &c.lr);
   reals("lr_milestones", &c.lr_milestones);
   real("lr_gamma", &c.lr_gamma);
   real("noise_max_px", &c.noise_max_px);
   real("outlier_max", &c.outlier_max);
-  integer("threads", 1, &c.threads);
-  integer("log_every", 1, &c.log_every);
-  integer("checkpoint_every", 1, &c.checkpoint_every);
-  integer("val_every", 0, &c.val_every);
-  integer("curve_start", 0, &c.curve_start);
-  integer("val_samples", 1, &c.val_samples);
+  integer("threads", 1, kMaxThreads, &c.threads);
+  integer("log_every", 1, kMaxEvery, &c.log_every);
+  integer("checkpoint_every", 1, kMaxEvery, &c.checkpoint_every);
+  integer("val_every", 0, kMaxEvery, &c.val_every);
+  integer("curve_start", 0, kMaxSamples, &c.curve_start);
+  integer("val_samples", 1, kMaxValSamples, &c.val_samples);
   int64_t val_seed = static_cast<int64_t>(c.val_seed);
-  integer("val_seed", 0, &val_seed);
+  integer("val_seed", 0, std::numeric_limits<int64_t>::max(), &val_seed);
   c.val_seed = static_cast<uint64_t>(val_seed);
   real("val_outlier_ratio", &c.val_outlier_ratio);
   reals("val_noise_px", &c.val_noise_px);

@@ -484,6 +484,49 @@ TEST(TrainConfig, ParsesAndRejectsBadFiles) {
   expect_error([&] { parse_train_config(deep, "t.toml"); }, "unknown network");
 }
 
+// Issue 12: numbers out of range are errors naming the key, the line and the allowed range (never a wrap to
+// another value), sizes beyond sense are refused before anything is written, and the three output files must
+// differ.
+TEST(TrainConfig, OutOfRangeValuesAreErrorsNamingKeyLineAndRange) {
+  const std::string base =
+      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\n";
+  // 4294967328 = 2^32 + 32 once trained with batch 32, 4294967297 = 2^32 + 1 with one thread.
+  expect_error([&] { parse_train_config(base + "batch_size = 4294967328\n", "t.toml"); },
+               "t.toml: line 8: key 'batch_size' = 4294967328 is out of range: allowed 1 to 4096");
+  expect_error([&] { parse_train_config(base + "threads = 4294967297\n", "t.toml"); },
+               "t.toml: line 8: key 'threads' = 4294967297 is out of range: allowed 1 to 256");
+  expect_error([&] { parse_train_config(base + "cluster_size = 100000\n", "t.toml"); },
+               "key 'cluster_size' = 100000 is out of range: allowed 1 to 4800");
+  std::string huge = base;
+  huge.replace(huge.find("samples = 64"), 12, "samples = 9223372036854775807");
+  expect_error([&] { parse_train_config(huge, "t.toml"); },
+               "key 'samples' = 9223372036854775807 is out of range: allowed 1 to 10000000000");
+  expect_error([&] { parse_train_config(base + "batch_size = 4096\ncluster_size = 4800\n", "t.toml"); },
+               "batch_size x cluster_size too large: two batches of input would take 4800 MiB (at most 4096)");
+  expect_error([&] { parse_train_config(base + "val_noise_px = [5, -5]\n", "t.toml"); },
+               "t.toml: val_noise_px must hold finite numbers >= 0");
+  expect_error([&] { parse_train_config(base + "lr = inf\n", "t.toml"); }, "lr must be a finite number > 0");
+  expect_error([&] { parse_train_config(base + "checkpoint = \"a.csv\"\n", "t.toml"); },
+               "out, log and checkpoint must be three different files");
+  std::string same = base;
+  same.replace(same.find("log = \"a.csv\""), 13, "log = \"./a.pnw\"");
+  expect_error([&] { parse_train_config(same, "t.toml"); }, "three different files");
+  // The largest sensible values are accepted.
+  const TrainConfig c = parse_train_config(base + "batch_size = 4096\nthreads = 256\n", "t.toml");
+  EXPECT_EQ(c.batch_size, 4096);
+  EXPECT_EQ(c.threads, 256);
+}
+
+// A run whose validation levels are invalid stops before it touches its log.
+TEST(TrainConfig, BadValuesStopARunBeforeItWritesAnything) {
+  TrainConfig c = tiny_config("bad_val", NetArch::kGrouped, 4);
+  write(c.log, "an earlier log\n");
+  c.val_noise_px = {-5};
+  expect_error([&] { train(c, {false, 0, false}); }, "val_noise_px must hold finite numbers >= 0");
+  EXPECT_EQ(read(c.log), "an earlier log\n");
+}
+
 TEST(TrainConfig, MultiStepSchedule) {
   TrainConfig c;
   c.samples = 3200;  // 100 steps of 32
