@@ -1,4 +1,5 @@
-add_library(pnpbench_experiments metrics.cc config.cc sweep.cc problem_io.cc register_all.cc compare.cc reproduce.cc)
+add_library(pnpbench_experiments
+  csv.cc metrics.cc config.cc sweep.cc summary.cc parts.cc problem_io.cc register_all.cc compare.cc reproduce.cc)
 target_link_libraries(pnpbench_experiments
   PUBLIC pnpbench_solvers pnpbench_synth
   PRIVATE tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)

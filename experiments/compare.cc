@@ -2,139 +2,27 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
-#include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "experiments/csv.h"
+
 namespace pnpbench {
 namespace {
 
-// One CSV line; a field in double quotes may hold commas and "" for a quote (RFC 4180).
-std::vector<std::string> split_csv_line(const std::string& line, bool* ok) {
-  std::vector<std::string> out;
-  std::string cell;
-  bool quoted = false;
-  *ok = true;
-  for (size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.push_back(cell);
-      cell.clear();
-    } else {
-      cell += c;
-    }
-  }
-  if (quoted) *ok = false;
-  out.push_back(cell);
-  return out;
+SummaryKey key_of(const SummaryRow& r) {
+  return {r.solver, r.corr_type, r.preset, r.noise_px, r.outlier_ratio};
 }
 
-bool parse_double(const std::string& text, double* value) {
-  if (text.empty()) return false;
-  char* end = nullptr;
-  *value = std::strtod(text.c_str(), &end);
-  return end == text.c_str() + text.size();
-}
-
-double number(const SummaryTable& table, size_t row, const std::string& column) {
-  double v = 0;
-  const std::string& text = table.rows[row].at(column);
-  if (!parse_double(text, &v))
-    throw std::runtime_error(table.path + ": row " + std::to_string(row + 1) + ": column '" + column +
-                             "' is not a number: '" + text + "'");
-  return v;
-}
-
-SummaryKey key_of(const SummaryTable& table, size_t row) {
-  const auto& r = table.rows[row];
-  return {r.at("solver"), r.at("corr_type"), r.at("preset"), number(table, row, "noise_px"),
-          number(table, row, "outlier_ratio")};
-}
-
-std::string fmt(double v) {
-  if (std::isnan(v)) return "nan";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
+std::string fmt(double v) { return format_number(v, 6); }
 
 std::string pad(const std::string& s, size_t width) {
   return s.size() >= width ? s + " " : s + std::string(width - s.size(), ' ');
 }
 
 }  // namespace
-
-const std::vector<std::string>& compare_required_columns() {
-  static const std::vector<std::string> kColumns = {"solver",     "corr_type",     "preset",
-                                                    "noise_px",   "outlier_ratio", "failure_rate",
-                                                    "err3d_mean", "err3d_median"};
-  return kColumns;
-}
-
-SummaryTable read_summary_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open summary CSV");
-  SummaryTable table;
-  table.path = path;
-  std::string line;
-  int line_no = 0;
-  auto fail = [&](const std::string& what) {
-    return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
-  };
-  bool ok = true;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    table.columns = split_csv_line(line, &ok);
-    break;
-  }
-  if (table.columns.empty()) throw fail("empty file: expected a summary CSV header");
-  if (!ok) throw fail("unterminated quote in the header");
-  std::set<std::string> seen;
-  for (const std::string& c : table.columns)
-    if (!seen.insert(c).second) throw fail("column '" + c + "' appears twice in the header");
-  for (const std::string& c : compare_required_columns())
-    if (!seen.count(c)) throw fail("not a pnpbench summary CSV: column '" + c + "' missing from the header");
-
-  std::set<SummaryKey> keys;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    const std::vector<std::string> fields = split_csv_line(line, &ok);
-    if (!ok) throw fail("unterminated quote");
-    if (fields.size() != table.columns.size())
-      throw fail("expected " + std::to_string(table.columns.size()) + " fields, got " +
-                 std::to_string(fields.size()));
-    std::map<std::string, std::string> row;
-    for (size_t i = 0; i < fields.size(); ++i) row[table.columns[i]] = fields[i];
-    for (const char* c : {"noise_px", "outlier_ratio", "failure_rate", "err3d_mean", "err3d_median"}) {
-      double v = 0;
-      if (!parse_double(row[c], &v))
-        throw fail(std::string("column '") + c + "' is not a number: '" + row[c] + "'");
-    }
-    table.rows.push_back(std::move(row));
-    const SummaryKey key = key_of(table, table.rows.size() - 1);
-    if (!keys.insert(key).second)
-      throw fail("a second row for solver '" + std::get<0>(key) + "' at noise_px " + fmt(std::get<3>(key)) +
-                 ", outlier_ratio " + fmt(std::get<4>(key)));
-  }
-  return table;
-}
 
 std::string CompareOptions::check() const {
   if (!(tolerance >= 0) || !std::isfinite(tolerance)) return "tolerance must be a finite number >= 0";
@@ -149,10 +37,11 @@ CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable
   CompareReport report;
   report.tolerance = options.tolerance;
   std::map<SummaryKey, size_t> now_rows;
-  for (size_t i = 0; i < now.rows.size(); ++i) now_rows[key_of(now, i)] = i;
+  for (size_t i = 0; i < now.rows.size(); ++i) now_rows[key_of(now.rows[i])] = i;
   std::set<SummaryKey> baseline_keys;
   for (size_t b = 0; b < baseline.rows.size(); ++b) {
-    const SummaryKey key = key_of(baseline, b);
+    const SummaryRow& base_row = baseline.rows[b];
+    const SummaryKey key = key_of(base_row);
     baseline_keys.insert(key);
     const auto it = now_rows.find(key);
     if (it == now_rows.end()) {
@@ -160,16 +49,18 @@ CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable
       continue;
     }
     ++report.rows_compared;
-    const size_t n = it->second;
-    for (const char* metric : {"err3d_mean", "err3d_median"}) {
-      const double base = number(baseline, b, metric), value = number(now, n, metric);
+    const SummaryRow& now_row = now.rows[it->second];
+    const std::pair<const char*, double SummaryRow::*> metrics[] = {
+        {"err3d_mean", &SummaryRow::err3d_mean}, {"err3d_median", &SummaryRow::err3d_median}};
+    for (const auto& [metric, field] : metrics) {
+      const double base = base_row.*field, value = now_row.*field;
       // NaN: no successful solve at that level. Becoming NaN is a regression; leaving NaN is not.
       const bool worse = std::isnan(value) ? !std::isnan(base)
                                            : !std::isnan(base) &&
                                                  value > base * (1 + options.tolerance) + options.abs_epsilon;
       if (worse) report.regressions.push_back({key, metric, base, value});
     }
-    const double base = number(baseline, b, "failure_rate"), value = number(now, n, "failure_rate");
+    const double base = base_row.failure_rate, value = now_row.failure_rate;
     if (value > base + options.tolerance + options.abs_epsilon || (std::isnan(value) && !std::isnan(base)))
       report.regressions.push_back({key, "failure_rate", base, value});
   }

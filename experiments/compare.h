@@ -1,28 +1,15 @@
-// Regression checks between two summary CSVs (as `pnpbench sweep` writes them): which solver and level got
-// worse than a tolerance, so that a solver author can put pnpbench in CI. Columns are looked up by name, so
-// extra columns and any column order are fine.
+// Regression checks between two summary CSVs (as `pnpbench sweep` writes them, read by
+// experiments/summary.h): which solver and level got worse than a tolerance, so that a solver author can put
+// pnpbench in CI. The reader goes by column name, so extra columns and any column order are fine.
 #pragma once
 
-#include <map>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include "experiments/summary.h"
+
 namespace pnpbench {
-
-// The columns a summary CSV must hold to be compared.
-const std::vector<std::string>& compare_required_columns();
-
-// One summary CSV, header-driven: every row as column name -> cell text.
-struct SummaryTable {
-  std::string path;
-  std::vector<std::string> columns;
-  std::vector<std::map<std::string, std::string>> rows;
-};
-
-// Throws std::runtime_error "PATH:LINE: what is wrong" for an unreadable file, an empty file, a missing
-// required column, a row with the wrong number of fields or a duplicate (solver, level) row.
-SummaryTable read_summary_csv(const std::string& path);
 
 struct CompareOptions {
   // A row is worse when err3d_mean or err3d_median grew by more than `tolerance` relative

@@ -71,6 +71,10 @@ std::string node_to_param(const toml::node& node, const std::string& name, const
 
 }  // namespace
 
+std::string to_string(SweepVariable variable) {
+  return variable == SweepVariable::kNoise ? "noise_px" : "outlier_ratio";
+}
+
 std::string SweepConfig::check() const {
   if (solvers.empty()) return "solvers must name at least one solver";
   if (samples < 1) return "samples must be at least 1";

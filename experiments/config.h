@@ -13,6 +13,8 @@
 namespace pnpbench {
 
 enum class SweepVariable { kNoise, kOutliers };
+// "noise_px" or "outlier_ratio": the GeneratorOptions field and summary column each names.
+std::string to_string(SweepVariable variable);
 
 struct SweepConfig {
   std::string name;  // defaults to the file's stem

@@ -10,9 +10,11 @@
 
 #include "experiments/compare.h"
 #include "experiments/config.h"
+#include "experiments/parts.h"
 #include "experiments/problem_io.h"
 #include "experiments/register_all.h"
 #include "experiments/reproduce.h"
+#include "experiments/summary.h"
 #include "experiments/sweep.h"
 #include "nets/cli.h"
 #include "solvers/registry.h"

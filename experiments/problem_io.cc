@@ -7,31 +7,11 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "experiments/csv.h"
 #include "experiments/metrics.h"
 
 namespace pnpbench {
 namespace {
-
-std::string exact(double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::string cell;
-  for (char c : line) {
-    if (c == ',') {
-      out.push_back(cell);
-      cell.clear();
-    } else if (c != '\r') {
-      cell += c;
-    }
-  }
-  out.push_back(cell);
-  return out;
-}
 
 class LineParser {
  public:
@@ -88,30 +68,30 @@ void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::s
   for (const ProblemRecord& r : problems) {
     const Problem& p = r.problem;
     const Camera& c = p.camera;
-    out << "camera," << r.id << ',' << exact(c.fx) << ',' << exact(c.fy) << ',' << exact(c.cx) << ','
-        << exact(c.cy) << ',' << c.width << ',' << c.height << ',' << to_string(p.corr_type) << ','
-        << exact(p.diameter) << '\n';
+    out << "camera," << r.id << ',' << format_exact(c.fx) << ',' << format_exact(c.fy) << ','
+        << format_exact(c.cx) << ',' << format_exact(c.cy) << ',' << c.width << ',' << c.height << ','
+        << to_string(p.corr_type) << ',' << format_exact(p.diameter) << '\n';
     if (r.level >= 0)
-      out << "level," << r.id << ',' << r.level << ',' << exact(r.noise_px) << ',' << exact(r.outlier_ratio)
-          << '\n';
+      out << "level," << r.id << ',' << r.level << ',' << format_exact(r.noise_px) << ','
+          << format_exact(r.outlier_ratio) << '\n';
     if (p.has_ground_truth) {
       out << "pose," << r.id;
       for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) out << ',' << exact(p.cam_from_obj.R(i, j));
-      for (int i = 0; i < 3; ++i) out << ',' << exact(p.cam_from_obj.t[i]);
+        for (int j = 0; j < 3; ++j) out << ',' << format_exact(p.cam_from_obj.R(i, j));
+      for (int i = 0; i < 3; ++i) out << ',' << format_exact(p.cam_from_obj.t[i]);
       out << '\n';
     }
     for (int k = 0; k < p.num_keypoints(); ++k) {
       const Eigen::Vector3d& X = p.keypoints_obj[k];
-      out << "keypoint," << r.id << ',' << k << ',' << exact(X.x()) << ',' << exact(X.y()) << ','
-          << exact(X.z()) << '\n';
+      out << "keypoint," << r.id << ',' << k << ',' << format_exact(X.x()) << ',' << format_exact(X.y())
+          << ',' << format_exact(X.z()) << '\n';
     }
     for (int k = 0; k < p.num_keypoints(); ++k) {
       for (int j = 0; j < p.cluster_size(k); ++j) {
         const int i = p.cluster_begin[k] + j;
         const Correspondence& q = p.corrs[i];
-        out << "corr," << r.id << ',' << k << ',' << exact(q.x) << ',' << exact(q.y) << ',' << exact(q.dx)
-            << ',' << exact(q.dy) << ',';
+        out << "corr," << r.id << ',' << k << ',' << format_exact(q.x) << ',' << format_exact(q.y) << ','
+            << format_exact(q.dx) << ',' << format_exact(q.dy) << ',';
         if (!p.is_outlier.empty()) out << static_cast<int>(p.is_outlier[i]);
         out << '\n';
       }
@@ -158,11 +138,11 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line[0] == '#' || line == "\r") continue;
-    LineParser f(path, line_no, split_csv(line));
+    LineParser f(path, line_no, split_csv_line(line));
     const std::string& kind = f.field(0);
     if (kind != "camera" && kind != "pose" && kind != "keypoint" && kind != "corr" && kind != "level")
       f.fail("unknown record '" + kind + "' (expected camera, pose, keypoint, corr or level)");
-    if (split_csv(line).size() < 2) f.fail("record without a problem id");
+    if (split_csv_line(line).size() < 2) f.fail("record without a problem id");
     const long long id = f.integer(1, "problem id");
     if (kind == "camera") {
       f.expect_fields(10, "camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter");
@@ -246,14 +226,14 @@ void write_estimates_csv(const std::vector<ProblemRecord>& problems, const std::
   for (size_t i = 0; i < problems.size(); ++i) {
     const Estimate& e = estimates[i];
     out << problems[i].id << ',' << solver << ',' << (e.success ? 1 : 0) << ',' << e.inliers << ','
-        << exact(e.ms);
+        << format_exact(e.ms);
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) out << ',' << (e.success ? exact(e.R(r, c)) : "");
-    for (int r = 0; r < 3; ++r) out << ',' << (e.success ? exact(e.t[r]) : "");
+      for (int c = 0; c < 3; ++c) out << ',' << (e.success ? format_exact(e.R(r, c)) : "");
+    for (int r = 0; r < 3; ++r) out << ',' << (e.success ? format_exact(e.t[r]) : "");
     if (e.success && problems[i].problem.has_ground_truth) {
       const PoseErrors err = pose_errors(problems[i].problem, e.pose());
-      out << ',' << exact(err.err3d) << ',' << exact(err.err2d_px) << ',' << exact(err.rot_deg) << ','
-          << exact(err.trans_pct);
+      out << ',' << format_exact(err.err3d) << ',' << format_exact(err.err2d_px) << ','
+          << format_exact(err.rot_deg) << ',' << format_exact(err.trans_pct);
     } else {
       out << ",,,,";
     }

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "experiments/summary.h"
 #include "experiments/sweep.h"
 #include "solvers/registry.h"
 #include "synth/generator.h"
@@ -96,16 +97,19 @@ std::string draw(const ReproduceOptions& options, const std::vector<std::string>
   return "";
 }
 
-// The data rows of a summary CSV whose header is today's; false when it is missing or has another header
-// (a cache entry from a build with other columns).
-bool read_rows(const std::string& path, std::vector<std::string>* rows) {
-  std::ifstream in(path);
-  std::string line;
-  if (!in || !std::getline(in, line) || line != summary_csv_header()) return false;
-  rows->clear();
-  while (std::getline(in, line))
-    if (!line.empty()) rows->push_back(line);
-  return !rows->empty();
+// The rows of a summary CSV whose columns are today's; false when it is missing, unreadable or has other
+// columns (a cache entry from a build that wrote other columns).
+bool read_rows(const std::string& path, std::vector<SummaryRow>* rows) {
+  if (!fs::exists(path)) return false;
+  SummaryTable table;
+  try {
+    table = read_summary_csv(path);
+  } catch (const std::runtime_error&) {
+    return false;
+  }
+  if (table.columns != summary_columns() || table.rows.empty()) return false;
+  *rows = std::move(table.rows);
+  return true;
 }
 
 }  // namespace
@@ -203,21 +207,28 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
       // One sweep per solver: a solver's rows depend only on the config and the solver (problem i of level l
       // is the same for all), so the joined CSV is the CSV of one sweep of all of them, and a cached
       // solver need not run again.
-      std::string text = summary_csv_header() + "\n";
+      std::vector<SummaryRow> figure_rows;
       for (const std::string& name : kept) {
         SweepConfig one = config;
         one.solvers = {name};
         one.solver_options.clear();
         if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
-        // The fingerprint covers the config, not a network's weight file: the learned solvers (net-*, and
-        // their +lm hybrids) are never cached, so that new weights cannot meet rows of the old ones.
-        const bool learned = name.rfind("net-", 0) == 0;
-        const std::string cached = options.cache_dir.empty() || learned
-                                       ? ""
-                                       : (fs::path(options.cache_dir) /
-                                          (config.name + "." + name + "." + one.fingerprint() + ".csv"))
-                                             .string();
-        std::vector<std::string> rows;
+        // The fingerprint covers the config, not a network's weight files: a learned solver's rows are
+        // keyed by its weights' digest too, so that new weights never meet rows of the old ones, and a
+        // learned solver without a digest is not cached.
+        const SolverRegistry& registry = SolverRegistry::instance();
+        std::string key = one.fingerprint();
+        bool cacheable = !options.cache_dir.empty();
+        if (registry.info(name).learned) {
+          const std::string digest = registry.weights_digest(name, one.solver_params(name));
+          cacheable = cacheable && !digest.empty();
+          key += "." + digest;
+        }
+        const std::string cached =
+            cacheable
+                ? (fs::path(options.cache_dir) / (config.name + "." + name + "." + key + ".csv")).string()
+                : "";
+        std::vector<SummaryRow> rows;
         if (!cached.empty() && read_rows(cached, &rows)) {
           fig.cached.push_back(name);
           std::cerr << "reproduce: " << config.name << ": " << name << " from the cache " << cached << '\n';
@@ -225,22 +236,15 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
           SweepRunOptions run;
           run.threads = options.threads;
           run.progress = options.progress;
-          const std::string part = cached.empty() ? fig.csv_path + ".part" : cached + ".part";
-          if (!cached.empty()) fs::create_directories(options.cache_dir);
-          write_summary_csv(run_sweep(one, run), part);
-          if (!read_rows(part, &rows))
-            throw std::runtime_error(part + ": the sweep's CSV does not read back");
-          if (cached.empty()) {
-            fs::remove(part);
-          } else {
-            fs::rename(part, cached);
+          rows = summary_rows(run_sweep(one, run));
+          if (!cached.empty()) {
+            fs::create_directories(options.cache_dir);
+            write_summary_csv(rows, cached);
           }
         }
-        for (const std::string& row : rows) text += row + "\n";
+        figure_rows.insert(figure_rows.end(), rows.begin(), rows.end());
       }
-      std::ofstream out(fig.csv_path);
-      out << text;
-      if (!out) throw std::runtime_error(fig.csv_path + ": cannot write");
+      write_summary_csv(figure_rows, fig.csv_path);
       csvs.push_back(fig.csv_path);
       std::cerr << "reproduce: wrote " << fig.csv_path << '\n';
     }

@@ -29,7 +29,8 @@ struct ReproduceOptions {
   std::string plot_script = "plots/plot_sweep.py";
   // Where each (figure, solver) sweep's rows are kept, named by the sweep's fingerprint (levels, samples,
   // seed, protocol, solver options), and reused instead of run again. Empty: no cache, everything runs.
-  // The cache trusts its files: clear it after changing a solver's code or a network's weights.
+  // A learned solver's rows are keyed by its weights' digest as well (SolverInfo::weights_digest). The cache
+  // trusts its files: clear it after changing a solver's code.
   std::string cache_dir;
   // Solvers to leave out of every figure (named in the summary like those that cannot be made), e.g. the
   // networks where their inference would not fit the time at hand.

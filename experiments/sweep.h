@@ -10,6 +10,7 @@
 
 #include "experiments/config.h"
 #include "experiments/metrics.h"
+#include "synth/generator.h"
 
 namespace pnpbench {
 
@@ -28,9 +29,11 @@ void parse_shard(const std::string& text, int* index, int* count);
 struct SweepResults {
   SweepConfig config;
   int shard_index = 1, shard_count = 1;
+  // levels[l]: the generator options of level l (what the summary writes as the level).
+  std::vector<GeneratorOptions> levels;
   // results[s][l]: the SampleResults of solver s at level l, sorted by problem index.
   std::vector<std::vector<std::vector<SampleResult>>> results;
-  // notes[s][l]: what solver s chose for level l in prepare_level (the solver_note column); often empty.
+  // notes[s][l]: what the tuning of solver s chose for level l (the solver_note column); often empty.
   std::vector<std::vector<std::string>> notes;
 };
 
@@ -43,15 +46,5 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
 
 // The indices of level problems that shard K of N solves.
 bool in_shard(int64_t index, int shard_index, int shard_count);
-
-// The tidy summary CSV: one row per solver (config order) and level.
-std::string summary_csv_header();
-void write_summary_csv(const SweepResults& results, const std::string& path);
-
-// A shard's per-problem results, with the config and its fingerprint in '#' header lines.
-void write_part_csv(const SweepResults& results, const std::string& path);
-// Reads parts written by write_part_csv and joins them; throws std::runtime_error when the parts come
-// from different sweeps, a shard is missing or doubled, or a problem is missing.
-SweepResults merge_parts(const std::vector<std::string>& paths);
 
 }  // namespace pnpbench

@@ -134,6 +134,16 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
   return std::make_unique<NetSolver>(solver_name(arch), std::move(nets), batch, parse_precision(params));
 }
 
+// The weight files make_net_solver(arch, params) loads, in the order it loads them.
+std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) {
+  if (params.has("weights")) return {params.get_string("weights", "")};
+  std::vector<std::string> paths;
+  for (CorrType type : {CorrType::kPoint, CorrType::kVector})
+    if (std::filesystem::exists(default_weights_path(arch, type)))
+      paths.push_back(default_weights_path(arch, type));
+  return paths;
+}
+
 }  // namespace
 
 std::string default_weights_path(NetArch arch, CorrType type) {
@@ -162,7 +172,12 @@ void register_net_solvers(SolverRegistry& registry) {
                       solver_name(arch) + "-TYPE.pnw), precision=fp32|bf16",
                   {"weights", "batch", "precision"},
                   [arch](const SolverParams& p) { return make_net_solver(arch, p); },
-                  bound[i]});
+                  bound[i],
+                  /*learned=*/true,
+                  [arch](const SolverParams& p) {
+                    const std::vector<std::string> files = weight_files(arch, p);
+                    return files.empty() ? std::string() : file_digest(files);
+                  }});
   }
 }
 

@@ -18,7 +18,7 @@ import os
 import statistics
 import sys
 
-from summary_csv import by_solver, read_summary
+from summary_csv import by_solver, read_summary, swept_variable
 
 # "About the same": the median of the per-level error ratios within this factor of 1; "roughly" within ROUGHLY.
 SAME = 1.10
@@ -34,7 +34,7 @@ def load(directory, name):
     if not os.path.exists(path):
         return None
     rows = read_summary(path)
-    variable = "noise_px" if len({r["noise_px"] for r in rows}) > 1 else "outlier_ratio"
+    variable = swept_variable(rows)
     return {"variable": variable, "solvers": by_solver(rows, variable), "name": name}
 
 

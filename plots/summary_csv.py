@@ -1,10 +1,19 @@
-"""Read pnpbench summary CSVs (as `pnpbench sweep`, `merge` and `reproduce` write them); standard library only."""
+"""Read pnpbench summary CSVs (as `pnpbench sweep`, `merge` and `reproduce` write them); standard library only.
+
+COLUMNS is the Python copy of the one column list in experiments/summary.cc (summary_columns()).
+"""
 
 import csv
 import math
 
-REQUIRED = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "failure_rate",
-            "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75"]
+# Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied) is missing from files
+# written before it existed; the others before it are what the scripts read.
+COLUMNS = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "samples", "failures", "failure_rate",
+           "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75", "err2d_mean_px", "err2d_median_px",
+           "rot_deg_median", "trans_pct_median", "add_01d", "rep_5px", "ms_per_solve", "seed", "repeat_spread",
+           "solver_note", "swept"]
+AXES = ("noise_px", "outlier_ratio")
+REQUIRED = COLUMNS[:COLUMNS.index("err3d_q75") + 1]
 
 
 def number(text):
@@ -26,7 +35,11 @@ def read_summary(path):
 
 
 def swept_variable(rows):
-    for column in ("noise_px", "outlier_ratio"):
+    """The swept axis: the file's swept column, or for files from before it, the axis that varies."""
+    given = {r.get("swept") for r in rows}
+    if len(given) == 1 and next(iter(given)) in AXES:
+        return next(iter(given))
+    for column in AXES:
         if len({number(r[column]) for r in rows}) > 1:
             return column
     return "noise_px"

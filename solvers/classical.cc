@@ -39,7 +39,11 @@ void register_classical_solvers(SolverRegistry& registry) {
        "RANSAC-EPnP with iterations in {100, 300, 1000} and threshold in {1, 2, 4, 8, 16} px tuned per "
        "sweep level on a separate tuning set (choice in solver_note)",
        RansacTuningOptions::keys(),
-       [](const SolverParams& p) { return make_ransac_epnp_tuned(RansacTuningOptions::from_params(p)); }});
+       [](const SolverParams& p) { return make_ransac_epnp_tuned(RansacTuningOptions::from_params(p)); },
+       1e-6, false, nullptr,
+       [](const SolverParams& p, const GeneratorOptions& level, uint64_t seed, int threads) {
+         return tune_ransac_epnp(RansacTuningOptions::from_params(p), level, seed, threads);
+       }});
   registry.add({"opengv-p3p",
                 "OpenGV RANSAC + Kneip P3P on bearing vectors, then non-linear optimisation on the inliers "
                 "(defaults: 8 px, 1000 it, 0.99)",

@@ -30,60 +30,64 @@ double err3d(const Problem& p, const Estimate& e) {
 
 class RansacEpnpTunedSolver final : public Solver {
  public:
-  explicit RansacEpnpTunedSolver(const RansacTuningOptions& options) : options_(options) {}
   std::string name() const override { return "ransac-epnp-tuned"; }
   bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
   Estimate solve(const Problem& problem) const override {
-    return opencv_ransac_pnp(problem, cv::SOLVEPNP_EPNP, chosen_);
+    return opencv_ransac_pnp(problem, cv::SOLVEPNP_EPNP, OpenCvRansacOptions{});
   }
-  void prepare_level(const GeneratorOptions& level, uint64_t tuning_seed, int threads) override {
-    std::vector<Problem> tuning(options_.tuning_samples);
-    for (int i = 0; i < options_.tuning_samples; ++i) tuning[i] = generate_problem(level, tuning_seed, 0, i);
-    double best = 0;
-    bool first = true;
-    for (int iterations : options_.iterations) {
-      for (double threshold : options_.thresholds_px) {
-        OpenCvRansacOptions o;
-        o.iterations = iterations;
-        o.reprojection_px = threshold;
-        std::vector<double> errors(tuning.size());
-        const long n = static_cast<long>(tuning.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
-        for (long i = 0; i < n; ++i) {
-          Estimate e;
-          try {
-            e = opencv_ransac_pnp(tuning[i], cv::SOLVEPNP_EPNP, o);
-          } catch (const std::exception&) {
-            e.success = false;
-          }
-          errors[i] = err3d(tuning[i], e);
-        }
-        double mean = 0;
-        for (double v : errors) mean += v;  // in problem order: the choice does not depend on threads
-        mean /= static_cast<double>(errors.size());
-        if (first || mean < best) {
-          best = mean;
-          chosen_ = o;
-          first = false;
-        }
-      }
-    }
-    std::ostringstream note;
-    note << "iterations=" << chosen_.iterations << ";reprojection_px=" << chosen_.reprojection_px;
-    note_ = note.str();
-  }
-  std::string level_note() const override { return note_; }
-
- private:
-  RansacTuningOptions options_;
-  OpenCvRansacOptions chosen_;  // OpenCV's defaults until a level is prepared
-  std::string note_ = "untuned (OpenCV defaults)";
 };
 
 }  // namespace
 
-std::unique_ptr<Solver> make_ransac_epnp_tuned(const RansacTuningOptions& options) {
-  return std::make_unique<RansacEpnpTunedSolver>(options);
+std::unique_ptr<Solver> make_ransac_epnp_tuned(const RansacTuningOptions&) {
+  return std::make_unique<RansacEpnpTunedSolver>();
+}
+
+LevelTuning tune_ransac_epnp(const RansacTuningOptions& options, const GeneratorOptions& level,
+                             uint64_t tuning_seed, int threads) {
+  std::vector<Problem> tuning(options.tuning_samples);
+  for (int i = 0; i < options.tuning_samples; ++i) tuning[i] = generate_problem(level, tuning_seed, 0, i);
+  OpenCvRansacOptions chosen;
+  double best = 0;
+  bool first = true;
+  for (int iterations : options.iterations) {
+    for (double threshold : options.thresholds_px) {
+      OpenCvRansacOptions o;
+      o.iterations = iterations;
+      o.reprojection_px = threshold;
+      std::vector<double> errors(tuning.size());
+      const long n = static_cast<long>(tuning.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
+      for (long i = 0; i < n; ++i) {
+        Estimate e;
+        try {
+          e = opencv_ransac_pnp(tuning[i], cv::SOLVEPNP_EPNP, o);
+        } catch (const std::exception&) {
+          e.success = false;
+        }
+        errors[i] = err3d(tuning[i], e);
+      }
+      double mean = 0;
+      for (double v : errors) mean += v;  // in problem order: the choice does not depend on threads
+      mean /= static_cast<double>(errors.size());
+      if (first || mean < best) {
+        best = mean;
+        chosen = o;
+        first = false;
+      }
+    }
+  }
+  LevelTuning out;
+  out.solver = "ransac-epnp";
+  out.params.values["iterations"] = std::to_string(chosen.iterations);
+  std::ostringstream threshold;
+  threshold.precision(17);  // round-trips: the level is solved with exactly the threshold tuned
+  threshold << chosen.reprojection_px;
+  out.params.values["reprojection_px"] = threshold.str();
+  std::ostringstream note;
+  note << "iterations=" << chosen.iterations << ";reprojection_px=" << chosen.reprojection_px;
+  out.note = note.str();
+  return out;
 }
 
 }  // namespace pnpbench

@@ -3,7 +3,12 @@
 #include "solvers/lm_refine.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
+
+#include "synth/rng.h"
 
 namespace pnpbench {
 
@@ -22,34 +27,36 @@ bool ends_with_lm(const std::string& name) {
   const std::string suffix = kLmSuffix;
   return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
+
+std::string base_of_lm(const std::string& name) {
+  return name.substr(0, name.size() - std::string(kLmSuffix).size());
+}
+
+// NAME+lm's options: the lm_* ones configure the refinement, the rest go to NAME.
+void split_lm_params(const SolverParams& params, SolverParams* base, SolverParams* lm) {
+  const std::vector<std::string> lm_keys = LmRefineOptions::keys();
+  for (const auto& kv : params.values)
+    (std::find(lm_keys.begin(), lm_keys.end(), kv.first) != lm_keys.end() ? *lm : *base).values.insert(kv);
+}
 }  // namespace
 
 bool SolverRegistry::contains(const std::string& name) const {
-  if (ends_with_lm(name)) return contains(name.substr(0, name.size() - std::string(kLmSuffix).size()));
+  if (ends_with_lm(name)) return contains(base_of_lm(name));
   return std::any_of(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
 }
 
 std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const SolverParams& params) const {
   if (ends_with_lm(name)) {
-    // NAME+lm: the lm_* options configure the refinement, the rest go to the base solver.
-    const std::string base = name.substr(0, name.size() - std::string(kLmSuffix).size());
+    const std::string base = base_of_lm(name);
     SolverParams base_params, lm_params;
-    const std::vector<std::string> lm_keys = LmRefineOptions::keys();
-    for (const auto& kv : params.values)
-      (std::find(lm_keys.begin(), lm_keys.end(), kv.first) != lm_keys.end() ? lm_params : base_params)
-          .values.insert(kv);
+    split_lm_params(params, &base_params, &lm_params);
     std::unique_ptr<Solver> solver = make(base, base_params);
     if (!solver->accepts(CorrType::kPoint))
       throw std::invalid_argument("solver '" + name + "': +lm refines reprojection errors, and '" + base +
                                   "' takes no point correspondences");
     return make_lm_refined(std::move(solver), LmRefineOptions::from_params(lm_params));
   }
-  auto it = std::find_if(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
-  if (it == infos_.end()) {
-    std::string known;
-    for (const SolverInfo& i : list()) known += (known.empty() ? "" : ", ") + i.name;
-    throw std::invalid_argument("unknown solver '" + name + "' (known: " + known + ")");
-  }
+  const SolverInfo* it = &info(name);
   for (const auto& kv : params.values) {
     if (std::find(it->option_keys.begin(), it->option_keys.end(), kv.first) == it->option_keys.end()) {
       std::string keys;
@@ -59,6 +66,41 @@ std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const Solv
     }
   }
   return it->make(params);
+}
+
+const SolverInfo& SolverRegistry::info(const std::string& name) const {
+  if (ends_with_lm(name)) return info(base_of_lm(name));
+  auto it = std::find_if(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
+  if (it == infos_.end()) {
+    std::string known;
+    for (const SolverInfo& i : list()) known += (known.empty() ? "" : ", ") + i.name;
+    throw std::invalid_argument("unknown solver '" + name + "' (known: " + known + ")");
+  }
+  return *it;
+}
+
+std::string SolverRegistry::weights_digest(const std::string& name, const SolverParams& params) const {
+  SolverParams base_params = params, lm_params;
+  if (ends_with_lm(name)) {
+    base_params = {};
+    split_lm_params(params, &base_params, &lm_params);
+  }
+  const SolverInfo& entry = info(name);
+  return entry.weights_digest ? entry.weights_digest(base_params) : "";
+}
+
+std::string file_digest(const std::vector<std::string>& paths) {
+  uint64_t h = 0x243f6a8885a308d3ULL;
+  for (const std::string& path : paths) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error(path + ": cannot open to digest");
+    for (auto it = std::istreambuf_iterator<char>(in); it != std::istreambuf_iterator<char>(); ++it)
+      h = mix64(h ^ static_cast<unsigned char>(*it));
+    h = mix64(h ^ 0xff);  // a file boundary, so that moving bytes between files changes the digest
+  }
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
 }
 
 std::vector<SolverInfo> SolverRegistry::list() const {

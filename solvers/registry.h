@@ -8,8 +8,17 @@
 #include <vector>
 
 #include "solvers/solver.h"
+#include "synth/generator.h"
 
 namespace pnpbench {
+
+// What a per-level tuning chose: the plain solver a sweep level is solved with (a registered name and its
+// options) and a note for the summary's solver_note column.
+struct LevelTuning {
+  std::string solver;
+  SolverParams params;
+  std::string note;
+};
 
 struct SolverInfo {
   std::string name;
@@ -19,6 +28,16 @@ struct SolverInfo {
   // The largest err3d (over the diameter) it may show on noiseless inlier data: ~0 for a geometric solver,
   // the accuracy it was trained to for a learned one. The shared property suite asserts it.
   double noiseless_err3d_bound = 1e-6;
+  // A learned solver: its poses depend on weight files as well as on the problem and its options.
+  bool learned = false;
+  // Learned solvers: a digest of the weight files make(params) loads (empty when there are none), so that
+  // `reproduce --cache` keys a learned solver's rows by its weights as well as by the sweep.
+  std::function<std::string(const SolverParams&)> weights_digest = nullptr;
+  // Optional per-level tuning, run by a sweep before each level (solvers themselves are stateless): from the
+  // solver's options, the level's generator options, a seed for tuning problems distinct from the level's,
+  // and a thread count, the plain solver that solves the level. Without it the sweep uses make(params).
+  std::function<LevelTuning(const SolverParams&, const GeneratorOptions&, uint64_t tuning_seed, int threads)>
+      tune = nullptr;
 };
 
 class SolverRegistry {
@@ -30,11 +49,20 @@ class SolverRegistry {
   // refinement. Throws std::invalid_argument naming the unknown solver (and the known ones) or the unknown
   // option.
   std::unique_ptr<Solver> make(const std::string& name, const SolverParams& params = {}) const;
+  // The entry of `name`; for NAME+lm, NAME's (the hybrid is learned when NAME is). Throws like make().
+  const SolverInfo& info(const std::string& name) const;
+  // The weights digest of a learned solver made with `params` (for NAME+lm: NAME's, from its options);
+  // empty for a classical one.
+  std::string weights_digest(const std::string& name, const SolverParams& params) const;
   std::vector<SolverInfo> list() const;  // sorted by name
 
  private:
   std::vector<SolverInfo> infos_;
 };
+
+// A digest (16 hex digits) of the bytes of `paths`, in order, for SolverInfo::weights_digest; throws
+// std::runtime_error for a file that cannot be read.
+std::string file_digest(const std::vector<std::string>& paths);
 
 void register_classical_solvers(SolverRegistry& registry);
 void register_pvnet_solvers(SolverRegistry& registry);

@@ -1,5 +1,7 @@
 // The one seam between problems and poses: every solver, classical or learned, implements Solver and is
 // created by name through the registry (solvers/registry.h), so experiments never know which kind they run.
+// A solver needs nothing but the problem: it is stateless (solve() is const and safe to call concurrently),
+// and anything tuned per sweep level is the sweep's business (SolverInfo::tune in solvers/registry.h).
 #pragma once
 
 #include <Eigen/Core>
@@ -8,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "synth/generator.h"
 #include "synth/problem.h"
 
 namespace pnpbench {
@@ -43,12 +44,6 @@ class Solver {
   // Batched entry point; the default solves the problems one by one on `threads` threads. A learned
   // solver overrides it for batched inference.
   virtual std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const;
-  // Called by a sweep before each level, with the level's generator options and a seed for tuning problems
-  // that are distinct from the level's test problems. A solver that tunes itself per level
-  // (ransac-epnp-tuned) does it here; the default does nothing. Never called concurrently with solve().
-  virtual void prepare_level(const GeneratorOptions& level, uint64_t tuning_seed, int threads) {}
-  // What prepare_level chose, for the sweep CSV's solver_note column; empty when nothing.
-  virtual std::string level_note() const { return ""; }
 };
 
 // Validates the problem, times solve() and turns exceptions and non-finite poses into failures, so one bad

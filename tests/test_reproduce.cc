@@ -12,6 +12,7 @@
 #include "experiments/config.h"
 #include "experiments/register_all.h"
 #include "experiments/reproduce.h"
+#include "experiments/summary.h"
 #include "experiments/sweep.h"
 #include "tests/temp_path.h"
 
@@ -87,7 +88,7 @@ TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
   for (size_t i = 0; i < got.rows.size(); ++i) {
     for (const std::string& column : want.columns) {
       if (column == "ms_per_solve") continue;
-      EXPECT_EQ(got.rows[i].at(column), want.rows[i].at(column)) << column;
+      EXPECT_EQ(got.rows[i].cell(column), want.rows[i].cell(column)) << column;
     }
   }
 }
@@ -99,7 +100,7 @@ void expect_same_numbers(const std::string& a, const std::string& b) {
   for (size_t i = 0; i < x.rows.size(); ++i) {
     for (const std::string& column : x.columns) {
       if (column == "ms_per_solve") continue;
-      EXPECT_EQ(x.rows[i].at(column), y.rows[i].at(column)) << column << " of row " << i;
+      EXPECT_EQ(x.rows[i].cell(column), y.rows[i].cell(column)) << column << " of row " << i;
     }
   }
 }
@@ -160,8 +161,8 @@ TEST_F(Reproduce, QuickThinsLongSweepsAndDrawsWhereMatplotlibIs) {
   EXPECT_EQ(report.figures[0].samples, 3);
   const SummaryTable table = read_summary_csv(out + "/long.csv");
   ASSERT_EQ(table.rows.size(), 11u);
-  EXPECT_EQ(table.rows[1].at("noise_px"), "3");
-  EXPECT_EQ(table.rows[10].at("noise_px"), "30");
+  EXPECT_EQ(table.rows[1].cell("noise_px"), "3");
+  EXPECT_EQ(table.rows[10].cell("noise_px"), "30");
 
   const bool matplotlib = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
   if (matplotlib) {

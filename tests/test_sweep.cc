@@ -11,6 +11,8 @@
 #include "experiments/config.h"
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
+#include "experiments/parts.h"
+#include "experiments/summary.h"
 #include "experiments/sweep.h"
 #include "tests/temp_path.h"
 

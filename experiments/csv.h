@@ -1,0 +1,28 @@
+// The one CSV tokenizer and the number formats of pnpbench's files (summary, parts, problems, estimates).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace pnpbench {
+
+// The cells of one CSV line; a cell in double quotes may hold commas and "" for a quote (RFC 4180). A
+// trailing '\r' is dropped. `ok`, when given, is set to false for an unterminated quote.
+std::vector<std::string> split_csv_line(const std::string& line, bool* ok = nullptr);
+
+// A cell as written: quoted when it holds a comma, a quote or a line break, else as is.
+std::string csv_cell(const std::string& text);
+
+// "%.*g" with `digits` significant digits ("nan" for NaN): the summary's precision.
+std::string format_number(double v, int digits = 9);
+// "%.17g": round-trips exactly, for the files that carry full precision (parts, problems, estimates).
+std::string format_exact(double v);
+
+// The whole cell as a number (strtod: also nan and inf); false for an empty cell or trailing text.
+bool parse_number(const std::string& text, double* value);
+
+// Writes `text` to a temporary file beside `path` and renames it into place, so that a failure never leaves
+// a half-written file or destroys a good one. Throws std::runtime_error naming the path.
+void write_file_atomically(const std::string& path, const std::string& text);
+
+}  // namespace pnpbench

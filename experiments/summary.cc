@@ -1,0 +1,237 @@
+#include "experiments/summary.h"
+
+#include <cerrno>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <set>
+#include <stdexcept>
+#include <tuple>
+
+#include "experiments/csv.h"
+#include "experiments/metrics.h"
+
+namespace pnpbench {
+namespace {
+
+struct Column {
+  std::string name;
+  std::function<std::string(const SummaryRow&)> write;
+  std::function<bool(const std::string&, SummaryRow*)> read;  // false: the cell is not of the column's kind
+};
+
+Column text(const char* name, std::string SummaryRow::*field) {
+  return {name, [field](const SummaryRow& r) { return r.*field; },
+          [field](const std::string& s, SummaryRow* r) {
+            r->*field = s;
+            return true;
+          }};
+}
+
+Column number(const char* name, double SummaryRow::*field, int digits = 9) {
+  return {name, [field, digits](const SummaryRow& r) { return format_number(r.*field, digits); },
+          [field](const std::string& s, SummaryRow* r) { return parse_number(s, &(r->*field)); }};
+}
+
+template <typename Int>
+Column integer(const char* name, Int SummaryRow::*field) {
+  return {name, [field](const SummaryRow& r) { return std::to_string(r.*field); },
+          [field](const std::string& s, SummaryRow* r) {
+            if (s.empty() || s[0] == '-' || s[0] == ' ') return false;
+            char* end = nullptr;
+            errno = 0;
+            const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
+            if (errno != 0 || end != s.c_str() + s.size() ||
+                v > static_cast<unsigned long long>(std::numeric_limits<Int>::max()))
+              return false;
+            r->*field = static_cast<Int>(v);
+            return true;
+          }};
+}
+
+// The summary's columns, once: the writer, the reader and SummaryRow::cell follow this list.
+const std::vector<Column>& columns() {
+  static const std::vector<Column> kColumns = {
+      text("solver", &SummaryRow::solver),
+      text("corr_type", &SummaryRow::corr_type),
+      text("preset", &SummaryRow::preset),
+      number("noise_px", &SummaryRow::noise_px),
+      number("outlier_ratio", &SummaryRow::outlier_ratio),
+      integer("samples", &SummaryRow::samples),
+      integer("failures", &SummaryRow::failures),
+      number("failure_rate", &SummaryRow::failure_rate),
+      number("err3d_mean", &SummaryRow::err3d_mean),
+      number("err3d_median", &SummaryRow::err3d_median),
+      number("err3d_q25", &SummaryRow::err3d_q25),
+      number("err3d_q75", &SummaryRow::err3d_q75),
+      number("err2d_mean_px", &SummaryRow::err2d_mean_px),
+      number("err2d_median_px", &SummaryRow::err2d_median_px),
+      number("rot_deg_median", &SummaryRow::rot_deg_median),
+      number("trans_pct_median", &SummaryRow::trans_pct_median),
+      number("add_01d", &SummaryRow::add_01d),
+      number("rep_5px", &SummaryRow::rep_5px),
+      number("ms_per_solve", &SummaryRow::ms_per_solve, 4),
+      integer("seed", &SummaryRow::seed),
+      number("repeat_spread", &SummaryRow::repeat_spread),
+      text("solver_note", &SummaryRow::solver_note),
+      text("swept", &SummaryRow::swept),
+  };
+  return kColumns;
+}
+
+const Column* find_column(const std::string& name) {
+  for (const Column& c : columns())
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+}  // namespace
+
+std::string SummaryRow::cell(const std::string& column) const {
+  const Column* c = find_column(column);
+  if (!c) throw std::invalid_argument("the summary CSV has no column '" + column + "'");
+  return c->write(*this);
+}
+
+const std::vector<std::string>& summary_columns() {
+  static const std::vector<std::string> kNames = [] {
+    std::vector<std::string> names;
+    for (const Column& c : columns()) names.push_back(c.name);
+    return names;
+  }();
+  return kNames;
+}
+
+const std::vector<std::string>& summary_required_columns() {
+  static const std::vector<std::string> kColumns = {"solver",     "corr_type",     "preset",
+                                                    "noise_px",   "outlier_ratio", "failure_rate",
+                                                    "err3d_mean", "err3d_median"};
+  return kColumns;
+}
+
+std::vector<SummaryRow> summary_rows(const SweepResults& r) {
+  const SweepConfig& c = r.config;
+  std::vector<SummaryRow> rows;
+  for (size_t s = 0; s < c.solvers.size(); ++s) {
+    for (size_t l = 0; l < r.levels.size(); ++l) {
+      const GeneratorOptions& level = r.levels[l];
+      const LevelSummary m = summarize(r.results[s][l], c.failure_policy);
+      SummaryRow row;
+      row.solver = c.solvers[s];
+      row.corr_type = to_string(level.corr_type);
+      row.preset = to_string(level.preset);
+      row.noise_px = level.noise_px;
+      row.outlier_ratio = level.outlier_ratio;
+      row.samples = m.samples;
+      row.failures = m.failures;
+      row.failure_rate = m.samples > 0 ? static_cast<double>(m.failures) / m.samples : NAN;
+      row.err3d_mean = m.err3d_mean;
+      row.err3d_median = m.err3d_median;
+      row.err3d_q25 = m.err3d_q25;
+      row.err3d_q75 = m.err3d_q75;
+      row.err2d_mean_px = m.err2d_mean_px;
+      row.err2d_median_px = m.err2d_median_px;
+      row.rot_deg_median = m.rot_deg_median;
+      row.trans_pct_median = m.trans_pct_median;
+      row.add_01d = m.add_01d;
+      row.rep_5px = m.rep_5px;
+      row.ms_per_solve = m.ms_per_solve;
+      row.seed = c.seed;
+      row.repeat_spread = m.repeat_spread;
+      row.solver_note = r.notes.empty() ? "" : r.notes[s][l];
+      row.swept = to_string(c.variable);
+      rows.push_back(std::move(row));
+    }
+  }
+  return rows;
+}
+
+std::string summary_csv_text(const std::vector<SummaryRow>& rows) {
+  std::string out;
+  for (const Column& c : columns()) out += (out.empty() ? "" : ",") + c.name;
+  out += '\n';
+  for (const SummaryRow& row : rows) {
+    bool first = true;
+    for (const Column& c : columns()) {
+      out += (first ? "" : ",") + csv_cell(c.write(row));
+      first = false;
+    }
+    out += '\n';
+  }
+  return out;
+}
+
+void write_summary_csv(const std::vector<SummaryRow>& rows, const std::string& path) {
+  write_file_atomically(path, summary_csv_text(rows));
+}
+
+void write_summary_csv(const SweepResults& results, const std::string& path) {
+  write_summary_csv(summary_rows(results), path);
+}
+
+SummaryTable read_summary_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open summary CSV");
+  SummaryTable table;
+  table.path = path;
+  std::string line;
+  int line_no = 0;
+  auto fail = [&](const std::string& what) {
+    return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
+  };
+  bool ok = true;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    table.columns = split_csv_line(line, &ok);
+    break;
+  }
+  if (table.columns.empty()) throw fail("empty file: expected a summary CSV header");
+  if (!ok) throw fail("unterminated quote in the header");
+  std::set<std::string> seen;
+  for (const std::string& c : table.columns)
+    if (!seen.insert(c).second) throw fail("column '" + c + "' appears twice in the header");
+  for (const std::string& c : summary_required_columns())
+    if (!seen.count(c)) throw fail("not a pnpbench summary CSV: column '" + c + "' missing from the header");
+  std::vector<const Column*> known;  // per field of a line; null for a column pnpbench does not write
+  for (const std::string& c : table.columns) known.push_back(find_column(c));
+
+  using Key = std::tuple<std::string, std::string, std::string, double, double>;
+  std::set<Key> keys;
+  bool swept_given = seen.count("swept") > 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> fields = split_csv_line(line, &ok);
+    if (!ok) throw fail("unterminated quote");
+    if (fields.size() != table.columns.size())
+      throw fail("expected " + std::to_string(table.columns.size()) + " fields, got " +
+                 std::to_string(fields.size()));
+    SummaryRow row;
+    for (size_t i = 0; i < fields.size(); ++i)
+      if (known[i] && !known[i]->read(fields[i], &row))
+        throw fail("column '" + table.columns[i] + "' is not a number: '" + fields[i] + "'");
+    if (swept_given && row.swept.empty()) swept_given = false;
+    const Key key{row.solver, row.corr_type, row.preset, row.noise_px, row.outlier_ratio};
+    if (!keys.insert(key).second)
+      throw fail("a second row for solver '" + row.solver + "' at noise_px " +
+                 format_number(row.noise_px, 6) + ", outlier_ratio " + format_number(row.outlier_ratio, 6));
+    table.rows.push_back(std::move(row));
+  }
+  if (!swept_given) {
+    // A file from before the swept column: the axis is the one that varies (noise_px when neither does).
+    std::set<double> noise, outliers;
+    for (const SummaryRow& r : table.rows) {
+      noise.insert(r.noise_px);
+      outliers.insert(r.outlier_ratio);
+    }
+    const std::string swept = noise.size() <= 1 && outliers.size() > 1 ? "outlier_ratio" : "noise_px";
+    for (SummaryRow& r : table.rows) r.swept = swept;
+  }
+  return table;
+}
+
+}  // namespace pnpbench

@@ -1,0 +1,60 @@
+// The summary CSV (README, "The summary CSV"): one typed row per solver and level, with its columns listed
+// once (summary_columns), one writer and one reader. sweep, merge, reproduce and compare all go through it;
+// plots/summary_csv.py is its Python reader.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "experiments/sweep.h"
+
+namespace pnpbench {
+
+struct SummaryRow {
+  std::string solver, corr_type, preset;
+  double noise_px = NAN, outlier_ratio = NAN;  // the level
+  int64_t samples = 0, failures = 0;
+  double failure_rate = NAN;
+  double err3d_mean = NAN, err3d_median = NAN, err3d_q25 = NAN, err3d_q75 = NAN;
+  double err2d_mean_px = NAN, err2d_median_px = NAN, rot_deg_median = NAN, trans_pct_median = NAN;
+  double add_01d = NAN, rep_5px = NAN, ms_per_solve = NAN;
+  uint64_t seed = 0;
+  double repeat_spread = NAN;
+  std::string solver_note;
+  // The swept axis, "noise_px" or "outlier_ratio". Files written before the column existed have none; the
+  // reader then takes the one of the two that varies over the file's rows (noise_px when neither does).
+  std::string swept;
+  // The cell of `column` (one of summary_columns()) as the writer writes it.
+  std::string cell(const std::string& column) const;
+};
+
+// The columns, in the order they are written.
+const std::vector<std::string>& summary_columns();
+// The columns a summary CSV must hold to be read (others missing from an older or hand-made file keep
+// SummaryRow's defaults).
+const std::vector<std::string>& summary_required_columns();
+
+// The rows of a sweep: solver by solver (config order), level by level, each level read from the results.
+std::vector<SummaryRow> summary_rows(const SweepResults& results);
+
+// The header line and one line per row; the file is written by write_file_atomically (experiments/csv.h).
+std::string summary_csv_text(const std::vector<SummaryRow>& rows);
+void write_summary_csv(const std::vector<SummaryRow>& rows, const std::string& path);
+void write_summary_csv(const SweepResults& results, const std::string& path);
+
+// One summary CSV, header-driven: columns by name in any order, unknown columns ignored, '#' and empty
+// lines skipped.
+struct SummaryTable {
+  std::string path;
+  std::vector<std::string> columns;  // as in the file's header
+  std::vector<SummaryRow> rows;
+};
+
+// Throws std::runtime_error "PATH:LINE: what is wrong" for an unreadable file, an empty file, a missing
+// required column, a row with the wrong number of fields, a cell that is not a number where one is
+// expected, or a duplicate (solver, corr_type, preset, noise_px, outlier_ratio) row.
+SummaryTable read_summary_csv(const std::string& path);
+
+}  // namespace pnpbench
