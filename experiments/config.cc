@@ -7,8 +7,6 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "synth/rng.h"
-
 namespace pnpbench {
 namespace {
 
@@ -71,60 +69,6 @@ std::string node_to_param(const toml::node& node, const std::string& name, const
 
 }  // namespace
 
-std::string to_string(SweepVariable variable) {
-  return variable == SweepVariable::kNoise ? "noise_px" : "outlier_ratio";
-}
-
-std::string SweepConfig::check() const {
-  if (solvers.empty()) return "solvers must name at least one solver";
-  if (samples < 1) return "samples must be at least 1";
-  if (repeats < 1 || repeats > 100) return "repeats must lie in [1, 100]";
-  if (values.empty()) return "sweep.values must hold at least one level";
-  for (int l = 0; l < num_levels(); ++l) {
-    const std::string err = level_options(l).check();
-    if (!err.empty()) return "level " + std::to_string(l) + ": " + err;
-  }
-  std::set<std::string> seen;
-  for (const std::string& s : solvers)
-    if (!seen.insert(s).second) return "solver '" + s + "' is listed twice";
-  for (const auto& kv : solver_options)
-    if (!seen.count(kv.first)) return "solver_options names '" + kv.first + "', which is not in solvers";
-  return "";
-}
-
-GeneratorOptions SweepConfig::level_options(int level) const {
-  GeneratorOptions o;
-  o.preset = preset;
-  o.corr_type = corr_type;
-  o.cluster_size = cluster_size;
-  o.noise_px = noise_px(level);
-  o.outlier_ratio = outlier_ratio(level);
-  return o;
-}
-
-SolverParams SweepConfig::solver_params(const std::string& solver) const {
-  const auto it = solver_options.find(solver);
-  return it == solver_options.end() ? SolverParams{} : it->second;
-}
-
-std::string SweepConfig::fingerprint() const {
-  std::ostringstream os;
-  os.precision(17);
-  os << to_string(preset) << '|' << to_string(corr_type) << '|' << cluster_size << '|' << samples << '|'
-     << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(variable) << '|' << fixed_value;
-  if (repeats != 1) os << "|repeats=" << repeats;
-  for (double v : values) os << '|' << v;
-  for (const std::string& s : solvers) {
-    os << '|' << s;
-    for (const auto& kv : solver_params(s).values) os << ';' << kv.first << '=' << kv.second;
-  }
-  uint64_t h = 0x243f6a8885a308d3ULL;
-  for (char c : os.str()) h = mix64(h ^ static_cast<unsigned char>(c));
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
-  return buf;
-}
-
 SweepConfig parse_sweep_config(const std::string& text, const std::string& source) {
   toml::table root;
   try {
@@ -143,14 +87,14 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   const std::string paper = "paper", point = "point", exclude = "exclude", empty;
   c.name = get_string(root, "name", "", source, &empty);
   try {
-    c.preset = parse_preset(get_string(root, "preset", "", source, &paper));
-    c.corr_type = parse_corr_type(get_string(root, "corr_type", "", source, &point));
+    c.base.preset = parse_preset(get_string(root, "preset", "", source, &paper));
+    c.base.corr_type = parse_corr_type(get_string(root, "corr_type", "", source, &point));
     c.failure_policy = parse_failure_policy(get_string(root, "failure_policy", "", source, &exclude));
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
   const int64_t d_m = 200, d_samples = 2000;
-  c.cluster_size = static_cast<int>(get_integer(root, "cluster_size", source, &d_m));
+  c.base.cluster_size = static_cast<int>(get_integer(root, "cluster_size", source, &d_m));
   c.samples = get_integer(root, "samples", source, &d_samples);
   const int64_t d_repeats = 1;
   c.repeats = static_cast<int>(get_integer(root, "repeats", source, &d_repeats));
@@ -188,10 +132,10 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   const std::string variable = get_string(sweep, "variable", "sweep.", source, nullptr);
   std::string fixed_key;
   if (variable == "noise_px") {
-    c.variable = SweepVariable::kNoise;
+    c.axis.variable = SweepVariable::kNoise;
     fixed_key = "outlier_ratio";
   } else if (variable == "outlier_ratio") {
-    c.variable = SweepVariable::kOutliers;
+    c.axis.variable = SweepVariable::kOutliers;
     fixed_key = "noise_px";
   } else {
     fail(source, "sweep.variable must be 'noise_px' or 'outlier_ratio', got '" + variable + "'");
@@ -201,11 +145,14 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   const toml::node* values = sweep.get("values");
   if (!values) fail(source, "missing key 'sweep.values'");
   if (!values->is_array()) fail(source, "key 'sweep.values' must be an array of numbers");
-  for (const toml::node& v : *values->as_array()) c.values.push_back(get_number(&v, "sweep.values", source));
+  for (const toml::node& v : *values->as_array())
+    c.axis.values.push_back(get_number(&v, "sweep.values", source));
   const toml::node* fixed = sweep.get(fixed_key);
   if (!fixed)
     fail(source, "missing key 'sweep." + fixed_key + "' (the fixed level while " + variable + " is swept)");
-  c.fixed_value = get_number(fixed, "sweep." + fixed_key, source);
+  // The fixed level lives in the base options; level(l) sets the swept one.
+  (c.axis.variable == SweepVariable::kNoise ? c.base.outlier_ratio : c.base.noise_px) =
+      get_number(fixed, "sweep." + fixed_key, source);
 
   const std::string err = c.check();
   if (!err.empty()) fail(source, err);

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "experiments/config.h"
 #include "experiments/csv.h"
 
 namespace pnpbench {
@@ -18,6 +19,24 @@ constexpr const char* kPartColumns =
 
 }  // namespace
 
+void parse_shard(const std::string& text, int* index, int* count) {
+  const size_t slash = text.find('/');
+  auto bad = [&]() {
+    return std::invalid_argument("--shard must be K/N with 1 <= K <= N, got '" + text + "'");
+  };
+  if (slash == std::string::npos) throw bad();
+  try {
+    size_t used_k = 0, used_n = 0;
+    const std::string k = text.substr(0, slash), n = text.substr(slash + 1);
+    *index = std::stoi(k, &used_k);
+    *count = std::stoi(n, &used_n);
+    if (used_k != k.size() || used_n != n.size()) throw bad();
+  } catch (const std::logic_error&) {
+    throw bad();
+  }
+  if (*count < 1 || *index < 1 || *index > *count) throw bad();
+}
+
 void write_part_csv(const SweepResults& r, const std::string& path) {
   std::ostringstream out;
   const SweepConfig& c = r.config;
@@ -27,7 +46,7 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
   out << "# name " << c.name << '\n';
   out << "# samples " << c.samples << '\n';
   out << "# seed " << c.seed << '\n';
-  out << "# swept " << to_string(c.variable) << '\n';
+  out << "# swept " << to_string(c.axis.variable) << '\n';
   std::istringstream text(c.toml_text);
   for (std::string line; std::getline(text, line);) out << "#config " << line << '\n';
   for (size_t s = 0; s < r.notes.size(); ++s)
@@ -95,7 +114,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     if (config.fingerprint() != header["fingerprint"])
       throw fail("the embedded config does not match the fingerprint: the file was edited");
     // Parts from before the swept header line say it only in their config; where given, they agree.
-    if (header.count("swept") && header["swept"] != to_string(config.variable))
+    if (header.count("swept") && header["swept"] != to_string(config.axis.variable))
       throw fail("header line '# swept " + header["swept"] + "' does not match the embedded config");
     int k = 0, n = 0;
     try {
@@ -110,8 +129,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.results.assign(config.solvers.size(),
                             std::vector<std::vector<SampleResult>>(config.num_levels()));
       merged.notes.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
-      for (int level = 0; level < config.num_levels(); ++level)
-        merged.levels.push_back(config.level_options(level));
+      for (int level = 0; level < config.num_levels(); ++level) merged.levels.push_back(config.level(level));
     } else if (header["fingerprint"] != fingerprint) {
       throw fail("part of a different sweep (fingerprint " + header["fingerprint"] + ", expected " +
                  fingerprint + ")");

@@ -10,6 +10,10 @@
 
 namespace pnpbench {
 
+// Parses "K/N" (1 <= K <= N), as --shard and a part's '# shard' line give it; throws std::invalid_argument
+// with what is wrong.
+void parse_shard(const std::string& text, int* index, int* count);
+
 void write_part_csv(const SweepResults& results, const std::string& path);
 // Reads parts written by write_part_csv and joins them; throws std::runtime_error when the parts come
 // from different sweeps, a shard is missing or doubled, or a problem is missing.

@@ -29,12 +29,12 @@ constexpr int kQuickOutlierLevels = 6;
 
 std::vector<double> quick_levels(const SweepConfig& config) {
   const int n = config.num_levels();
-  const int most = config.variable == SweepVariable::kNoise ? kQuickNoiseLevels : kQuickOutlierLevels;
-  if (n <= most) return config.values;
+  const int most = config.axis.variable == SweepVariable::kNoise ? kQuickNoiseLevels : kQuickOutlierLevels;
+  if (n <= most) return config.axis.values;
   const int stride = (n - 1 + most - 2) / (most - 1);  // ceil((n - 1) / (most - 1))
   std::vector<double> kept;
   for (int l = 0; l < n; ++l)
-    if (l % stride == 0 || l + 1 == n) kept.push_back(config.values[l]);
+    if (l % stride == 0 || l + 1 == n) kept.push_back(config.axis.values[l]);
   return kept;
 }
 
@@ -140,10 +140,10 @@ std::string solver_unavailable_reason(const SweepConfig& config, const std::stri
   } catch (const std::exception& e) {
     return one_line(e.what());
   }
-  if (!solver->accepts(config.corr_type))
-    return "does not take " + to_string(config.corr_type) +
+  if (!solver->accepts(config.base.corr_type))
+    return "does not take " + to_string(config.base.corr_type) +
            " correspondences (no weights or method for them)";
-  GeneratorOptions gen = config.level_options(0);
+  GeneratorOptions gen = config.level(0);
   gen.noise_px = 0;
   gen.outlier_ratio = 0;
   std::vector<Problem> problems;
@@ -153,7 +153,7 @@ std::string solver_unavailable_reason(const SweepConfig& config, const std::stri
   const std::vector<Estimate> estimates = solver->solve_batch(ptrs, 1);
   for (const Estimate& e : estimates)
     if (e.success) return "";
-  return "solves none of " + std::to_string(kProbeProblems) + " noiseless " + to_string(config.preset) +
+  return "solves none of " + std::to_string(kProbeProblems) + " noiseless " + to_string(config.base.preset) +
          "-preset problems: " +
          (estimates.empty() ? std::string("no estimate") : one_line(estimates[0].message));
 }
@@ -175,7 +175,7 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
     const auto tc = Clock::now();
     SweepConfig config = configs[c];
     config.samples = options.resolved_samples(config.samples);
-    if (options.quick) config.values = quick_levels(config);
+    if (options.quick) config.axis.values = quick_levels(config);
     ReproducedFigure fig;
     fig.name = config.name;
     fig.config_path = paths[c];

@@ -140,7 +140,7 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.seed = c.seed;
       row.repeat_spread = m.repeat_spread;
       row.solver_note = r.notes.empty() ? "" : r.notes[s][l];
-      row.swept = to_string(c.variable);
+      row.swept = to_string(c.axis.variable);
       rows.push_back(std::move(row));
     }
   }

@@ -112,6 +112,61 @@ void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& proble
 
 }  // namespace
 
+std::string to_string(SweepVariable variable) {
+  return variable == SweepVariable::kNoise ? "noise_px" : "outlier_ratio";
+}
+
+std::string SweepConfig::check() const {
+  if (solvers.empty()) return "solvers must name at least one solver";
+  if (samples < 1) return "samples must be at least 1";
+  if (repeats < 1 || repeats > 100) return "repeats must lie in [1, 100]";
+  if (axis.values.empty()) return "sweep.values must hold at least one level";
+  for (int l = 0; l < num_levels(); ++l) {
+    const std::string err = level(l).check();
+    if (!err.empty()) return "level " + std::to_string(l) + ": " + err;
+  }
+  std::set<std::string> seen;
+  for (const std::string& s : solvers)
+    if (!seen.insert(s).second) return "solver '" + s + "' is listed twice";
+  for (const auto& kv : solver_options)
+    if (!seen.count(kv.first)) return "solver_options names '" + kv.first + "', which is not in solvers";
+  return "";
+}
+
+GeneratorOptions SweepConfig::level(int l) const {
+  GeneratorOptions o = base;
+  (axis.variable == SweepVariable::kNoise ? o.noise_px : o.outlier_ratio) = axis.values.at(l);
+  return o;
+}
+
+double SweepConfig::fixed_value() const {
+  return axis.variable == SweepVariable::kNoise ? base.outlier_ratio : base.noise_px;
+}
+
+SolverParams SweepConfig::solver_params(const std::string& solver) const {
+  const auto it = solver_options.find(solver);
+  return it == solver_options.end() ? SolverParams{} : it->second;
+}
+
+std::string SweepConfig::fingerprint() const {
+  std::ostringstream os;
+  os.precision(17);
+  os << to_string(base.preset) << '|' << to_string(base.corr_type) << '|' << base.cluster_size << '|'
+     << samples << '|' << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(axis.variable)
+     << '|' << fixed_value();
+  if (repeats != 1) os << "|repeats=" << repeats;
+  for (double v : axis.values) os << '|' << v;
+  for (const std::string& s : solvers) {
+    os << '|' << s;
+    for (const auto& kv : solver_params(s).values) os << ';' << kv.first << '=' << kv.second;
+  }
+  uint64_t h = 0x243f6a8885a308d3ULL;
+  for (char c : os.str()) h = mix64(h ^ static_cast<unsigned char>(c));
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
 std::string SweepRunOptions::check() const {
   if (threads < 0) return "threads must be >= 0 (0: all cores)";
   if (shard_count < 1 || shard_index < 1 || shard_index > shard_count)
@@ -120,32 +175,14 @@ std::string SweepRunOptions::check() const {
   return "";
 }
 
-void parse_shard(const std::string& text, int* index, int* count) {
-  const size_t slash = text.find('/');
-  auto bad = [&]() {
-    return std::invalid_argument("--shard must be K/N with 1 <= K <= N, got '" + text + "'");
-  };
-  if (slash == std::string::npos) throw bad();
-  try {
-    size_t used_k = 0, used_n = 0;
-    const std::string k = text.substr(0, slash), n = text.substr(slash + 1);
-    *index = std::stoi(k, &used_k);
-    *count = std::stoi(n, &used_n);
-    if (used_k != k.size() || used_n != n.size()) throw bad();
-  } catch (const std::logic_error&) {
-    throw bad();
-  }
-  if (*count < 1 || *index < 1 || *index > *count) throw bad();
-}
-
 bool in_shard(int64_t index, int shard_index, int shard_count) {
   return index % shard_count == shard_index - 1;
 }
 
 std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name) {
   std::unique_ptr<Solver> solver = SolverRegistry::instance().make(name, config.solver_params(name));
-  if (!solver->accepts(config.corr_type))
-    throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.corr_type) +
+  if (!solver->accepts(config.base.corr_type))
+    throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.base.corr_type) +
                                 " correspondences");
   return solver;
 }
@@ -167,7 +204,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   out.shard_count = options.shard_count;
   out.results.assign(solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
   out.notes.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
-  for (int level = 0; level < config.num_levels(); ++level) out.levels.push_back(config.level_options(level));
+  for (int level = 0; level < config.num_levels(); ++level) out.levels.push_back(config.level(level));
 
   std::vector<int64_t> indices;
   for (int64_t i = 0; i < config.samples; ++i)

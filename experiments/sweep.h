@@ -1,18 +1,54 @@
-// Sweeps: every solver of a config on the same problems at every level, summarised per solver and level.
-// Problem i of level l is generate_problem(level_options(l), seed, l, i), so neither the thread count nor
-// a split into shards can change a number; sums run in problem order for the same reason.
+// The sweep engine: every solver of a config on the same problems at every level. Problem i of level l is
+// generate_problem(config.level(l), seed, l, i), so neither the thread count nor a split into shards can
+// change a number; sums run in problem order for the same reason. The engine takes and returns data only:
+// configs come from experiments/config.h, the files it feeds from summary.h and parts.h.
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "experiments/config.h"
 #include "experiments/metrics.h"
+#include "solvers/solver.h"
 #include "synth/generator.h"
 
 namespace pnpbench {
+
+enum class SweepVariable { kNoise, kOutliers };
+// "noise_px" or "outlier_ratio": the GeneratorOptions field and summary column each names.
+std::string to_string(SweepVariable variable);
+
+// The swept axis: which GeneratorOptions field varies, and its levels.
+struct SweepAxis {
+  SweepVariable variable = SweepVariable::kNoise;
+  std::vector<double> values;
+};
+
+struct SweepConfig {
+  std::string name;  // the file's stem when the file names none
+  // The protocol (preset, corr_type, cluster_size) and the fixed value of the variable not swept.
+  GeneratorOptions base;
+  SweepAxis axis;
+  int64_t samples = 2000;  // per level
+  uint64_t seed = 0;       // required in the file
+  FailurePolicy failure_policy = FailurePolicy::kExclude;
+  std::vector<std::string> solvers;
+  std::map<std::string, SolverParams> solver_options;  // [solver_options."name"] tables
+  int repeats = 1;        // solves per problem, shuffled (repeatability: the repeat_spread column)
+  std::string toml_text;  // the file as read, so that part files can carry it to `merge`
+  std::string check() const;
+  int num_levels() const { return static_cast<int>(axis.values.size()); }
+  // The generator options of level l: the base with the swept variable at axis.values[l].
+  GeneratorOptions level(int l) const;
+  // The value of the variable that is not swept.
+  double fixed_value() const;
+  // A stable digest of everything that determines the numbers (not samples-per-shard, threads or timing).
+  std::string fingerprint() const;
+  // The [solver_options."name"] table of `solver`, or no options.
+  SolverParams solver_params(const std::string& solver) const;
+};
 
 struct SweepRunOptions {
   int threads = 0;       // 0: all cores
@@ -22,9 +58,6 @@ struct SweepRunOptions {
   bool progress = true;  // a progress line on stderr
   std::string check() const;
 };
-
-// Parses "K/N" (1 <= K <= N); throws std::invalid_argument with what is wrong.
-void parse_shard(const std::string& text, int* index, int* count);
 
 struct SweepResults {
   SweepConfig config;

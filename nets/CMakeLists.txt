@@ -1,9 +1,9 @@
-# LibTorch lives here only: the learned solvers, their training and benchmarks. Torch headers are
-# included by pose_net.cc, train.cc and net_solvers.cc only (they compile slowly).
-add_library(pnpbench_nets local_mlp.cc net_format.cc pose_net.cc train.cc net_solvers.cc cli.cc)
+# LibTorch lives here only: the learned solvers, their training and benchmarks (built with PNPBENCH_WITH_TORCH).
+# Torch headers are included by pose_net.cc, train.cc and net_solvers.cc only (they compile slowly).
+add_library(pnpbench_nets local_mlp.cc net_format.cc pose_net.cc train.cc net_solvers.cc)
 target_link_libraries(pnpbench_nets
   PUBLIC pnpbench_solvers pnpbench_synth
-  PRIVATE ${TORCH_LIBRARIES} tomlplusplus::tomlplusplus CLI11::CLI11)
+  PRIVATE ${TORCH_LIBRARIES} tomlplusplus::tomlplusplus)
 # Torch's own headers warn under -Wextra; they are not ours to fix.
 target_include_directories(pnpbench_nets SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_definitions(pnpbench_nets PRIVATE PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -28,6 +28,8 @@ inline void PrintTo(const Regression& r, std::ostream* os) {
 
 inline void expect_err3d_mean_within_bound(const Regression& r) {
   register_all_solvers();
+  if (!learned_solvers_built() && !SolverRegistry::instance().contains(r.solver))
+    GTEST_SKIP() << r.solver << ": " << unregistered_solvers_note();
   const auto solver = SolverRegistry::instance().make(r.solver);
   std::vector<SampleResult> results;
   for (int i = 0; i < 200; ++i) {

@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "experiments/register_all.h"
 #include "tests/run_cli.h"
 #include "tests/temp_path.h"
 
@@ -46,6 +47,12 @@ TEST(Cli, ListsEverySolverWithADescription) {
   for (const char* name : {"ransac-epnp", "ransac-p3p", "epnp-all"})
     EXPECT_NE(r.out.find(name), std::string::npos);
   EXPECT_NE(r.out.find("solvePnPRansac"), std::string::npos);
+  // Without LibTorch the learned solvers are not registered, and `list` says so.
+  if (pnpbench::learned_solvers_built()) {
+    EXPECT_NE(r.out.find("net-grouped\n"), std::string::npos) << r.out;
+  } else {
+    EXPECT_NE(r.out.find("-DPNPBENCH_WITH_TORCH=OFF"), std::string::npos) << r.out;
+  }
 }
 
 TEST(Cli, MissingConfigKeyIsNamed) {

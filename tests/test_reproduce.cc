@@ -139,10 +139,10 @@ TEST_F(Reproduce, ExcludedSolversAreLeftOutAndNamed) {
 TEST_F(Reproduce, NamesWhyASolverCannotRun) {
   SweepConfig config = parse_sweep_config(config_text("x", "\"ransac-epnp\"", "0"), "x.toml");
   EXPECT_EQ(solver_unavailable_reason(config, "ransac-epnp"), "");
-  config.corr_type = CorrType::kVector;
+  config.base.corr_type = CorrType::kVector;
   EXPECT_NE(solver_unavailable_reason(config, "ransac-epnp").find("does not take vector correspondences"),
             std::string::npos);
-  config.corr_type = CorrType::kPoint;
+  config.base.corr_type = CorrType::kPoint;
   config.solver_options["ransac-epnp"].values["iterationz"] = "5";
   EXPECT_NE(solver_unavailable_reason(config, "ransac-epnp").find("iterationz"), std::string::npos);
 }

@@ -10,10 +10,11 @@
 
 #include "experiments/config.h"
 #include "experiments/metrics.h"
-#include "experiments/register_all.h"
 #include "experiments/parts.h"
+#include "experiments/register_all.h"
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
+#include "solvers/registry.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -85,8 +86,8 @@ TEST(SweepConfig, ParsesTheShippedConfigs) {
   const SweepConfig noise =
       load_sweep_config(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/noise_sweep.toml");
   EXPECT_EQ(noise.num_levels(), 31);
-  EXPECT_DOUBLE_EQ(noise.outlier_ratio(30), 0.1);
-  EXPECT_DOUBLE_EQ(noise.noise_px(30), 30);
+  EXPECT_DOUBLE_EQ(noise.level(30).outlier_ratio, 0.1);
+  EXPECT_DOUBLE_EQ(noise.level(30).noise_px, 30);
 }
 
 // Every sweep config shipped under experiments/ (all but the train_*.toml) loads, passes its check, and names
@@ -102,7 +103,11 @@ TEST(SweepConfig, EveryShippedSweepConfigLoadsAndItsSolversCanBeMade) {
     SweepConfig c;
     ASSERT_NO_THROW(c = load_sweep_config(path.string()));
     EXPECT_EQ(c.check(), "");
-    for (const std::string& name : c.solvers) EXPECT_NO_THROW(make_sweep_solver(c, name)) << name;
+    for (const std::string& name : c.solvers) {
+      // A build without LibTorch has no learned solvers; every other solver must be there.
+      if (!learned_solvers_built() && !SolverRegistry::instance().contains(name)) continue;
+      EXPECT_NO_THROW(make_sweep_solver(c, name)) << name;
+    }
     ++checked;
   }
   EXPECT_GE(checked, 17);  // experiments/*.toml, experiments/paper/ and experiments/beyond/
@@ -191,6 +196,45 @@ TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("different sweep"), std::string::npos) << e.what();
   }
+}
+
+TEST_F(SweepDeterminism, SummarySaysWhichAxisWasSweptAndReadsFilesWithoutTheColumn) {
+  const SweepResults r = run_sweep(config_, quiet());
+  ASSERT_EQ(r.levels.size(), 2u);
+  EXPECT_EQ(r.levels[1].noise_px, 10);  // each level's options travel with the results
+  EXPECT_EQ(r.levels[1].outlier_ratio, 0.2);
+  write_summary_csv(r, temp_path("swept.csv"));
+  const SummaryTable table = read_summary_csv(temp_path("swept.csv"));
+  EXPECT_EQ(table.columns, summary_columns());
+  ASSERT_EQ(table.rows.size(), 4u);
+  for (const SummaryRow& row : table.rows) EXPECT_EQ(row.swept, "noise_px");
+  // A summary from before the swept column: the axis is the one that varies.
+  std::ofstream(temp_path("old.csv"))
+      << "solver,corr_type,preset,noise_px,outlier_ratio,failure_rate,err3d_mean,"
+         "err3d_median\nx,point,paper,5,0,0,1,1\nx,point,paper,5,0.5,0,1,1\n";
+  for (const SummaryRow& row : read_summary_csv(temp_path("old.csv")).rows)
+    EXPECT_EQ(row.swept, "outlier_ratio");
+}
+
+TEST(Tuning, TheSolverIsStatelessAndTheSweepTunesThroughTheRegistry) {
+  register_all_solvers();
+  const SolverInfo& info = SolverRegistry::instance().info("ransac-epnp-tuned");
+  ASSERT_TRUE(info.tune);
+  EXPECT_FALSE(info.learned);
+  EXPECT_FALSE(SolverRegistry::instance().info("ransac-epnp").tune);
+  EXPECT_FALSE(SolverRegistry::instance().info("ransac-epnp-tuned+lm").learned);
+  GeneratorOptions level;
+  level.noise_px = 2;
+  level.outlier_ratio = 0.1;
+  SolverParams params;
+  params.values["tuning_samples"] = "4";
+  const LevelTuning tuning = info.tune(params, level, 11, 1);
+  EXPECT_EQ(tuning.solver, "ransac-epnp");
+  EXPECT_EQ(tuning.note, "iterations=" + tuning.params.values.at("iterations") +
+                             ";reprojection_px=" + tuning.params.values.at("reprojection_px"));
+  EXPECT_NO_THROW(SolverRegistry::instance().make(tuning.solver, tuning.params));
+  // The same level and seed give the same choice whatever the thread count.
+  EXPECT_EQ(info.tune(params, level, 11, 2).note, tuning.note);
 }
 
 TEST(Metrics, QuantileIsType7) {

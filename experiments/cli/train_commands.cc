@@ -1,7 +1,5 @@
-#include "nets/cli.h"
-
-#include <CLI/CLI.hpp>
-
+// `pnpbench train` and `pnpbench bench-nets`: the learned solvers' training and their speed. Built only with
+// PNPBENCH_WITH_TORCH (it links nets/).
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
@@ -10,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "experiments/cli/commands.h"
 #include "nets/local_mlp.h"
 #include "nets/net_solvers.h"
 #include "nets/train.h"
@@ -100,7 +99,7 @@ int run_bench(const BenchCli& cli) {
 
 }  // namespace
 
-void add_net_commands(CLI::App& app, int* exit_code) {
+void add_train_commands(CLI::App& app, int* exit_code) {
   auto train_cli = std::make_shared<TrainCli>();
   CLI::App* train = app.add_subcommand("train", "Train a learned solver's network on online synthetic data");
   train->add_option("--config", train_cli->config, "Training config (TOML)")

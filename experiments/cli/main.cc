@@ -1,0 +1,48 @@
+// The pnpbench command line: a thin layer over the library. Every error ends in one line on stderr that
+// names what is wrong, and a non-zero exit.
+#include <CLI/CLI.hpp>
+#include <opencv2/core.hpp>
+
+#include <iostream>
+#include <stdexcept>
+
+#include "experiments/cli/commands.h"
+#include "experiments/register_all.h"
+
+namespace pnpbench {
+namespace {
+
+int main_impl(int argc, char** argv) {
+  register_all_solvers();
+  // Sweeps parallelise over problems; OpenCV's own threads inside each solve would only compete.
+  cv::setNumThreads(1);
+
+  CLI::App app{
+      "pnpbench: classical and learned PnP solvers on the synthetic protocol of Hu et al. (CVPR 2020)"};
+  app.require_subcommand(1);
+  int exit_code = 0;
+  add_solve_commands(app, &exit_code);
+  add_sweep_commands(app, &exit_code);
+  add_report_commands(app, &exit_code);
+#if PNPBENCH_WITH_TORCH
+  add_train_commands(app, &exit_code);
+#endif
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  return exit_code;
+}
+
+}  // namespace
+}  // namespace pnpbench
+
+int main(int argc, char** argv) {
+  try {
+    return pnpbench::main_impl(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "pnpbench: error: " << e.what() << '\n';
+    return 1;
+  }
+}
