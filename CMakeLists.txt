@@ -29,6 +29,7 @@ find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(tomlplusplus REQUIRED)
 
+add_subdirectory(common)
 add_subdirectory(synth)
 add_subdirectory(solvers)
 if(PNPBENCH_WITH_TORCH)

@@ -4,7 +4,7 @@ add_library(pnpbench_experiments
   csv.cc metrics.cc config.cc sweep.cc summary.cc parts.cc problem_io.cc compare.cc reproduce.cc)
 target_link_libraries(pnpbench_experiments
   PUBLIC pnpbench_solvers pnpbench_synth
-  PRIVATE tomlplusplus::tomlplusplus OpenMP::OpenMP_CXX)
+  PRIVATE pnpbench_toml OpenMP::OpenMP_CXX)
 pnpbench_target_defaults(pnpbench_experiments)
 
 # register_all_solvers(): the classical solvers, and the learned ones where nets/ is built. With the CLI's

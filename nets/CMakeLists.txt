@@ -3,7 +3,7 @@
 add_library(pnpbench_nets local_mlp.cc net_format.cc pose_net.cc train.cc net_solvers.cc)
 target_link_libraries(pnpbench_nets
   PUBLIC pnpbench_solvers pnpbench_synth
-  PRIVATE ${TORCH_LIBRARIES} tomlplusplus::tomlplusplus)
+  PRIVATE ${TORCH_LIBRARIES} pnpbench_toml)
 # Torch's own headers warn under -Wextra; they are not ours to fix.
 target_include_directories(pnpbench_nets SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
 target_compile_definitions(pnpbench_nets PRIVATE PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,7 +1,5 @@
 #include "nets/train.h"
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -14,6 +12,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/toml_config.h"
 #include "nets/pose_net.h"
 #include "synth/generator.h"
 #include "synth/rng.h"
@@ -27,9 +26,7 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-[[noreturn]] void fail(const std::string& source, const std::string& what) {
-  throw std::runtime_error(source + ": " + what);
-}
+using toml_config::fail;
 
 std::string fmt_double(double v) {
   std::ostringstream os;
@@ -104,15 +101,7 @@ std::string TrainConfig::to_toml() const {
 }
 
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << "line " << e.source().begin.line << ", column " << e.source().begin.column << ": "
-       << e.description();
-    fail(source, os.str());
-  }
+  const toml::table root = toml_config::parse(toml_text, source);
   const std::set<std::string> known = {"name",
                                        "arch",
                                        "corr_type",
@@ -138,45 +127,26 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
                                        "out",
                                        "log",
                                        "checkpoint"};
-  for (const auto& kv : root) {
-    const std::string key(kv.first.str());
-    if (!known.count(key)) fail(source, "unknown key '" + key + "'");
-  }
+  toml_config::reject_unknown_keys(root, known, "", source);
   // Required: what the run is. Optional: everything with a protocol default.
   const std::set<std::string> required = {"name", "arch", "corr_type", "seed", "samples", "out", "log"};
   for (const std::string& key : required)
     if (!root.contains(key)) fail(source, "missing key '" + key + "'");
 
   auto str = [&](const char* key, std::string* dst) {
-    if (const toml::node* n = root.get(key)) {
-      auto v = n->value_exact<std::string>();
-      if (!v) fail(source, std::string("key '") + key + "' must be a string");
-      *dst = *v;
-    }
+    *dst = toml_config::string_value(root, key, "", source, dst);
   };
   auto integer = [&](const char* key, int64_t lo, auto* dst) {
-    if (const toml::node* n = root.get(key)) {
-      if (!n->is_integer()) fail(source, std::string("key '") + key + "' must be an integer");
-      const int64_t v = n->as_integer()->get();
-      if (v < lo) fail(source, std::string("key '") + key + "' must be at least " + std::to_string(lo));
-      *dst = static_cast<std::remove_pointer_t<decltype(dst)>>(v);
-    }
-  };
-  auto number = [&](const toml::node* n, const std::string& what) {
-    if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
-    if (n->is_floating_point()) return n->as_floating_point()->get();
-    fail(source, "'" + what + "' must be a number");
+    if (!root.contains(key)) return;
+    const int64_t v = toml_config::integer_value(root, key, "", source, nullptr);
+    if (v < lo) fail(source, std::string("key '") + key + "' must be at least " + std::to_string(lo));
+    *dst = static_cast<std::remove_pointer_t<decltype(dst)>>(v);
   };
   auto real = [&](const char* key, double* dst) {
-    if (const toml::node* n = root.get(key)) *dst = number(n, key);
+    if (const toml::node* n = root.get(key)) *dst = toml_config::number(*n, key, source);
   };
   auto reals = [&](const char* key, std::vector<double>* dst) {
-    if (const toml::node* n = root.get(key)) {
-      const toml::array* a = n->as_array();
-      if (!a) fail(source, std::string("key '") + key + "' must be an array of numbers");
-      dst->clear();
-      for (const toml::node& e : *a) dst->push_back(number(&e, key));
-    }
+    if (const toml::node* n = root.get(key)) *dst = toml_config::numbers(*n, key, source);
   };
 
   TrainConfig c;
