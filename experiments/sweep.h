@@ -1,17 +1,54 @@
-// Sweeps: every solver of a config on the same problems at every level, summarised per solver and level.
-// Problem i of level l is generate_problem(level_options(l), seed, l, i), so neither the thread count nor
-// a split into shards can change a number; sums run in problem order for the same reason.
+// The sweep engine: every solver of a config on the same problems at every level. Problem i of level l is
+// generate_problem(config.level(l), seed, l, i), so neither the thread count nor a split into shards can
+// change a number; sums run in problem order for the same reason. The engine takes and returns data only:
+// configs come from experiments/config.h, the files it feeds from summary.h and parts.h.
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "experiments/config.h"
 #include "experiments/metrics.h"
+#include "solvers/solver.h"
+#include "synth/generator.h"
 
 namespace pnpbench {
+
+enum class SweepVariable { kNoise, kOutliers };
+// "noise_px" or "outlier_ratio": the GeneratorOptions field and summary column each names.
+std::string to_string(SweepVariable variable);
+
+// The swept axis: which GeneratorOptions field varies, and its levels.
+struct SweepAxis {
+  SweepVariable variable = SweepVariable::kNoise;
+  std::vector<double> values;
+};
+
+struct SweepConfig {
+  std::string name;  // the file's stem when the file names none
+  // The protocol (preset, corr_type, cluster_size) and the fixed value of the variable not swept.
+  GeneratorOptions base;
+  SweepAxis axis;
+  int64_t samples = 2000;  // per level
+  uint64_t seed = 0;       // required in the file
+  FailurePolicy failure_policy = FailurePolicy::kExclude;
+  std::vector<std::string> solvers;
+  std::map<std::string, SolverParams> solver_options;  // [solver_options."name"] tables
+  int repeats = 1;        // solves per problem, shuffled (repeatability: the repeat_spread column)
+  std::string toml_text;  // the file as read, so that part files can carry it to `merge`
+  std::string check() const;
+  int num_levels() const { return static_cast<int>(axis.values.size()); }
+  // The generator options of level l: the base with the swept variable at axis.values[l].
+  GeneratorOptions level(int l) const;
+  // The value of the variable that is not swept.
+  double fixed_value() const;
+  // A stable digest of everything that determines the numbers (not samples-per-shard, threads or timing).
+  std::string fingerprint() const;
+  // The [solver_options."name"] table of `solver`, or no options.
+  SolverParams solver_params(const std::string& solver) const;
+};
 
 struct SweepRunOptions {
   int threads = 0;       // 0: all cores
@@ -22,15 +59,14 @@ struct SweepRunOptions {
   std::string check() const;
 };
 
-// Parses "K/N" (1 <= K <= N); throws std::invalid_argument with what is wrong.
-void parse_shard(const std::string& text, int* index, int* count);
-
 struct SweepResults {
   SweepConfig config;
   int shard_index = 1, shard_count = 1;
+  // levels[l]: the generator options of level l (what the summary writes as the level).
+  std::vector<GeneratorOptions> levels;
   // results[s][l]: the SampleResults of solver s at level l, sorted by problem index.
   std::vector<std::vector<std::vector<SampleResult>>> results;
-  // notes[s][l]: what solver s chose for level l in prepare_level (the solver_note column); often empty.
+  // notes[s][l]: what the tuning of solver s chose for level l (the solver_note column); often empty.
   std::vector<std::vector<std::string>> notes;
 };
 
@@ -43,15 +79,5 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
 
 // The indices of level problems that shard K of N solves.
 bool in_shard(int64_t index, int shard_index, int shard_count);
-
-// The tidy summary CSV: one row per solver (config order) and level.
-std::string summary_csv_header();
-void write_summary_csv(const SweepResults& results, const std::string& path);
-
-// A shard's per-problem results, with the config and its fingerprint in '#' header lines.
-void write_part_csv(const SweepResults& results, const std::string& path);
-// Reads parts written by write_part_csv and joins them; throws std::runtime_error when the parts come
-// from different sweeps, a shard is missing or doubled, or a problem is missing.
-SweepResults merge_parts(const std::vector<std::string>& paths);
 
 }  // namespace pnpbench

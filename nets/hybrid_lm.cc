@@ -97,22 +97,34 @@ std::unique_ptr<Solver> make_base(const SolverRegistry& registry, const std::str
   return solver;
 }
 
-std::unique_ptr<Solver> make_hybrid_lm(const SolverRegistry& registry, const SolverParams& params) {
+// hybrid-lm's options split by role: the two bases' names and options, and the LM's.
+struct HybridParams {
   std::string net_name = "net-grouped", ransac_name = "ransac-epnp";
-  SolverParams net_params, ransac_params, lm_params;
+  SolverParams net, ransac, lm;
+};
+
+HybridParams split_params(const SolverParams& params) {
+  HybridParams h;
   for (const auto& [key, value] : params.values) {
     if (key == std::string(kNetPrefix) + "solver") {
-      net_name = value;
+      h.net_name = value;
     } else if (key == std::string(kRansacPrefix) + "solver") {
-      ransac_name = value;
+      h.ransac_name = value;
     } else if (starts_with(key, kNetPrefix)) {
-      net_params.values[key.substr(std::string(kNetPrefix).size())] = value;
+      h.net.values[key.substr(std::string(kNetPrefix).size())] = value;
     } else if (starts_with(key, kRansacPrefix)) {
-      ransac_params.values[key.substr(std::string(kRansacPrefix).size())] = value;
+      h.ransac.values[key.substr(std::string(kRansacPrefix).size())] = value;
     } else {
-      lm_params.values[key] = value;  // the registry admits only the declared keys: these are lm_*
+      h.lm.values[key] = value;  // the registry admits only the declared keys: these are lm_*
     }
   }
+  return h;
+}
+
+std::unique_ptr<Solver> make_hybrid_lm(const SolverRegistry& registry, const SolverParams& params) {
+  const HybridParams h = split_params(params);
+  const std::string &net_name = h.net_name, &ransac_name = h.ransac_name;
+  const SolverParams &net_params = h.net, &ransac_params = h.ransac, &lm_params = h.lm;
   LmRefineOptions lm;
   try {
     lm = LmRefineOptions::from_params(lm_params);
@@ -133,12 +145,18 @@ void register_hybrid_lm(SolverRegistry& registry) {
   for (const char* prefix : {kNetPrefix, kRansacPrefix})
     for (const std::string& k : base_keys) keys.push_back(prefix + k);
   for (const std::string& k : LmRefineOptions::keys()) keys.push_back(k);
-  registry.add(
-      {kHybridLmName,
-       "net_solver (default net-grouped) and ransac_solver (default ransac-epnp), each refined by the "
-       "robust LM of +lm; keeps the pose of lower robust cost over all correspondences; net_KEY and "
-       "ransac_KEY pass KEY to that base, lm_* as for +lm; fails only when both bases fail",
-       keys, [&registry](const SolverParams& p) { return make_hybrid_lm(registry, p); }});
+  SolverInfo info{kHybridLmName,
+                  "net_solver (default net-grouped) and ransac_solver (default ransac-epnp), each refined by the "
+                  "robust LM of +lm; keeps the pose of lower robust cost over all correspondences; net_KEY and "
+                  "ransac_KEY pass KEY to that base, lm_* as for +lm; fails only when both bases fail",
+                  keys, [&registry](const SolverParams& p) { return make_hybrid_lm(registry, p); }};
+  // Learned through its network base: `reproduce --cache` keys its rows by that base's weights.
+  info.learned = true;
+  info.weights_digest = [&registry](const SolverParams& p) {
+    const HybridParams h = split_params(p);
+    return registry.weights_digest(h.net_name, h.net) + registry.weights_digest(h.ransac_name, h.ransac);
+  };
+  registry.add(std::move(info));
 }
 
 }  // namespace pnpbench

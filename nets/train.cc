@@ -1,7 +1,5 @@
 #include "nets/train.h"
 
-#include <toml++/toml.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/toml_config.h"
 #include "nets/pose_net.h"
 #include "synth/generator.h"
 #include "synth/rng.h"
@@ -29,9 +28,7 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-[[noreturn]] void fail(const std::string& source, const std::string& what) {
-  throw std::runtime_error(source + ": " + what);
-}
+using toml_config::fail;
 
 std::string fmt_double(double v) {
   std::ostringstream os;
@@ -147,15 +144,7 @@ std::string TrainConfig::to_toml() const {
 }
 
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source) {
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& e) {
-    std::ostringstream os;
-    os << "line " << e.source().begin.line << ", column " << e.source().begin.column << ": "
-       << e.description();
-    fail(source, os.str());
-  }
+  const toml::table root = toml_config::parse(toml_text, source);
   const std::set<std::string> known = {"name",
                                        "arch",
                                        "corr_type",
@@ -181,52 +170,34 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
                                        "out",
                                        "log",
                                        "checkpoint"};
-  for (const auto& kv : root) {
-    const std::string key(kv.first.str());
-    if (!known.count(key)) fail(source, "unknown key '" + key + "'");
-  }
+  toml_config::reject_unknown_keys(root, known, "", source);
   // Required: what the run is. Optional: everything with a protocol default.
   const std::set<std::string> required = {"name", "arch", "corr_type", "seed", "samples", "out", "log"};
   for (const std::string& key : required)
     if (!root.contains(key)) fail(source, "missing key '" + key + "'");
 
   auto str = [&](const char* key, std::string* dst) {
-    if (const toml::node* n = root.get(key)) {
-      auto v = n->value_exact<std::string>();
-      if (!v) fail(source, std::string("key '") + key + "' must be a string");
-      *dst = *v;
-    }
+    *dst = toml_config::string_value(root, key, "", source, dst);
   };
   // An integer key in [lo, hi]; out of range (or of its type's range) is an error naming the key, the line
   // and the range, never a wrap.
   auto integer = [&](const char* key, int64_t lo, int64_t hi, auto* dst) {
     using T = std::remove_pointer_t<decltype(dst)>;
     hi = std::min<int64_t>(hi, std::numeric_limits<T>::max());
-    if (const toml::node* n = root.get(key)) {
-      const std::string at = "line " + std::to_string(n->source().begin.line) + ": ";
-      if (!n->is_integer()) fail(source, at + "key '" + key + "' must be an integer");
-      const int64_t v = n->as_integer()->get();
-      if (v < lo || v > hi)
-        fail(source, at + "key '" + key + "' = " + std::to_string(v) + " is out of range: allowed " +
-                         std::to_string(lo) + " to " + std::to_string(hi));
-      *dst = static_cast<T>(v);
-    }
-  };
-  auto number = [&](const toml::node* n, const std::string& what) {
-    if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
-    if (n->is_floating_point()) return n->as_floating_point()->get();
-    fail(source, "'" + what + "' must be a number");
+    const toml::node* n = root.get(key);
+    if (!n) return;
+    const int64_t v = toml_config::integer_value(root, key, "", source, nullptr);
+    if (v < lo || v > hi)
+      fail(source, "line " + std::to_string(n->source().begin.line) + ": key '" + key + "' = " +
+                       std::to_string(v) + " is out of range: allowed " + std::to_string(lo) + " to " +
+                       std::to_string(hi));
+    *dst = static_cast<T>(v);
   };
   auto real = [&](const char* key, double* dst) {
-    if (const toml::node* n = root.get(key)) *dst = number(n, key);
+    if (const toml::node* n = root.get(key)) *dst = toml_config::number(*n, key, source);
   };
   auto reals = [&](const char* key, std::vector<double>* dst) {
-    if (const toml::node* n = root.get(key)) {
-      const toml::array* a = n->as_array();
-      if (!a) fail(source, std::string("key '") + key + "' must be an array of numbers");
-      dst->clear();
-      for (const toml::node& e : *a) dst->push_back(number(&e, key));
-    }
+    if (const toml::node* n = root.get(key)) *dst = toml_config::numbers(*n, key, source);
   };
 
   TrainConfig c;
