@@ -145,11 +145,12 @@ void register_hybrid_lm(SolverRegistry& registry) {
   for (const char* prefix : {kNetPrefix, kRansacPrefix})
     for (const std::string& k : base_keys) keys.push_back(prefix + k);
   for (const std::string& k : LmRefineOptions::keys()) keys.push_back(k);
-  SolverInfo info{kHybridLmName,
-                  "net_solver (default net-grouped) and ransac_solver (default ransac-epnp), each refined by the "
-                  "robust LM of +lm; keeps the pose of lower robust cost over all correspondences; net_KEY and "
-                  "ransac_KEY pass KEY to that base, lm_* as for +lm; fails only when both bases fail",
-                  keys, [&registry](const SolverParams& p) { return make_hybrid_lm(registry, p); }};
+  SolverInfo info{
+      kHybridLmName,
+      "net_solver (default net-grouped) and ransac_solver (default ransac-epnp), each refined by the "
+      "robust LM of +lm; keeps the pose of lower robust cost over all correspondences; net_KEY and "
+      "ransac_KEY pass KEY to that base, lm_* as for +lm; fails only when both bases fail",
+      keys, [&registry](const SolverParams& p) { return make_hybrid_lm(registry, p); }};
   // Learned through its network base: `reproduce --cache` keys its rows by that base's weights.
   info.learned = true;
   info.weights_digest = [&registry](const SolverParams& p) {

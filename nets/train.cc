@@ -188,9 +188,9 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     if (!n) return;
     const int64_t v = toml_config::integer_value(root, key, "", source, nullptr);
     if (v < lo || v > hi)
-      fail(source, "line " + std::to_string(n->source().begin.line) + ": key '" + key + "' = " +
-                       std::to_string(v) + " is out of range: allowed " + std::to_string(lo) + " to " +
-                       std::to_string(hi));
+      fail(source, "line " + std::to_string(n->source().begin.line) + ": key '" + key +
+                       "' = " + std::to_string(v) + " is out of range: allowed " + std::to_string(lo) +
+                       " to " + std::to_string(hi));
     *dst = static_cast<T>(v);
   };
   auto real = [&](const char* key, double* dst) {

@@ -502,8 +502,9 @@ TEST(TrainConfig, OutOfRangeValuesAreErrorsNamingKeyLineAndRange) {
   huge.replace(huge.find("samples = 64"), 12, "samples = 9223372036854775807");
   expect_error([&] { parse_train_config(huge, "t.toml"); },
                "key 'samples' = 9223372036854775807 is out of range: allowed 1 to 10000000000");
-  expect_error([&] { parse_train_config(base + "batch_size = 4096\ncluster_size = 4800\n", "t.toml"); },
-               "batch_size x cluster_size too large: two batches of input would take 4800 MiB (at most 4096)");
+  expect_error(
+      [&] { parse_train_config(base + "batch_size = 4096\ncluster_size = 4800\n", "t.toml"); },
+      "batch_size x cluster_size too large: two batches of input would take 4800 MiB (at most 4096)");
   expect_error([&] { parse_train_config(base + "val_noise_px = [5, -5]\n", "t.toml"); },
                "t.toml: val_noise_px must hold finite numbers >= 0");
   expect_error([&] { parse_train_config(base + "lr = inf\n", "t.toml"); }, "lr must be a finite number > 0");
