@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "experiments/register_all.h"
 #include "tests/run_cli.h"
@@ -82,6 +83,24 @@ TEST(Cli, WrongFlagsAreRejected) {
   expect_error(run("solve --solver ransac-epnp --option iterations=lots --in " + tmp("ok.toml") + " --out " +
                    tmp("e.csv")),
                "iterations");
+}
+
+// Issue 12: --threads 100000 crashed `sweep` and `solve` (20000 hung once); above 256 it is an error that
+// says the range, for every subcommand that takes the flag.
+TEST(Cli, ThreadCountsBeyondTheLimitAreRejected) {
+  write(tmp("ok.toml"), kConfig);
+  std::vector<std::string> cmds = {"sweep --config " + tmp("ok.toml"),
+                                   "solve --solver ransac-epnp --in " + tmp("ok.toml"),
+                                   "reproduce --quick --out-dir " + tmp("never")};
+  if (run("train --help").rc == 0) {  // built with LibTorch
+    cmds.push_back("train --config " + tmp("ok.toml"));
+    cmds.push_back("bench-nets");
+  }
+  for (const std::string& cmd : cmds)
+    for (const char* threads : {"100000", "20000", "257"})
+      expect_error(run(cmd + " --threads " + threads),
+                   "--threads: Value " + std::string(threads) + " not in range " +
+                       (cmd.rfind("train", 0) == 0 || cmd == "bench-nets" ? "1" : "0") + " to 256");
 }
 
 class ProblemFiles : public ::testing::Test {

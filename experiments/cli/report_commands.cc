@@ -64,8 +64,7 @@ void add_report_commands(CLI::App& app, int* exit_code) {
       ->add_option("--samples", o.samples,
                    "Problems per level (default: the configs' 2000, 200 with --quick)")
       ->check(CLI::PositiveNumber);
-  repro_cmd->add_option("--threads", o.threads, "Threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  repro_cmd->add_option("--threads", o.threads, "Threads (default: all cores)")->check(threads_range(0));
   repro_cmd->add_option("--python", o.python, "Python with matplotlib for the plots")->capture_default_str();
   repro_cmd->add_option("--cache", o.cache_dir,
                         "Keep each figure's per-solver rows here and reuse those whose sweep is unchanged "

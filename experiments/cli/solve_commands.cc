@@ -84,7 +84,7 @@ void add_solve_commands(CLI::App& app, int* exit_code) {
   solve->add_option("--in", cli->in, "Problems CSV")->required()->check(CLI::ExistingFile);
   solve->add_option("--out", cli->out, "Estimates CSV")->required();
   solve->add_option("--option", cli->options, "Solver option KEY=VALUE (repeatable)");
-  solve->add_option("--threads", cli->threads, "Threads (default: all cores)")->check(CLI::NonNegativeNumber);
+  solve->add_option("--threads", cli->threads, "Threads (default: all cores)")->check(threads_range(0));
   solve->callback([cli, exit_code] { *exit_code = run_solve(*cli); });
 }
 

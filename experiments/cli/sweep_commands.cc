@@ -93,8 +93,7 @@ void add_sweep_commands(CLI::App& app, int* exit_code) {
   CLI::App* sweep_cmd = app.add_subcommand("sweep", "Run a sweep config and write its summary CSV");
   add_sweep_config_flags(sweep_cmd, sweep.get());
   sweep_cmd->add_option("--out", sweep->out, "Output CSV (default: NAME.csv, or NAME.part.csv with --shard)");
-  sweep_cmd->add_option("--threads", sweep->threads, "Threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  sweep_cmd->add_option("--threads", sweep->threads, "Threads (default: all cores)")->check(threads_range(0));
   sweep_cmd->add_option("--shard", sweep->shard, "Run shard K of N (K/N) and write a part file for `merge`");
   sweep_cmd->add_flag("--quiet", sweep->quiet, "No progress line");
   sweep_cmd->callback([sweep, exit_code] { *exit_code = run_sweep_command(*sweep); });

@@ -123,7 +123,7 @@ void add_train_commands(CLI::App& app, int* exit_code) {
   train->add_option("--log", train_cli->log, "CSV log (overrides the config)");
   train->add_option("--checkpoint", train_cli->checkpoint, "Checkpoint file (overrides the config)");
   train->add_option("--threads", train_cli->threads, "LibTorch threads (overrides the config)")
-      ->check(CLI::PositiveNumber);
+      ->check(threads_range(1));
   train->add_flag("--resume", train_cli->resume, "Continue from the checkpoint");
   train->add_option("--stop-after", train_cli->stop_after, "Stop after this many steps, with a checkpoint")
       ->check(CLI::PositiveNumber);
@@ -132,7 +132,7 @@ void add_train_commands(CLI::App& app, int* exit_code) {
 
   auto bench_cli = std::make_shared<BenchCli>();
   CLI::App* bench = app.add_subcommand("bench-nets", "Training samples/s and batched inference problems/s");
-  bench->add_option("--threads", bench_cli->threads, "LibTorch threads")->check(CLI::PositiveNumber);
+  bench->add_option("--threads", bench_cli->threads, "LibTorch threads")->check(threads_range(1));
   bench->add_option("--train-steps", bench_cli->train_steps, "Training steps per repeat")
       ->check(CLI::PositiveNumber);
   bench->add_option("--repeats", bench_cli->repeats, "Repeats (the median is reported)")
