@@ -217,6 +217,7 @@ void write_net_file(const NetFile& file, const std::string& path) {
 }
 
 NetFile read_net_file(const std::string& path) {
+  if (path.empty()) throw std::runtime_error("network file: the path is empty (weights = FILE names one)");
   std::ifstream is(path, std::ios::binary);
   if (!is) throw std::runtime_error(path + ": cannot open network file");
   std::ostringstream ss;

@@ -103,6 +103,23 @@ TEST(Cli, ThreadCountsBeyondTheLimitAreRejected) {
                        (cmd.rfind("train", 0) == 0 || cmd == "bench-nets" ? "1" : "0") + " to 256");
 }
 
+// Issue 12: a NaN tolerance exited 1, the code for "a regression"; an empty weights path said
+// "error: : cannot open network file".
+TEST(Cli, BadToleranceAndEmptyWeightsPathAreClearErrors) {
+  const std::string base = std::string(PNPBENCH_SOURCE_DIR) + "/tests/data/quick_baseline.csv";
+  const Result nan = run("compare " + base + " " + base + " --tolerance nan");
+  EXPECT_EQ(nan.rc, 2) << nan.out;
+  EXPECT_NE(nan.out.find("--tolerance must be a finite number >= 0, got nan"), std::string::npos) << nan.out;
+  if (run("train --help").rc == 0) {  // built with the learned solvers
+    write(tmp("one.toml"), kConfig);
+    const Result gen = run("generate --config " + tmp("one.toml") + " --samples 1 --out " + tmp("one.csv"));
+    ASSERT_EQ(gen.rc, 0) << gen.out;
+    expect_error(run("solve --solver net-grouped --option weights= --in " + tmp("one.csv") + " --out " +
+                     tmp("one_est.csv")),
+                 "network file: the path is empty");
+  }
+}
+
 class ProblemFiles : public ::testing::Test {
  protected:
   void SetUp() override {

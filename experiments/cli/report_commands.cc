@@ -1,5 +1,6 @@
 // `pnpbench reproduce` and `pnpbench compare`: the paper's figures from one command, and regression checks
 // between two summary CSVs.
+#include <cmath>
 #include <iostream>
 #include <memory>
 #include <stdexcept>
@@ -32,6 +33,11 @@ struct CompareCli {
 
 // Exit status: 0 no regression, 1 a regression, 2 a file that cannot be read or is not a summary CSV.
 int run_compare(const CompareCli& cli) {
+  if (!std::isfinite(cli.tolerance) || cli.tolerance < 0) {
+    std::cerr << "pnpbench compare: error: --tolerance must be a finite number >= 0, got " << cli.tolerance
+              << '\n';
+    return 2;
+  }
   CompareOptions options;
   options.tolerance = cli.tolerance;
   CompareReport report;
