@@ -42,6 +42,9 @@ void expect_error(const Result& r, const std::string& needle) {
   EXPECT_EQ(r.out.find("terminate called"), std::string::npos) << r.out;
 }
 
+// The learned solvers and the train commands exist only in a build with LibTorch (`list` says when not).
+bool built_with_torch() { return run("list").out.find("not in this build") == std::string::npos; }
+
 TEST(Cli, ListsEverySolverWithADescription) {
   const Result r = run("list");
   EXPECT_EQ(r.rc, 0);
@@ -92,7 +95,7 @@ TEST(Cli, ThreadCountsBeyondTheLimitAreRejected) {
   std::vector<std::string> cmds = {"sweep --config " + tmp("ok.toml"),
                                    "solve --solver ransac-epnp --in " + tmp("ok.toml"),
                                    "reproduce --quick --out-dir " + tmp("never")};
-  if (run("train --help").rc == 0) {  // built with LibTorch
+  if (built_with_torch()) {
     cmds.push_back("train --config " + tmp("ok.toml"));
     cmds.push_back("bench-nets");
   }
@@ -110,7 +113,7 @@ TEST(Cli, BadToleranceAndEmptyWeightsPathAreClearErrors) {
   const Result nan = run("compare " + base + " " + base + " --tolerance nan");
   EXPECT_EQ(nan.rc, 2) << nan.out;
   EXPECT_NE(nan.out.find("--tolerance must be a finite number >= 0, got nan"), std::string::npos) << nan.out;
-  if (run("train --help").rc == 0) {  // built with the learned solvers
+  if (built_with_torch()) {
     write(tmp("one.toml"), kConfig);
     const Result gen = run("generate --config " + tmp("one.toml") + " --samples 1 --out " + tmp("one.csv"));
     ASSERT_EQ(gen.rc, 0) << gen.out;
