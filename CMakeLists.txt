@@ -13,10 +13,39 @@ option(PNPBENCH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PNPBENCH_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(PNPBENCH_WERROR "Treat warnings as errors (on in CI)" OFF)
 option(PNPBENCH_WITH_TORCH "Build the learned solvers and their training (nets/, needs LibTorch)" ON)
+option(PNPBENCH_BUILD_PYTHON "Build the Python module pnpbench (python/, pybind11)" ON)
+# Debian's interpreter, whose numpy the module and its tests use: the `python3` first on PATH may be another.
+set(PNPBENCH_PYTHON /usr/bin/python3 CACHE FILEPATH "Python interpreter the module is built for and tested with")
 set(PNPBENCH_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address;undefined")
+option(PNPBENCH_FUZZ "Build the libFuzzer targets of fuzz/ (clang; see scripts/fuzz.sh)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
+if(PNPBENCH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PNPBENCH_FUZZ needs clang's libFuzzer: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Every library gets libFuzzer's coverage instrumentation (the targets link libFuzzer itself), and the
+  # sanitizers that turn a memory error or undefined behaviour into a finding.
+  if(NOT PNPBENCH_SANITIZE)
+    set(PNPBENCH_SANITIZE address undefined)
+  endif()
+  list(APPEND PNPBENCH_SANITIZE fuzzer-no-link)
+endif()
 include(PnpbenchHelpers)
+include(GNUInstallDirs)
+# Installed headers keep the source tree's include paths below this ("solvers/solver.h"): README,
+# "Installing the library".
+set(PNPBENCH_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/pnpbench)
+# An instrumented module cannot be loaded into the uninstrumented interpreter (the sanitizer runtime must come
+# first in the process), so a sanitizer build leaves the module out.
+if(PNPBENCH_BUILD_PYTHON AND PNPBENCH_SANITIZE)
+  message(STATUS "PNPBENCH_SANITIZE is set: the Python module is not built")
+  set(PNPBENCH_BUILD_PYTHON OFF)
+endif()
+# The Python module is a shared object that links the static libraries: their code must be relocatable.
+if(PNPBENCH_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV REQUIRED COMPONENTS core calib3d)
@@ -32,10 +61,15 @@ find_package(tomlplusplus REQUIRED)
 add_subdirectory(common)
 add_subdirectory(synth)
 add_subdirectory(solvers)
-if(PNPBENCH_WITH_TORCH)
-  add_subdirectory(nets)
-endif()
+add_subdirectory(nets)  # its LibTorch part only with PNPBENCH_WITH_TORCH
 add_subdirectory(experiments)
+if(PNPBENCH_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+include(PnpbenchInstall)
+if(PNPBENCH_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 if(PNPBENCH_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -1,7 +1,9 @@
 #include "common/toml_config.h"
 
 #include <sstream>
+
 #include <stdexcept>
+#include "common/parse.h"
 
 namespace pnpbench::toml_config {
 
@@ -52,6 +54,19 @@ int64_t integer_value(const toml::table& table, const std::string& key, const st
   }
   if (!node->is_integer()) fail(source, "key '" + where + key + "' must be an integer");
   return node->as_integer()->get();
+}
+
+int64_t integer_value(const toml::table& table, const std::string& key, const std::string& where,
+                      const std::string& source, const int64_t* fallback, int64_t min, int64_t max,
+                      const std::string& why) {
+  const int64_t v = integer_value(table, key, where, source, fallback);
+  if (v < min || v > max) {
+    const toml::node* node = table.get(key);
+    const std::string line = node ? "line " + std::to_string(node->source().begin.line) + ": " : "";
+    fail(source, line + integer_range_message("key '" + where + key + "'", std::to_string(v), min, max) +
+                     (why.empty() ? "" : ": " + why));
+  }
+  return v;
 }
 
 double number(const toml::node& node, const std::string& name, const std::string& source) {

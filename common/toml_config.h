@@ -26,6 +26,12 @@ std::string string_value(const toml::table& table, const std::string& key, const
                          const std::string& source, const std::string* fallback);
 int64_t integer_value(const toml::table& table, const std::string& key, const std::string& where,
                       const std::string& source, const int64_t* fallback);
+// The same, and it must lie in [min, max]: else "SOURCE: line L: key 'KEY' V is out of range (allowed: MIN
+// to MAX)" and ": WHY" where given, so that a value for an int field never wraps (cluster_size = 4294967496
+// is not 200).
+int64_t integer_value(const toml::table& table, const std::string& key, const std::string& where,
+                      const std::string& source, const int64_t* fallback, int64_t min, int64_t max,
+                      const std::string& why = "");
 
 // An integer or floating-point node as a double; `name` is the key for the message.
 double number(const toml::node& node, const std::string& name, const std::string& source);

@@ -1,9 +1,10 @@
 # The sweep engine, the metrics, the file formats (csv, summary, parts, problems), reproduce and compare:
 # torch-free, whatever PNPBENCH_WITH_TORCH says.
 add_library(pnpbench_experiments
-  csv.cc metrics.cc config.cc sweep.cc summary.cc parts.cc problem_io.cc compare.cc reproduce.cc)
+  csv.cc metrics.cc config.cc sweep.cc summary.cc parts.cc problem_io.cc compare.cc reproduce.cc solve.cc
+  score.cc)
 target_link_libraries(pnpbench_experiments
-  PUBLIC pnpbench_solvers pnpbench_synth
+  PUBLIC pnpbench_solvers pnpbench_synth pnpbench_file_io
   PRIVATE pnpbench_toml OpenMP::OpenMP_CXX)
 pnpbench_target_defaults(pnpbench_experiments)
 

@@ -1,9 +1,11 @@
 #include "experiments/config.h"
 
+#include "common/file_io.h"
+#include "common/parse.h"
 #include "common/toml_config.h"
 
 #include <cmath>
-#include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -33,27 +35,34 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   const toml::table root = toml_config::parse(text, source);
   reject_unknown_keys(root,
                       {"name", "preset", "corr_type", "cluster_size", "samples", "seed", "failure_policy",
-                       "solvers", "solver_options", "sweep", "repeats"},
+                       "pose_validity", "solvers", "solver_options", "sweep", "repeats"},
                       "", source);
   SweepConfig c;
-  const std::string paper = "paper", point = "point", exclude = "exclude", empty;
+  const std::string paper = "paper", point = "point", exclude = "exclude", checked = "checked", empty;
   c.name = toml_config::string_value(root, "name", "", source, &empty);
+  // The name becomes file names (NAME.csv, reproduce's OUT_DIR/NAME.png) and a part file's header line.
+  if (root.get("name") && !file_name_error(c.name).empty())
+    fail(source, "name " + quoted_excerpt(c.name) + " " + file_name_error(c.name) +
+                     " (it names the output files: a plain name, no path)");
   try {
     c.base.preset = parse_preset(toml_config::string_value(root, "preset", "", source, &paper));
     c.base.corr_type = parse_corr_type(toml_config::string_value(root, "corr_type", "", source, &point));
     c.failure_policy =
         parse_failure_policy(toml_config::string_value(root, "failure_policy", "", source, &exclude));
+    c.pose_validity =
+        parse_pose_validity(toml_config::string_value(root, "pose_validity", "", source, &checked));
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
-  const int64_t d_m = 200, d_samples = 2000;
-  c.base.cluster_size = static_cast<int>(toml_config::integer_value(root, "cluster_size", "", source, &d_m));
-  c.samples = toml_config::integer_value(root, "samples", "", source, &d_samples);
-  const int64_t d_repeats = 1;
-  c.repeats = static_cast<int>(toml_config::integer_value(root, "repeats", "", source, &d_repeats));
-  const int64_t seed = toml_config::integer_value(root, "seed", "", source, nullptr);
-  if (seed < 0) fail(source, "seed must be >= 0");
-  c.seed = static_cast<uint64_t>(seed);
+  const int64_t d_m = 200, d_samples = 2000, d_repeats = 1;
+  c.base.cluster_size = static_cast<int>(
+      toml_config::integer_value(root, "cluster_size", "", source, &d_m, 1, kMaxSweepClusterSize));
+  c.samples = toml_config::integer_value(root, "samples", "", source, &d_samples, 1, kMaxSweepSamples,
+                                         kTooManySamples);
+  c.repeats = static_cast<int>(
+      toml_config::integer_value(root, "repeats", "", source, &d_repeats, 1, kMaxSweepRepeats));
+  c.seed = static_cast<uint64_t>(
+      toml_config::integer_value(root, "seed", "", source, nullptr, 0, std::numeric_limits<int64_t>::max()));
 
   const toml::node* solvers = root.get("solvers");
   if (!solvers) fail(source, "missing key 'solvers'");
@@ -112,14 +121,13 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
 }
 
 SweepConfig load_sweep_config(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  SweepConfig c = parse_sweep_config(ss.str(), path);
+  SweepConfig c = parse_sweep_config(read_file_text(path, "config file"), path);
   if (c.name.empty()) {
     std::string stem = path.substr(path.find_last_of('/') + 1);
     c.name = stem.substr(0, stem.find_last_of('.'));
+    if (!file_name_error(c.name).empty())
+      throw std::runtime_error(path + ": the file's stem " + quoted_excerpt(c.name) + " " +
+                               file_name_error(c.name) + ": give the sweep a plain name (key 'name')");
   }
   return c;
 }

@@ -4,6 +4,8 @@
 #include <string>
 #include <vector>
 
+#include "common/file_io.h"  // write_file_atomically, AtomicFile: how every one of these files is written
+
 namespace pnpbench {
 
 // The cells of one CSV line; a cell in double quotes may hold commas and "" for a quote (RFC 4180). A
@@ -17,12 +19,5 @@ std::string csv_cell(const std::string& text);
 std::string format_number(double v, int digits = 9);
 // "%.17g": round-trips exactly, for the files that carry full precision (parts, problems, estimates).
 std::string format_exact(double v);
-
-// The whole cell as a number (strtod: also nan and inf); false for an empty cell or trailing text.
-bool parse_number(const std::string& text, double* value);
-
-// Writes `text` to a temporary file beside `path` and renames it into place, so that a failure never leaves
-// a half-written file or destroys a good one. Throws std::runtime_error naming the path.
-void write_file_atomically(const std::string& path, const std::string& text);
 
 }  // namespace pnpbench

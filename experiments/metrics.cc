@@ -50,6 +50,7 @@ SampleResult score(const Problem& problem, const Estimate& estimate, int64_t ind
   SampleResult r;
   r.index = index;
   r.success = estimate.success;
+  r.invalid = estimate.invalid;
   r.inliers = estimate.inliers;
   r.ms = estimate.ms;
   if (estimate.success) {
@@ -83,6 +84,7 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
       ++spreads;
     }
     if (!r.success) ++s.failures;
+    if (r.invalid) ++s.invalid;
     if (!r.success && policy == FailurePolicy::kExclude) continue;
     e3.push_back(r.errors.err3d);
     e2.push_back(r.errors.err2d_px);

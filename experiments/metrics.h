@@ -32,7 +32,8 @@ Pose fallback_pose();
 struct SampleResult {
   int64_t index = 0;
   bool success = false;
-  PoseErrors errors;  // of the estimate, or of the fallback pose under kFallback; unset otherwise
+  bool invalid = false;  // the solver's pose broke the validity rule (Estimate::invalid)
+  PoseErrors errors;     // of the estimate, or of the fallback pose under kFallback; unset otherwise
   int inliers = -1;
   double ms = 0;
   // Repeatability: mean pairwise pose distance (mean keypoint 3D distance over the diameter) between the
@@ -44,6 +45,7 @@ SampleResult score(const Problem& problem, const Estimate& estimate, int64_t ind
 
 struct LevelSummary {
   int64_t samples = 0, failures = 0;
+  int64_t invalid = 0;  // poses that broke the validity rule: failures under kChecked, successes under kRaw
   double err3d_mean = 0, err3d_median = 0, err3d_q25 = 0, err3d_q75 = 0;
   double err2d_mean_px = 0, err2d_median_px = 0, rot_deg_median = 0, trans_pct_median = 0;
   double add_01d = 0, rep_5px = 0, ms_per_solve = 0;

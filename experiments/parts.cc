@@ -1,52 +1,78 @@
 #include "experiments/parts.h"
 
 #include <algorithm>
+#include <climits>
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include "common/parse.h"
 #include "experiments/config.h"
 #include "experiments/csv.h"
 
 namespace pnpbench {
 namespace {
 
-constexpr const char* kPartMagic = "# pnpbench sweep part v1";
+// v2 added the checksum line; a v1 part (no checksum) is refused with a request to re-run its shard.
+constexpr const char* kPartMagic = "# pnpbench sweep part v2";
+constexpr const char* kPartMagicV1 = "# pnpbench sweep part v1";
+constexpr const char* kChecksumPrefix = "# checksum fnv1a64 ";
 constexpr const char* kPartColumns =
-    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread";
+    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread,invalid";
+
+// FNV-1a 64 of every line of a part but the checksum line, each with its '\n', in file order.
+class LineChecksum {
+ public:
+  void add(const std::string& line) {
+    for (unsigned char c : line) mix(c);
+    mix('\n');
+  }
+  std::string hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  void mix(unsigned char c) {
+    h_ ^= c;
+    h_ *= 1099511628211ULL;
+  }
+  uint64_t h_ = 1469598103934665603ULL;
+};
 
 }  // namespace
 
 void parse_shard(const std::string& text, int* index, int* count) {
   const size_t slash = text.find('/');
   auto bad = [&]() {
-    return std::invalid_argument("--shard must be K/N with 1 <= K <= N, got '" + text + "'");
+    return std::invalid_argument("--shard must be K/N with 1 <= K <= N <= " + std::to_string(INT_MAX) +
+                                 ", got " + quoted_excerpt(text));
   };
   if (slash == std::string::npos) throw bad();
   try {
-    size_t used_k = 0, used_n = 0;
-    const std::string k = text.substr(0, slash), n = text.substr(slash + 1);
-    *index = std::stoi(k, &used_k);
-    *count = std::stoi(n, &used_n);
-    if (used_k != k.size() || used_n != n.size()) throw bad();
-  } catch (const std::logic_error&) {
+    *index = static_cast<int>(parse_integer(text.substr(0, slash), "K", 1, INT_MAX));
+    *count = static_cast<int>(parse_integer(text.substr(slash + 1), "N", 1, INT_MAX));
+  } catch (const std::invalid_argument&) {
     throw bad();
   }
-  if (*count < 1 || *index < 1 || *index > *count) throw bad();
+  if (*index > *count) throw bad();
 }
 
 void write_part_csv(const SweepResults& r, const std::string& path) {
   std::ostringstream out;
   const SweepConfig& c = r.config;
-  out << kPartMagic << '\n';
   out << "# fingerprint " << c.fingerprint() << '\n';
   out << "# shard " << r.shard_index << '/' << r.shard_count << '\n';
   out << "# name " << c.name << '\n';
   out << "# samples " << c.samples << '\n';
   out << "# seed " << c.seed << '\n';
   out << "# swept " << to_string(c.axis.variable) << '\n';
+  // --pose-validity may override the embedded config's key.
+  out << "# pose_validity " << to_string(c.pose_validity) << '\n';
   std::istringstream text(c.toml_text);
   for (std::string line; std::getline(text, line);) out << "#config " << line << '\n';
   for (size_t s = 0; s < r.notes.size(); ++s)
@@ -59,8 +85,15 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
         out << s << ',' << l << ',' << x.index << ',' << (x.success ? 1 : 0) << ','
             << format_exact(x.errors.err3d) << ',' << format_exact(x.errors.err2d_px) << ','
             << format_exact(x.errors.rot_deg) << ',' << format_exact(x.errors.trans_pct) << ',' << x.inliers
-            << ',' << format_exact(x.ms) << ',' << format_exact(x.spread) << '\n';
-  write_file_atomically(path, out.str());
+            << ',' << format_exact(x.ms) << ',' << format_exact(x.spread) << ',' << (x.invalid ? 1 : 0)
+            << '\n';
+  // The checksum covers every other line, so that merge refuses an edited row, note or header.
+  LineChecksum sum;
+  sum.add(kPartMagic);
+  std::istringstream lines(out.str());
+  for (std::string line; std::getline(lines, line);) sum.add(line);
+  write_file_atomically(path,
+                        std::string(kPartMagic) + "\n" + kChecksumPrefix + sum.hex() + "\n" + out.str());
 }
 
 SweepResults merge_parts(const std::vector<std::string>& paths) {
@@ -77,16 +110,25 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     auto fail = [&](const std::string& what) {
       return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
     };
-    if (!std::getline(in, line) || line != kPartMagic) {
-      line_no = 1;
+    line_no = 1;
+    if (std::getline(in, line) && line == kPartMagicV1)
+      throw fail(
+          "a version 1 part file, from before parts carried a checksum of their rows: run its shard again "
+          "(`pnpbench sweep --shard K/N`) with this build");
+    if (!in || line != kPartMagic)
       throw fail("not a pnpbench sweep part file (written by `pnpbench sweep --shard K/N`)");
-    }
+    LineChecksum sum;
+    sum.add(line);
     ++line_no;
+    if (!std::getline(in, line) || line.rfind(kChecksumPrefix, 0) != 0)
+      throw fail("expected the line '" + std::string(kChecksumPrefix) + "HEX'");
+    const std::string checksum = line.substr(std::string(kChecksumPrefix).size());
     std::map<std::string, std::string> header;
     std::vector<std::string> note_lines;
     std::string toml;
     while (std::getline(in, line)) {
       ++line_no;
+      sum.add(line);
       if (line.rfind("#config ", 0) == 0 || line == "#config") {
         toml += (line.size() > 8 ? line.substr(8) : "") + "\n";
       } else if (line.rfind("# note ", 0) == 0) {
@@ -100,22 +142,24 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       }
     }
     if (line != kPartColumns) throw fail("expected the column header '" + std::string(kPartColumns) + "'");
-    for (const char* key : {"fingerprint", "shard", "name", "samples", "seed"})
+    for (const char* key : {"fingerprint", "shard", "name", "samples", "seed", "pose_validity"})
       if (!header.count(key)) throw fail(std::string("header line '# ") + key + "' missing");
     SweepConfig config;
     try {
       config = parse_sweep_config(toml, path + " (embedded config)");
       config.name = header["name"];
-      config.samples = std::stoll(header["samples"]);
-      config.seed = std::stoull(header["seed"]);
-    } catch (const std::logic_error& e) {
+      config.samples = parse_integer(header["samples"], "samples", 1, kMaxSweepSamples);
+      config.seed = parse_unsigned(header["seed"], "seed");
+      config.pose_validity = parse_pose_validity(header["pose_validity"]);
+    } catch (const std::exception& e) {
       throw fail(std::string("bad header: ") + e.what());
     }
     if (config.fingerprint() != header["fingerprint"])
       throw fail("the embedded config does not match the fingerprint: the file was edited");
     // Parts from before the swept header line say it only in their config; where given, they agree.
     if (header.count("swept") && header["swept"] != to_string(config.axis.variable))
-      throw fail("header line '# swept " + header["swept"] + "' does not match the embedded config");
+      throw fail("header line " + quoted_excerpt("# swept " + header["swept"]) +
+                 " does not match the embedded config");
     int k = 0, n = 0;
     try {
       parse_shard(header["shard"], &k, &n);
@@ -131,8 +175,8 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.notes.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
       for (int level = 0; level < config.num_levels(); ++level) merged.levels.push_back(config.level(level));
     } else if (header["fingerprint"] != fingerprint) {
-      throw fail("part of a different sweep (fingerprint " + header["fingerprint"] + ", expected " +
-                 fingerprint + ")");
+      throw fail("part of a different sweep (fingerprint " + quoted_excerpt(header["fingerprint"]) +
+                 ", expected " + fingerprint + ")");
     } else if (n != shard_count) {
       throw fail("shard " + header["shard"] + " does not match the other parts' shard count " +
                  std::to_string(shard_count));
@@ -143,7 +187,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       size_t s = 0, l = 0;
       std::string text;
       if (!(ns >> s >> l) || s >= merged.notes.size() || l >= merged.notes[s].size())
-        throw fail("malformed note line '# note " + note + "'");
+        throw fail("malformed note line " + quoted_excerpt("# note " + note));
       std::getline(ns >> std::ws, text);
       // Every shard tunes on the same problems, so their notes agree; a disagreement means mixed builds.
       if (!merged.notes[s][l].empty() && merged.notes[s][l] != text)
@@ -151,34 +195,54 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
                    " differs between parts");
       merged.notes[s][l] = text;
     }
+    // The rows, checked as they are hashed; a part whose checksum fails is refused as edited before any
+    // complaint about what the edit left in it.
+    const int64_t solvers = static_cast<int64_t>(merged.results.size());
+    const int64_t levels = merged.config.num_levels();
+    std::vector<std::pair<size_t, size_t>> where;  // (solver, level) of each row
+    std::vector<SampleResult> rows;
+    std::string row_error;
     while (std::getline(in, line)) {
       ++line_no;
-      if (line.empty()) continue;
+      sum.add(line);
+      if (!row_error.empty() || line.empty()) continue;
       const std::vector<std::string> f = split_csv_line(line);
-      if (f.size() != 11) throw fail("expected 11 fields, got " + std::to_string(f.size()));
       SampleResult x;
       size_t s = 0, l = 0;
       try {
-        s = std::stoul(f[0]);
-        l = std::stoul(f[1]);
-        x.index = std::stoll(f[2]);
-        x.success = f[3] == "1";
-        x.errors.err3d = std::stod(f[4]);
-        x.errors.err2d_px = std::stod(f[5]);
-        x.errors.rot_deg = std::stod(f[6]);
-        x.errors.trans_pct = std::stod(f[7]);
-        x.inliers = std::stoi(f[8]);
-        x.ms = std::stod(f[9]);
-        x.spread = std::stod(f[10]);
-      } catch (const std::logic_error&) {
-        throw fail("malformed number in '" + line + "'");
+        if (f.size() != 12)
+          throw std::invalid_argument("expected 12 fields, got " + std::to_string(f.size()));
+        s = static_cast<size_t>(parse_integer(f[0], "solver_idx", 0, solvers - 1));
+        l = static_cast<size_t>(parse_integer(f[1], "level_idx", 0, levels - 1));
+        x.index = parse_integer(f[2], "index", 0, merged.config.samples - 1);
+        x.success = parse_integer(f[3], "success", 0, 1) == 1;
+        x.errors.err3d = parse_real(f[4], "err3d");
+        x.errors.err2d_px = parse_real(f[5], "err2d_px");
+        x.errors.rot_deg = parse_real(f[6], "rot_deg");
+        x.errors.trans_pct = parse_real(f[7], "trans_pct");
+        x.inliers = static_cast<int>(parse_integer(f[8], "inliers", -1, INT_MAX));
+        x.ms = parse_real(f[9], "ms");
+        x.spread = parse_real(f[10], "spread");
+        x.invalid = parse_integer(f[11], "invalid", 0, 1) == 1;
+        if (!in_shard(x.index, k, n))
+          throw std::invalid_argument("problem " + std::to_string(x.index) + " does not belong to shard " +
+                                      header["shard"]);
+      } catch (const std::invalid_argument& e) {
+        row_error = fail(e.what()).what();
+        continue;
       }
-      if (s >= merged.results.size() || l >= merged.results[s].size())
-        throw fail("solver or level index out of range");
-      if (!in_shard(x.index, k, n) || x.index < 0 || x.index >= merged.config.samples)
-        throw fail("problem " + std::to_string(x.index) + " does not belong to shard " + header["shard"]);
-      merged.results[s][l].push_back(x);
+      where.emplace_back(s, l);
+      rows.push_back(x);
     }
+    if (sum.hex() != checksum) {
+      line_no = 2;
+      throw fail(
+          "the part's checksum does not match its contents: the file was edited or damaged (run shard " +
+          quoted_excerpt(header["shard"]) + " again)");
+    }
+    if (!row_error.empty()) throw std::runtime_error(row_error);
+    for (size_t i = 0; i < rows.size(); ++i)
+      merged.results[where[i].first][where[i].second].push_back(rows[i]);
   }
   if (static_cast<int>(shards_seen.size()) != shard_count) {
     std::string missing;

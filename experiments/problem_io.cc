@@ -1,12 +1,16 @@
 #include "experiments/problem_io.h"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
 
+#include "common/parse.h"
 #include "experiments/csv.h"
 #include "experiments/metrics.h"
 
@@ -22,31 +26,26 @@ class LineParser {
   }
   void expect_fields(size_t n, const char* layout) const {
     if (f_.size() != n)
-      fail("'" + f_[0] + "' record needs " + std::to_string(n) + " fields (" + layout + "), got " +
+      fail(quoted_excerpt(f_[0]) + " record needs " + std::to_string(n) + " fields (" + layout + "), got " +
            std::to_string(f_.size()));
   }
   // NaN and infinity parse here; Problem::validate() rejects them with a message naming the value.
   double number(size_t i, const char* name) const {
-    const std::string& s = f_[i];
-    size_t used = 0;
-    double v = 0;
     try {
-      v = std::stod(s, &used);
-    } catch (const std::out_of_range&) {
-      fail(std::string(name) + " '" + s + "' is out of range");
-    } catch (const std::invalid_argument&) {
-      used = 0;
+      return parse_real(f_[i], name);
+    } catch (const std::invalid_argument& e) {
+      fail(e.what());
     }
-    if (s.empty() || used != s.size()) fail(std::string(name) + " '" + s + "' is not a number");
-    return v;
   }
-  long long integer(size_t i, const char* name) const {
-    const double v = number(i, name);
-    if (!std::isfinite(v) || v != std::floor(v) || std::fabs(v) > 9e15)
-      fail(std::string(name) + " '" + f_[i] + "' is not an integer");
-    return static_cast<long long>(v);
+  int64_t integer(size_t i, const char* name, int64_t min, int64_t max) const {
+    try {
+      return parse_integer(f_[i], name, min, max);
+    } catch (const std::invalid_argument& e) {
+      fail(e.what());
+    }
   }
   const std::string& field(size_t i) const { return f_[i]; }
+  size_t size() const { return f_.size(); }
 
  private:
   const std::string& path_;
@@ -54,50 +53,78 @@ class LineParser {
   std::vector<std::string> f_;
 };
 
-}  // namespace
+// The optional preset, swept and seed fields of a level record.
+void read_sweep_of_level(const LineParser& f, ProblemRecord* r) {
+  try {
+    r->preset = to_string(parse_preset(f.field(5)));
+    r->swept = f.field(6);
+    if (r->swept != "noise_px" && r->swept != "outlier_ratio")
+      throw std::invalid_argument("swept must be 'noise_px' or 'outlier_ratio', got " +
+                                  quoted_excerpt(r->swept));
+    r->seed = parse_unsigned(f.field(7), "seed");
+  } catch (const std::invalid_argument& e) {
+    f.fail(e.what());
+  }
+}
 
-void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
-  out << "# pnpbench problems v1 (record layouts: README, \"Problem files\")\n"
-      << "# camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter\n"
-      << "# pose,PROBLEM,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2\n"
-      << "# keypoint,PROBLEM,K,X,Y,Z\n"
-      << "# corr,PROBLEM,K,x,y,dx,dy,is_outlier\n"
-      << "# level,PROBLEM,LEVEL,noise_px,outlier_ratio\n";
-  for (const ProblemRecord& r : problems) {
-    const Problem& p = r.problem;
-    const Camera& c = p.camera;
-    out << "camera," << r.id << ',' << format_exact(c.fx) << ',' << format_exact(c.fy) << ','
-        << format_exact(c.cx) << ',' << format_exact(c.cy) << ',' << c.width << ',' << c.height << ','
-        << to_string(p.corr_type) << ',' << format_exact(p.diameter) << '\n';
-    if (r.level >= 0)
-      out << "level," << r.id << ',' << r.level << ',' << format_exact(r.noise_px) << ','
-          << format_exact(r.outlier_ratio) << '\n';
-    if (p.has_ground_truth) {
-      out << "pose," << r.id;
-      for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j) out << ',' << format_exact(p.cam_from_obj.R(i, j));
-      for (int i = 0; i < 3; ++i) out << ',' << format_exact(p.cam_from_obj.t[i]);
+std::string problem_record_text(const ProblemRecord& r) {
+  std::ostringstream out;
+  const Problem& p = r.problem;
+  const Camera& c = p.camera;
+  out << "camera," << r.id << ',' << format_exact(c.fx) << ',' << format_exact(c.fy) << ','
+      << format_exact(c.cx) << ',' << format_exact(c.cy) << ',' << c.width << ',' << c.height << ','
+      << to_string(p.corr_type) << ',' << format_exact(p.diameter) << '\n';
+  if (r.level >= 0) {
+    out << "level," << r.id << ',' << r.level << ',' << format_exact(r.noise_px) << ','
+        << format_exact(r.outlier_ratio);
+    if (!r.preset.empty()) out << ',' << r.preset << ',' << r.swept << ',' << r.seed;
+    out << '\n';
+  }
+  if (p.has_ground_truth) {
+    out << "pose," << r.id;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) out << ',' << format_exact(p.cam_from_obj.R(i, j));
+    for (int i = 0; i < 3; ++i) out << ',' << format_exact(p.cam_from_obj.t[i]);
+    out << '\n';
+  }
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    const Eigen::Vector3d& X = p.keypoints_obj[k];
+    out << "keypoint," << r.id << ',' << k << ',' << format_exact(X.x()) << ',' << format_exact(X.y()) << ','
+        << format_exact(X.z()) << '\n';
+  }
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    for (int j = 0; j < p.cluster_size(k); ++j) {
+      const int i = p.cluster_begin[k] + j;
+      const Correspondence& q = p.corrs[i];
+      out << "corr," << r.id << ',' << k << ',' << format_exact(q.x) << ',' << format_exact(q.y) << ','
+          << format_exact(q.dx) << ',' << format_exact(q.dy) << ',';
+      if (!p.is_outlier.empty()) out << static_cast<int>(p.is_outlier[i]);
       out << '\n';
     }
-    for (int k = 0; k < p.num_keypoints(); ++k) {
-      const Eigen::Vector3d& X = p.keypoints_obj[k];
-      out << "keypoint," << r.id << ',' << k << ',' << format_exact(X.x()) << ',' << format_exact(X.y())
-          << ',' << format_exact(X.z()) << '\n';
-    }
-    for (int k = 0; k < p.num_keypoints(); ++k) {
-      for (int j = 0; j < p.cluster_size(k); ++j) {
-        const int i = p.cluster_begin[k] + j;
-        const Correspondence& q = p.corrs[i];
-        out << "corr," << r.id << ',' << k << ',' << format_exact(q.x) << ',' << format_exact(q.y) << ','
-            << format_exact(q.dx) << ',' << format_exact(q.dy) << ',';
-        if (!p.is_outlier.empty()) out << static_cast<int>(p.is_outlier[i]);
-        out << '\n';
-      }
-    }
   }
-  if (!out) throw std::runtime_error(path + ": write failed");
+  return out.str();
+}
+
+}  // namespace
+
+ProblemsWriter::ProblemsWriter(const std::string& path) : file_(path) {
+  file_.write(
+      "# pnpbench problems v1 (record layouts: README, \"Problem files\")\n"
+      "# camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter\n"
+      "# pose,PROBLEM,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2\n"
+      "# keypoint,PROBLEM,K,X,Y,Z\n"
+      "# corr,PROBLEM,K,x,y,dx,dy,is_outlier\n"
+      "# level,PROBLEM,LEVEL,noise_px,outlier_ratio[,preset,swept,seed]\n");
+}
+
+void ProblemsWriter::add(const ProblemRecord& record) { file_.write(problem_record_text(record)); }
+
+void ProblemsWriter::commit() { file_.commit(); }
+
+void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::string& path) {
+  ProblemsWriter out(path);
+  for (const ProblemRecord& r : problems) out.add(r);
+  out.commit();
 }
 
 std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
@@ -141,9 +168,10 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
     LineParser f(path, line_no, split_csv_line(line));
     const std::string& kind = f.field(0);
     if (kind != "camera" && kind != "pose" && kind != "keypoint" && kind != "corr" && kind != "level")
-      f.fail("unknown record '" + kind + "' (expected camera, pose, keypoint, corr or level)");
+      f.fail("unknown record " + quoted_excerpt(kind) + " (expected camera, pose, keypoint, corr or level)");
     if (split_csv_line(line).size() < 2) f.fail("record without a problem id");
-    const long long id = f.integer(1, "problem id");
+    const long long id =
+        f.integer(1, "problem id", std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::max());
     if (kind == "camera") {
       f.expect_fields(10, "camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter");
       finish("");
@@ -155,8 +183,8 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       c.fy = f.number(3, "fy");
       c.cx = f.number(4, "cx");
       c.cy = f.number(5, "cy");
-      c.width = static_cast<int>(f.integer(6, "width"));
-      c.height = static_cast<int>(f.integer(7, "height"));
+      c.width = static_cast<int>(f.integer(6, "width", 1, INT_MAX));
+      c.height = static_cast<int>(f.integer(7, "height", 1, INT_MAX));
       try {
         r.problem.corr_type = parse_corr_type(f.field(8));
       } catch (const std::invalid_argument& e) {
@@ -180,13 +208,14 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       for (int i = 0; i < 3; ++i) p.cam_from_obj.t[i] = f.number(11 + i, "translation entry");
       have_pose = true;
     } else if (kind == "level") {
-      f.expect_fields(5, "level,PROBLEM,LEVEL,noise_px,outlier_ratio");
-      out.back().level = static_cast<int>(f.integer(2, "level"));
+      if (f.size() != 8) f.expect_fields(5, "level,PROBLEM,LEVEL,noise_px,outlier_ratio[,preset,swept,seed]");
+      out.back().level = static_cast<int>(f.integer(2, "level", 0, INT_MAX));
       out.back().noise_px = f.number(3, "noise_px");
       out.back().outlier_ratio = f.number(4, "outlier_ratio");
+      if (f.size() == 8) read_sweep_of_level(f, &out.back());
     } else if (kind == "keypoint") {
       f.expect_fields(6, "keypoint,PROBLEM,K,X,Y,Z");
-      const long long k = f.integer(2, "keypoint index");
+      const long long k = f.integer(2, "keypoint index", 0, INT_MAX - 1);
       if (k != p.num_keypoints())
         f.fail("keypoint " + std::to_string(k) + " out of order (expected " +
                std::to_string(p.num_keypoints()) + ")");
@@ -194,8 +223,11 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       p.keypoints_obj.emplace_back(f.number(3, "X"), f.number(4, "Y"), f.number(5, "Z"));
     } else {
       f.expect_fields(8, "corr,PROBLEM,K,x,y,dx,dy,is_outlier");
-      const long long k = f.integer(2, "cluster index");
-      if (k < 0) f.fail("negative cluster index");
+      if (p.num_keypoints() == 0) f.fail("corr record before the problem's keypoint records");
+      // In range here, so that no index wraps when the cluster offsets are built.
+      const long long k = f.integer(2, "cluster index", 0, p.num_keypoints() - 1);
+      if (p.corrs.size() >= static_cast<size_t>(INT_MAX))
+        f.fail("more than " + std::to_string(INT_MAX) + " correspondences in one problem");
       if (!clusters.empty() && k < clusters.back())
         f.fail("corr records must be grouped by cluster in keypoint order");
       clusters.push_back(static_cast<int>(k));
@@ -204,8 +236,7 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
         missing_outlier_flags = true;
         p.is_outlier.push_back(0);
       } else {
-        const long long o = f.integer(7, "is_outlier");
-        if (o != 0 && o != 1) f.fail("is_outlier must be 0, 1 or empty");
+        const long long o = f.integer(7, "is_outlier", 0, 1);
         have_outlier_flags = true;
         p.is_outlier.push_back(static_cast<uint8_t>(o));
       }
@@ -218,11 +249,9 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
 
 void write_estimates_csv(const std::vector<ProblemRecord>& problems, const std::string& solver,
                          const std::vector<Estimate>& estimates, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw std::runtime_error(path + ": cannot open for writing");
-  out << "problem,solver,success,inliers,ms,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2,err3d,err2d_px,rot_"
-         "deg,"
-         "trans_pct,message\n";
+  std::ostringstream out;
+  out << "problem,solver,success,inliers,ms,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2,err3d,err2d_px,"
+         "rot_deg,trans_pct,invalid,message\n";
   for (size_t i = 0; i < problems.size(); ++i) {
     const Estimate& e = estimates[i];
     out << problems[i].id << ',' << solver << ',' << (e.success ? 1 : 0) << ',' << e.inliers << ','
@@ -239,10 +268,90 @@ void write_estimates_csv(const std::vector<ProblemRecord>& problems, const std::
     }
     std::string msg = e.message;
     for (char& c : msg)
-      if (c == ',' || c == '\n' || c == '"') c = ';';
-    out << ',' << msg << '\n';
+      if (c == ',' || c == '\n' || c == '\r' || c == '"') c = ';';
+    out << ',' << (e.invalid ? 1 : 0) << ',' << msg << '\n';
   }
-  if (!out) throw std::runtime_error(path + ": write failed");
+  write_file_atomically(path, out.str());
+}
+
+std::vector<EstimateRecord> read_estimates_csv(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open estimates file");
+  static const std::vector<std::string> kPose = {"r00", "r01", "r02", "r10", "r11", "r12",
+                                                 "r20", "r21", "r22", "t0",  "t1",  "t2"};
+  static const std::vector<std::string> kErrors = {"err3d", "err2d_px", "rot_deg", "trans_pct"};
+  std::vector<std::string> known = {"problem", "solver", "success", "inliers", "ms", "invalid", "message"};
+  known.insert(known.end(), kPose.begin(), kPose.end());
+  known.insert(known.end(), kErrors.begin(), kErrors.end());
+
+  std::vector<EstimateRecord> out;
+  std::map<std::string, size_t> col;  // column name -> field index
+  std::string line;
+  int line_no = 0;
+  auto fail = [&](const std::string& what) {
+    throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
+  };
+  constexpr double kMax = std::numeric_limits<double>::max();
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    bool ok = true;
+    const std::vector<std::string> f = split_csv_line(line, &ok);
+    if (!ok) fail("unterminated quote");
+    if (col.empty()) {
+      for (size_t i = 0; i < f.size(); ++i) {
+        if (std::find(known.begin(), known.end(), f[i]) == known.end())
+          fail(
+              "unknown column " + quoted_excerpt(f[i]) +
+              " in the header (an estimates CSV has problem, solver, success, inliers, ms, r00..r22, t0..t2, "
+              "err3d, err2d_px, rot_deg, trans_pct, message)");
+        if (!col.emplace(f[i], i).second) fail("column '" + f[i] + "' appears twice in the header");
+      }
+      std::vector<std::string> required = {"problem", "solver", "success"};
+      required.insert(required.end(), kPose.begin(), kPose.end());
+      for (const std::string& c : required)
+        if (!col.count(c)) fail("not a pnpbench estimates CSV: column '" + c + "' missing from the header");
+      continue;
+    }
+    if (f.size() != col.size())
+      fail("expected " + std::to_string(col.size()) + " fields, got " + std::to_string(f.size()));
+    auto cell = [&](const std::string& name) -> const std::string& { return f[col.at(name)]; };
+    auto has = [&](const std::string& name) { return col.count(name) > 0 && !cell(name).empty(); };
+    EstimateRecord r;
+    r.line = line_no;
+    try {
+      r.problem = parse_integer(cell("problem"), "problem", std::numeric_limits<int64_t>::min(),
+                                std::numeric_limits<int64_t>::max());
+      r.solver = cell("solver");
+      if (r.solver.empty()) fail("the solver name is empty");
+      Estimate& e = r.estimate;
+      e.success = parse_integer(cell("success"), "success", 0, 1) == 1;
+      e.inliers = has("inliers") ? static_cast<int>(parse_integer(cell("inliers"), "inliers", -1,
+                                                                  std::numeric_limits<int>::max()))
+                                 : -1;
+      e.ms = has("ms") ? parse_real(cell("ms"), "ms", 0, kMax) : std::numeric_limits<double>::quiet_NaN();
+      for (size_t i = 0; i < kPose.size(); ++i) {
+        if (!e.success) {
+          if (!cell(kPose[i]).empty())
+            fail(kPose[i] + " is given for a failure (success 0): a failed estimate has no pose");
+          continue;
+        }
+        const double v = parse_real(cell(kPose[i]), kPose[i], -kMax, kMax);
+        (i < 9 ? e.R(i / 3, i % 3) : e.t[i - 9]) = v;
+      }
+      for (const std::string& c : kErrors)
+        if (has(c)) parse_real(cell(c), c, 0, std::numeric_limits<double>::infinity());
+      if (has("invalid")) e.invalid = parse_integer(cell("invalid"), "invalid", 0, 1) == 1;
+      if (col.count("message")) e.message = cell("message");
+    } catch (const std::invalid_argument& e) {
+      fail(e.what());
+    }
+    out.push_back(std::move(r));
+  }
+  if (col.empty()) throw std::runtime_error(path + ": empty file: expected an estimates CSV header");
+  if (out.empty()) throw std::runtime_error(path + ": no estimates in the file (a header only)");
+  return out;
 }
 
 }  // namespace pnpbench

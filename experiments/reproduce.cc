@@ -7,9 +7,12 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
+#include "common/file_io.h"
+#include "common/parse.h"
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
 #include "solvers/registry.h"
@@ -116,7 +119,9 @@ bool read_rows(const std::string& path, std::vector<SummaryRow>* rows) {
 
 std::string ReproduceOptions::check() const {
   if (config_dir.empty()) return "config_dir must not be empty";
-  if (samples < 0) return "samples must be >= 0 (0: the config's)";
+  if (samples < 0 || samples > kMaxSweepSamples)
+    return integer_range_message("samples", std::to_string(samples), 0, kMaxSweepSamples) +
+           " (0: the config's): " + kTooManySamples;
   if (threads < 0) return "threads must be >= 0 (0: all cores)";
   return "";
 }
@@ -167,7 +172,20 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
   const std::vector<std::string> paths = config_paths(options.config_dir);
   // Parse every config first, so that a typo in the last one does not cost the sweeps before it.
   std::vector<SweepConfig> configs;
-  for (const std::string& path : paths) configs.push_back(load_sweep_config(path));
+  std::map<std::string, std::string> config_of_name;
+  for (const std::string& path : paths) {
+    configs.push_back(load_sweep_config(path));
+    // Names become OUT_DIR/NAME.csv, .png and .svg: the config reader allows plain names only, so every file
+    // written or removed below is inside the out-dir, and two configs must not share one.
+    const std::string& name = configs.back().name;
+    if (!file_name_error(name).empty())
+      throw std::runtime_error(path + ": name " + quoted_excerpt(name) + " " + file_name_error(name));
+    const auto [it, fresh] = config_of_name.emplace(name, path);
+    if (!fresh)
+      throw std::runtime_error(path + ": name " + quoted_excerpt(name) + " is also the name of " +
+                               it->second +
+                               ": each figure's files are OUT_DIR/NAME.csv, so names must differ");
+  }
   fs::create_directories(report.out_dir);
 
   std::vector<std::string> csvs;

@@ -68,8 +68,9 @@ struct ReproduceReport {
 // refuses all of them).
 std::string solver_unavailable_reason(const SweepConfig& config, const std::string& name);
 
-// Throws std::runtime_error when the config directory holds no config, a config is malformed, or a CSV
-// cannot be written. Plot failures do not throw: they are reported in plot_note.
+// Throws std::runtime_error when the config directory holds no config, a config is malformed, two configs
+// share a name (each names OUT_DIR/NAME.csv), or a CSV cannot be written; every check on the configs comes
+// before anything is written. Plot failures do not throw: they are reported in plot_note.
 ReproduceReport reproduce(const ReproduceOptions& options);
 
 // The closing summary: a line per figure (solvers run and left out, time) and the wall time.

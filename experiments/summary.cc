@@ -1,7 +1,5 @@
 #include "experiments/summary.h"
 
-#include <cerrno>
-#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -9,6 +7,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "common/parse.h"
 #include "experiments/csv.h"
 #include "experiments/metrics.h"
 
@@ -18,36 +17,48 @@ namespace {
 struct Column {
   std::string name;
   std::function<std::string(const SummaryRow&)> write;
-  std::function<bool(const std::string&, SummaryRow*)> read;  // false: the cell is not of the column's kind
+  // Throws std::invalid_argument naming the column when the cell is not of its kind or range.
+  std::function<void(const std::string&, SummaryRow*)> read;
+  SummaryColumnKind kind = SummaryColumnKind::kText;
 };
 
 Column text(const char* name, std::string SummaryRow::*field) {
   return {name, [field](const SummaryRow& r) { return r.*field; },
-          [field](const std::string& s, SummaryRow* r) {
-            r->*field = s;
-            return true;
-          }};
+          [field](const std::string& s, SummaryRow* r) { r->*field = s; }, SummaryColumnKind::kText};
 }
 
 Column number(const char* name, double SummaryRow::*field, int digits = 9) {
+  const std::string label = std::string("column '") + name + "'";
   return {name, [field, digits](const SummaryRow& r) { return format_number(r.*field, digits); },
-          [field](const std::string& s, SummaryRow* r) { return parse_number(s, &(r->*field)); }};
+          [field, label](const std::string& s, SummaryRow* r) { r->*field = parse_real(s, label); },
+          SummaryColumnKind::kNumber};
 }
 
-template <typename Int>
-Column integer(const char* name, Int SummaryRow::*field) {
+Column count(const char* name, int64_t SummaryRow::*field) {
+  const std::string label = std::string("column '") + name + "'";
   return {name, [field](const SummaryRow& r) { return std::to_string(r.*field); },
-          [field](const std::string& s, SummaryRow* r) {
-            if (s.empty() || s[0] == '-' || s[0] == ' ') return false;
-            char* end = nullptr;
-            errno = 0;
-            const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
-            if (errno != 0 || end != s.c_str() + s.size() ||
-                v > static_cast<unsigned long long>(std::numeric_limits<Int>::max()))
-              return false;
-            r->*field = static_cast<Int>(v);
-            return true;
-          }};
+          [field, label](const std::string& s, SummaryRow* r) {
+            r->*field = parse_integer(s, label, 0, std::numeric_limits<int64_t>::max());
+          },
+          SummaryColumnKind::kInteger};
+}
+
+Column seed(const char* name, uint64_t SummaryRow::*field) {
+  const std::string label = std::string("column '") + name + "'";
+  return {name, [field](const SummaryRow& r) { return std::to_string(r.*field); },
+          [field, label](const std::string& s, SummaryRow* r) { r->*field = parse_unsigned(s, label); },
+          SummaryColumnKind::kInteger};
+}
+
+// A count that may be unknown: negative in the row, an empty cell in the file.
+Column optional_count(const char* name, int64_t SummaryRow::*field) {
+  const std::string label = std::string("column '") + name + "'";
+  return {name,
+          [field](const SummaryRow& r) { return r.*field < 0 ? std::string() : std::to_string(r.*field); },
+          [field, label](const std::string& s, SummaryRow* r) {
+            r->*field = s.empty() ? -1 : parse_integer(s, label, 0, std::numeric_limits<int64_t>::max());
+          },
+          SummaryColumnKind::kInteger};
 }
 
 // The summary's columns, once: the writer, the reader and SummaryRow::cell follow this list.
@@ -58,8 +69,8 @@ const std::vector<Column>& columns() {
       text("preset", &SummaryRow::preset),
       number("noise_px", &SummaryRow::noise_px),
       number("outlier_ratio", &SummaryRow::outlier_ratio),
-      integer("samples", &SummaryRow::samples),
-      integer("failures", &SummaryRow::failures),
+      count("samples", &SummaryRow::samples),
+      count("failures", &SummaryRow::failures),
       number("failure_rate", &SummaryRow::failure_rate),
       number("err3d_mean", &SummaryRow::err3d_mean),
       number("err3d_median", &SummaryRow::err3d_median),
@@ -72,10 +83,11 @@ const std::vector<Column>& columns() {
       number("add_01d", &SummaryRow::add_01d),
       number("rep_5px", &SummaryRow::rep_5px),
       number("ms_per_solve", &SummaryRow::ms_per_solve, 4),
-      integer("seed", &SummaryRow::seed),
+      seed("seed", &SummaryRow::seed),
       number("repeat_spread", &SummaryRow::repeat_spread),
       text("solver_note", &SummaryRow::solver_note),
       text("swept", &SummaryRow::swept),
+      optional_count("invalid", &SummaryRow::invalid),
   };
   return kColumns;
 }
@@ -92,6 +104,12 @@ std::string SummaryRow::cell(const std::string& column) const {
   const Column* c = find_column(column);
   if (!c) throw std::invalid_argument("the summary CSV has no column '" + column + "'");
   return c->write(*this);
+}
+
+SummaryColumnKind summary_column_kind(const std::string& column) {
+  const Column* c = find_column(column);
+  if (!c) throw std::invalid_argument("the summary CSV has no column '" + column + "'");
+  return c->kind;
 }
 
 const std::vector<std::string>& summary_columns() {
@@ -141,6 +159,7 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.repeat_spread = m.repeat_spread;
       row.solver_note = r.notes.empty() ? "" : r.notes[s][l];
       row.swept = to_string(c.axis.variable);
+      row.invalid = m.invalid;
       rows.push_back(std::move(row));
     }
   }
@@ -192,7 +211,7 @@ SummaryTable read_summary_csv(const std::string& path) {
   if (!ok) throw fail("unterminated quote in the header");
   std::set<std::string> seen;
   for (const std::string& c : table.columns)
-    if (!seen.insert(c).second) throw fail("column '" + c + "' appears twice in the header");
+    if (!seen.insert(c).second) throw fail("column " + quoted_excerpt(c) + " appears twice in the header");
   for (const std::string& c : summary_required_columns())
     if (!seen.count(c)) throw fail("not a pnpbench summary CSV: column '" + c + "' missing from the header");
   std::vector<const Column*> known;  // per field of a line; null for a column pnpbench does not write
@@ -211,13 +230,17 @@ SummaryTable read_summary_csv(const std::string& path) {
       throw fail("expected " + std::to_string(table.columns.size()) + " fields, got " +
                  std::to_string(fields.size()));
     SummaryRow row;
-    for (size_t i = 0; i < fields.size(); ++i)
-      if (known[i] && !known[i]->read(fields[i], &row))
-        throw fail("column '" + table.columns[i] + "' is not a number: '" + fields[i] + "'");
+    for (size_t i = 0; i < fields.size(); ++i) {
+      try {
+        if (known[i]) known[i]->read(fields[i], &row);
+      } catch (const std::invalid_argument& e) {
+        throw fail(e.what());
+      }
+    }
     if (swept_given && row.swept.empty()) swept_given = false;
     const Key key{row.solver, row.corr_type, row.preset, row.noise_px, row.outlier_ratio};
     if (!keys.insert(key).second)
-      throw fail("a second row for solver '" + row.solver + "' at noise_px " +
+      throw fail("a second row for solver " + quoted_excerpt(row.solver) + " at noise_px " +
                  format_number(row.noise_px, 6) + ", outlier_ratio " + format_number(row.outlier_ratio, 6));
     table.rows.push_back(std::move(row));
   }

@@ -26,12 +26,19 @@ struct SummaryRow {
   // The swept axis, "noise_px" or "outlier_ratio". Files written before the column existed have none; the
   // reader then takes the one of the two that varies over the file's rows (noise_px when neither does).
   std::string swept;
+  // Poses that broke the validity rule (README, "Pose validity"); -1, written as an empty cell, in a file
+  // written before the column existed, whose count is unknown.
+  int64_t invalid = -1;
   // The cell of `column` (one of summary_columns()) as the writer writes it.
   std::string cell(const std::string& column) const;
 };
 
 // The columns, in the order they are written.
 const std::vector<std::string>& summary_columns();
+// What a column's cells hold (text, a number as format_number writes it, or an unsigned integer), for
+// readers that type them (the Python module's dicts). Throws std::invalid_argument for an unknown column.
+enum class SummaryColumnKind { kText, kNumber, kInteger };
+SummaryColumnKind summary_column_kind(const std::string& column);
 // The columns a summary CSV must hold to be read (others missing from an older or hand-made file keep
 // SummaryRow's defaults).
 const std::vector<std::string>& summary_required_columns();

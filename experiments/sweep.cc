@@ -15,6 +15,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/parse.h"
 #include "experiments/csv.h"
 #include "solvers/registry.h"
 #include "synth/generator.h"
@@ -82,7 +83,7 @@ constexpr uint64_t kTuningSalt = 0x74756e696e67ULL;  // tuning problems never co
 
 // Repeatability: solve `repeats - 1` shuffled copies of every problem and set each result's spread.
 void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& problems,
-                        const std::vector<Estimate>& first, int repeats, int threads,
+                        const std::vector<Estimate>& first, int repeats, int threads, PoseValidity validity,
                         std::vector<SampleResult>* results) {
   const size_t n = problems.size();
   std::vector<Problem> copies;
@@ -92,7 +93,7 @@ void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& proble
       copies.push_back(shuffled_copy(problems[i], derive_seed(problems[i].seed, r)));
   std::vector<const Problem*> ptrs;
   for (const Problem& p : copies) ptrs.push_back(&p);
-  const std::vector<Estimate> est = solver.solve_batch(ptrs, threads);
+  const std::vector<Estimate> est = solver.solve_batch(ptrs, threads, validity);
   for (size_t i = 0; i < n; ++i) {
     std::vector<Pose> poses;
     auto add = [&](const Estimate& e) {
@@ -118,9 +119,21 @@ std::string to_string(SweepVariable variable) {
 
 std::string SweepConfig::check() const {
   if (solvers.empty()) return "solvers must name at least one solver";
-  if (samples < 1) return "samples must be at least 1";
-  if (repeats < 1 || repeats > 100) return "repeats must lie in [1, 100]";
+  if (samples < 1 || samples > kMaxSweepSamples)
+    return integer_range_message("samples", std::to_string(samples), 1, kMaxSweepSamples) + ": " +
+           kTooManySamples;
+  if (repeats < 1 || repeats > kMaxSweepRepeats)
+    return integer_range_message("repeats", std::to_string(repeats), 1, kMaxSweepRepeats);
+  if (base.cluster_size < 1 || base.cluster_size > kMaxSweepClusterSize)
+    return integer_range_message("cluster_size", std::to_string(base.cluster_size), 1, kMaxSweepClusterSize);
   if (axis.values.empty()) return "sweep.values must hold at least one level";
+  // samples <= 10^7, and levels and solvers are bounded by the file's size: no overflow in the product.
+  const double results = static_cast<double>(samples) * num_levels() * static_cast<double>(solvers.size());
+  if (results > static_cast<double>(kMaxSweepResults))
+    return std::to_string(samples) + " samples x " + std::to_string(num_levels()) + " levels x " +
+           std::to_string(solvers.size()) + " solvers = " + plain_number(results) + " results, more than " +
+           std::to_string(kMaxSweepResults) +
+           ": the sweep keeps every result in memory (72 bytes each); run fewer samples, levels or solvers";
   for (int l = 0; l < num_levels(); ++l) {
     const std::string err = level(l).check();
     if (!err.empty()) return "level " + std::to_string(l) + ": " + err;
@@ -155,6 +168,7 @@ std::string SweepConfig::fingerprint() const {
      << samples << '|' << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(axis.variable)
      << '|' << fixed_value();
   if (repeats != 1) os << "|repeats=" << repeats;
+  if (pose_validity != PoseValidity::kChecked) os << "|pose_validity=" << to_string(pose_validity);
   for (double v : axis.values) os << '|' << v;
   for (const std::string& s : solvers) {
     os << '|' << s;
@@ -243,18 +257,19 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
           if (gen_error.empty()) gen_error = e.what();
         }
       }
-      if (!gen_error.empty()) throw std::runtime_error("generator: " + gen_error);
+      if (!gen_error.empty()) throw std::runtime_error(gen_error);  // "generator: ..." already
       std::vector<const Problem*> ptrs;
       for (const Problem& p : problems) ptrs.push_back(&p);
       for (size_t s = 0; s < solvers.size(); ++s) {
-        const std::vector<Estimate> est = level_solver(s).solve_batch(ptrs, threads);
+        const std::vector<Estimate> est = level_solver(s).solve_batch(ptrs, threads, config.pose_validity);
         if (est.size() != ptrs.size())
           throw std::logic_error("solver '" + config.solvers[s] + "' returned the wrong number of estimates");
         for (size_t i = 0; i < est.size(); ++i)
           out.results[s][level].push_back(
               score(problems[i], est[i], indices[begin + i], config.failure_policy));
         if (config.repeats > 1)
-          add_repeat_spreads(level_solver(s), problems, est, config.repeats, threads, &out.results[s][level]);
+          add_repeat_spreads(level_solver(s), problems, est, config.repeats, threads, config.pose_validity,
+                             &out.results[s][level]);
       }
       done += end - begin;
       progress.update(level, config.num_levels(), level_text, end, per_level, done, end == per_level);

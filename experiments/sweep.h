@@ -26,6 +26,14 @@ struct SweepAxis {
   std::vector<double> values;
 };
 
+// What a sweep may ask for; beyond it the config is refused up front (README, "Limits"), since a sweep
+// keeps every problem's result in memory (72 bytes each) and generates problems in chunks of 256.
+constexpr int64_t kMaxSweepSamples = 10'000'000;   // per level
+constexpr int64_t kMaxSweepResults = 100'000'000;  // samples x levels x solvers: about 7 GB of results
+constexpr int64_t kMaxSweepClusterSize = 10'000;   // m: a chunk then holds 256 x 8 x m correspondences
+constexpr int64_t kMaxSweepRepeats = 100;
+constexpr const char* kTooManySamples = "more problems per level would need too much memory and time";
+
 struct SweepConfig {
   std::string name;  // the file's stem when the file names none
   // The protocol (preset, corr_type, cluster_size) and the fixed value of the variable not swept.
@@ -34,6 +42,9 @@ struct SweepConfig {
   int64_t samples = 2000;  // per level
   uint64_t seed = 0;       // required in the file
   FailurePolicy failure_policy = FailurePolicy::kExclude;
+  // What a pose that breaks the validity rule counts as (solvers/pose_validity.h): a failure, or under kRaw
+  // a success as the reference implementation has it; the `invalid` column counts them either way.
+  PoseValidity pose_validity = PoseValidity::kChecked;
   std::vector<std::string> solvers;
   std::map<std::string, SolverParams> solver_options;  // [solver_options."name"] tables
   int repeats = 1;        // solves per problem, shuffled (repeatability: the repeat_spread column)

@@ -24,19 +24,24 @@ class HybridLmSolver final : public Solver {
 
   std::string name() const override { return kHybridLmName; }
   bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
-  Estimate solve(const Problem& problem) const override { return solve_batch({&problem}, 1).front(); }
+  Estimate solve(const Problem& problem) const override {
+    return do_solve_batch({&problem}, 1, PoseValidity::kRaw).front();
+  }
 
+ protected:
   // Both bases keep their batched paths (the network's batched inference); refinement and the choice run
-  // per problem.
-  std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const override {
-    const std::vector<Estimate> net = net_->solve_batch(problems, threads);
-    const std::vector<Estimate> ransac = ransac_->solve_batch(problems, threads);
+  // per problem. Under kChecked the bases and the refined candidates obey the validity rule, so that the
+  // choice is between valid poses only.
+  std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                       PoseValidity validity) const override {
+    const std::vector<Estimate> net = net_->solve_batch(problems, threads, validity);
+    const std::vector<Estimate> ransac = ransac_->solve_batch(problems, threads, validity);
     std::vector<Estimate> out(problems.size());
     const long n = static_cast<long>(problems.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
     for (long i = 0; i < n; ++i) {
       const auto start = std::chrono::steady_clock::now();
-      out[i] = choose(*problems[i], net[i], ransac[i]);
+      out[i] = choose(*problems[i], net[i], ransac[i], validity);
       out[i].ms = net[i].ms + ransac[i].ms +
                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     }
@@ -45,10 +50,12 @@ class HybridLmSolver final : public Solver {
 
  private:
   // The refined candidate of lower robust cost; on a tie the RANSAC one. A failure names both reasons.
-  Estimate choose(const Problem& problem, const Estimate& net, const Estimate& ransac) const {
+  Estimate choose(const Problem& problem, const Estimate& net, const Estimate& ransac,
+                  PoseValidity validity) const {
     Estimate best;
     double best_cost = std::numeric_limits<double>::infinity();
     std::string why;
+    bool any_invalid = false;
     const std::pair<const Solver*, const Estimate*> candidates[] = {{ransac_.get(), &ransac},
                                                                     {net_.get(), &net}};
     for (const auto& [solver, base] : candidates) {
@@ -57,11 +64,13 @@ class HybridLmSolver final : public Solver {
         refined = refine_pose_lm(problem, *base, lm_);
       } catch (const std::exception& e) {
         refined = Estimate{};
-        refined.message = e.what();
+        refined.message = failure_message(e);
       }
-      if (!refined.success || !refined.R.allFinite() || !refined.t.allFinite()) {
+      apply_pose_validity(problem, validity, &refined);
+      if (!refined.success) {
+        any_invalid = any_invalid || refined.invalid;
         why += (why.empty() ? "" : "; ") + solver->name() + ": " +
-               (refined.message.empty() ? "non-finite pose" : refined.message);
+               (refined.message.empty() ? "no pose" : refined.message);
         continue;
       }
       const double cost = lm_robust_cost(problem, refined.pose(), lm_);
@@ -70,7 +79,10 @@ class HybridLmSolver final : public Solver {
         best_cost = cost;
       }
     }
-    if (!best.success) best.message = std::string(kHybridLmName) + ": both bases failed: " + why;
+    if (!best.success) {
+      best.message = std::string(kHybridLmName) + ": both bases failed: " + why;
+      best.invalid = any_invalid;  // it failed for want of a valid pose
+    }
     return best;
   }
 

@@ -3,10 +3,9 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 
+#include "common/file_io.h"
 #include "synth/generator.h"
 
 namespace pnpbench {
@@ -205,24 +204,14 @@ void write_net_file(const NetFile& file, const std::string& path) {
   }
   put_string64(&out, file.payload);
   put<uint64_t>(&out, fnv1a(out));
-  // Write to a temporary and rename, so that an interrupted write never leaves a half file under `path`.
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream os(tmp, std::ios::binary | std::ios::trunc);
-    if (!os) throw std::runtime_error(tmp + ": cannot open for writing");
-    os.write(out.data(), static_cast<std::streamsize>(out.size()));
-    if (!os) throw std::runtime_error(tmp + ": write failed");
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename " + tmp);
+  // Through a temporary renamed into place, so that an interrupted or failed write never leaves a half
+  // file under `path` nor destroys the previous one.
+  write_file_atomically(path, out);
 }
 
 NetFile read_net_file(const std::string& path) {
   if (path.empty()) throw std::runtime_error("network file: the path is empty (weights = FILE names one)");
-  std::ifstream is(path, std::ios::binary);
-  if (!is) throw std::runtime_error(path + ": cannot open network file");
-  std::ostringstream ss;
-  ss << is.rdbuf();
-  const std::string bytes = ss.str();
+  const std::string bytes = read_file_text(path, "network file");
   if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
     throw std::runtime_error(path +
                              ": not a pnpbench network file (bad magic; expected a file written by "

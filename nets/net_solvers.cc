@@ -17,6 +17,7 @@ namespace pnpbench {
 namespace {
 
 constexpr int kInferenceBatch = 256;
+constexpr int kMaxInferenceBatch = 4096;
 
 class NetSolver : public Solver {
  public:
@@ -29,9 +30,14 @@ class NetSolver : public Solver {
 
   bool accepts(CorrType type) const override { return find(type) != nullptr; }
 
-  Estimate solve(const Problem& problem) const override { return solve_batch({&problem}, 1).front(); }
+  Estimate solve(const Problem& problem) const override {
+    return do_solve_batch({&problem}, 1, PoseValidity::kRaw).front();
+  }
 
-  std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const override {
+ protected:
+  // The network's poses as decoded; solve_batch judges them (a non-finite one is a failure there).
+  std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                       PoseValidity) const override {
     set_torch_threads(threads > 0 ? threads : 1);
     std::vector<Estimate> out(problems.size());
     for (size_t which = 0; which < nets_.size(); ++which) {
@@ -62,11 +68,10 @@ class NetSolver : public Solver {
         for (size_t i = 0; i < count; ++i) {
           Estimate& e = out[todo[b + i]];
           const Pose pose = decode_pose(raw.data() + i * kNetOutputs);
-          e.success = pose.R.allFinite() && pose.t.allFinite();
+          e.success = true;
           e.R = pose.R;
           e.t = pose.t;
           e.ms = ms;
-          if (!e.success) e.message = name_ + ": the network returned a non-finite pose";
         }
       }
     }
@@ -112,8 +117,8 @@ LoadedNet load_for(NetArch arch, const std::string& path) {
 }
 
 std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params) {
-  const int batch = params.get_int("batch", kInferenceBatch);
-  if (batch < 1) throw std::invalid_argument("solver option 'batch' must be at least 1");
+  // A batch's network input is batch x 1600 x 7 floats, and its activations 128 times that.
+  const int batch = params.get_int("batch", kInferenceBatch, 1, kMaxInferenceBatch);
   std::vector<LoadedNet> nets;
   if (params.has("weights")) {
     nets.push_back(load_for(arch, params.get_string("weights", "")));

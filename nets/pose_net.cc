@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "common/parse.h"
 #include "nets/train.h"
 
 namespace pnpbench {
@@ -354,8 +355,7 @@ LoadedNet load_weights(const std::string& path) {
     if (file.get("normalisation") != kNormalisation)
       throw std::runtime_error("inputs normalised as '" + file.get("normalisation") +
                                "', this build encodes '" + kNormalisation + "'");
-    const int n = std::stoi(file.get("num_keypoints"));
-    if (n < 1 || n > 1000) throw std::runtime_error("num_keypoints out of range");
+    const int n = static_cast<int>(parse_integer(file.get("num_keypoints"), "num_keypoints", 1, 1000));
     loaded.net = PoseNet(loaded.contract.arch, n);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": " + e.what());

@@ -14,8 +14,10 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "common/toml_config.h"
+#include "common/file_io.h"
+#include "common/parse.h"
 #include "nets/pose_net.h"
+#include "nets/train_checkpoint.h"
 #include "synth/generator.h"
 #include "synth/rng.h"
 
@@ -27,236 +29,6 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
-
-using toml_config::fail;
-
-std::string fmt_double(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
-
-}  // namespace
-
-// ---------------------------------------------------------------------------------------------------------
-// Config.
-
-namespace {
-
-// Sizes beyond which a run would need more memory or time than is sensible on one machine: refused up front.
-constexpr int64_t kMaxClusterSize = 4800;  // the paper preset's grid has 80 x 60 cells
-constexpr int64_t kMaxBatchSize = 4096;
-constexpr int64_t kMaxSamples = 10'000'000'000;  // 10^10: about four months at 1000 samples/s
-constexpr int64_t kMaxThreads = 256;
-constexpr int64_t kMaxValSamples = 100'000;
-constexpr int64_t kMaxEvery = 1'000'000'000;        // log_every, checkpoint_every, val_every
-constexpr double kMaxBatchBytes = 4.0 * (1 << 30);  // two batches of network input in memory
-
-std::string range_error(const std::string& key, int64_t lo, int64_t hi) {
-  return key + " must be an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
-}
-
-}  // namespace
-
-std::string TrainConfig::check() const {
-  if (name.empty()) return "name must not be empty";
-  if (cluster_size < 1 || cluster_size > kMaxClusterSize)
-    return range_error("cluster_size", 1, kMaxClusterSize);
-  if (samples < 1 || samples > kMaxSamples) return range_error("samples", 1, kMaxSamples);
-  if (batch_size < 1 || batch_size > kMaxBatchSize) return range_error("batch_size", 1, kMaxBatchSize);
-  const double batch_bytes = 2.0 * batch_size * static_cast<double>(preset_keypoints(preset).size()) *
-                             cluster_size * net_input_dim(arch) * sizeof(float);
-  if (batch_bytes > kMaxBatchBytes)
-    return "batch_size x cluster_size too large: two batches of input would take " +
-           std::to_string(static_cast<int64_t>(batch_bytes / (1 << 20))) + " MiB (at most " +
-           std::to_string(static_cast<int64_t>(kMaxBatchBytes / (1 << 20))) + ")";
-  if (!(lr > 0) || !std::isfinite(lr)) return "lr must be a finite number > 0";
-  if (!(lr_gamma > 0 && lr_gamma <= 1)) return "lr_gamma must be in (0, 1]";
-  for (double m : lr_milestones)
-    if (!(m > 0 && m < 1)) return "lr_milestones must be fractions of the budget in (0, 1)";
-  if (!std::is_sorted(lr_milestones.begin(), lr_milestones.end())) return "lr_milestones must be increasing";
-  if (!(noise_max_px >= 0) || !std::isfinite(noise_max_px))
-    return "noise_max_px must be a finite number >= 0";
-  if (!(outlier_max >= 0 && outlier_max < 1)) return "outlier_max must be in [0, 1)";
-  if (threads < 1 || threads > kMaxThreads) return range_error("threads", 1, kMaxThreads);
-  if (log_every < 1 || log_every > kMaxEvery) return range_error("log_every", 1, kMaxEvery);
-  if (checkpoint_every < 1 || checkpoint_every > kMaxEvery)
-    return range_error("checkpoint_every", 1, kMaxEvery);
-  if (val_every < 0 || val_every > kMaxEvery) return range_error("val_every", 0, kMaxEvery);
-  if (curve_start < 0 || curve_start > kMaxSamples) return range_error("curve_start", 0, kMaxSamples);
-  if (val_samples < 1 || val_samples > kMaxValSamples) return range_error("val_samples", 1, kMaxValSamples);
-  if (!(val_outlier_ratio >= 0 && val_outlier_ratio < 1)) return "val_outlier_ratio must be in [0, 1)";
-  if (val_noise_px.empty()) return "val_noise_px must hold at least one level";
-  for (double v : val_noise_px)
-    if (!(v >= 0) || !std::isfinite(v)) return "val_noise_px must hold finite numbers >= 0";
-  if (out.empty() || log.empty() || checkpoint.empty()) return "out, log and checkpoint must name files";
-  // Three different files: the run writes all three, and one must never replace another.
-  const auto same = [](const std::string& a, const std::string& b) {
-    std::error_code ec;
-    const auto canonical = [&](const std::string& p) {
-      return std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
-    };
-    return a == b || canonical(a) == canonical(b);
-  };
-
-  if (same(out, log) || same(out, checkpoint) || same(log, checkpoint))
-    return "out, log and checkpoint must be three different files (out = '" + out + "', log = '" + log +
-           "', checkpoint = '" + checkpoint + "')";
-  GeneratorOptions g;
-  g.preset = preset;
-  g.corr_type = corr_type;
-  g.cluster_size = cluster_size;
-  g.noise_px = noise_max_px;
-  g.outlier_ratio = outlier_max;
-  return g.check();
-}
-
-double TrainConfig::lr_at(int64_t step) const {
-  double rate = lr;
-  const int64_t total = total_steps();
-  for (double m : lr_milestones)
-    if (step >= static_cast<int64_t>(std::llround(m * static_cast<double>(total)))) rate *= lr_gamma;
-  return rate;
-}
-
-std::string TrainConfig::to_toml() const {
-  std::ostringstream os;
-  auto list = [](const std::vector<double>& v) {
-    std::string s = "[";
-    for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt_double(v[i]);
-    return s + "]";
-  };
-  os << "name = \"" << name << "\"\narch = \"" << to_string(arch) << "\"\ncorr_type = \""
-     << to_string(corr_type) << "\"\npreset = \"" << to_string(preset)
-     << "\"\ncluster_size = " << cluster_size << "\nseed = " << seed << "\nsamples = " << samples
-     << "\nbatch_size = " << batch_size << "\nlr = " << fmt_double(lr)
-     << "\nlr_milestones = " << list(lr_milestones) << "\nlr_gamma = " << fmt_double(lr_gamma)
-     << "\nnoise_max_px = " << fmt_double(noise_max_px) << "\noutlier_max = " << fmt_double(outlier_max)
-     << "\nthreads = " << threads << "\nlog_every = " << log_every
-     << "\ncheckpoint_every = " << checkpoint_every << "\nval_every = " << val_every
-     << "\ncurve_start = " << curve_start << "\nval_samples = " << val_samples << "\nval_seed = " << val_seed
-     << "\nval_outlier_ratio = " << fmt_double(val_outlier_ratio) << "\nval_noise_px = " << list(val_noise_px)
-     << "\nout = \"" << out << "\"\nlog = \"" << log << "\"\ncheckpoint = \"" << checkpoint << "\"\n";
-  return os.str();
-}
-
-TrainConfig parse_train_config(const std::string& toml_text, const std::string& source) {
-  const toml::table root = toml_config::parse(toml_text, source);
-  const std::set<std::string> known = {"name",
-                                       "arch",
-                                       "corr_type",
-                                       "preset",
-                                       "cluster_size",
-                                       "seed",
-                                       "samples",
-                                       "batch_size",
-                                       "lr",
-                                       "lr_milestones",
-                                       "lr_gamma",
-                                       "noise_max_px",
-                                       "outlier_max",
-                                       "threads",
-                                       "log_every",
-                                       "checkpoint_every",
-                                       "val_every",
-                                       "curve_start",
-                                       "val_samples",
-                                       "val_seed",
-                                       "val_outlier_ratio",
-                                       "val_noise_px",
-                                       "out",
-                                       "log",
-                                       "checkpoint"};
-  toml_config::reject_unknown_keys(root, known, "", source);
-  // Required: what the run is. Optional: everything with a protocol default.
-  const std::set<std::string> required = {"name", "arch", "corr_type", "seed", "samples", "out", "log"};
-  for (const std::string& key : required)
-    if (!root.contains(key)) fail(source, "missing key '" + key + "'");
-
-  auto str = [&](const char* key, std::string* dst) {
-    *dst = toml_config::string_value(root, key, "", source, dst);
-  };
-  // An integer key in [lo, hi]; out of range (or of its type's range) is an error naming the key, the line
-  // and the range, never a wrap.
-  auto integer = [&](const char* key, int64_t lo, int64_t hi, auto* dst) {
-    using T = std::remove_pointer_t<decltype(dst)>;
-    hi = std::min<int64_t>(hi, std::numeric_limits<T>::max());
-    const toml::node* n = root.get(key);
-    if (!n) return;
-    const int64_t v = toml_config::integer_value(root, key, "", source, nullptr);
-    if (v < lo || v > hi)
-      fail(source, "line " + std::to_string(n->source().begin.line) + ": key '" + key +
-                       "' = " + std::to_string(v) + " is out of range: allowed " + std::to_string(lo) +
-                       " to " + std::to_string(hi));
-    *dst = static_cast<T>(v);
-  };
-  auto real = [&](const char* key, double* dst) {
-    if (const toml::node* n = root.get(key)) *dst = toml_config::number(*n, key, source);
-  };
-  auto reals = [&](const char* key, std::vector<double>* dst) {
-    if (const toml::node* n = root.get(key)) *dst = toml_config::numbers(*n, key, source);
-  };
-
-  TrainConfig c;
-  std::string s;
-  try {
-    str("name", &c.name);
-    str("arch", &s);
-    c.arch = parse_net_arch(s);
-    str("corr_type", &s);
-    c.corr_type = parse_corr_type(s);
-    s = "paper";
-    str("preset", &s);
-    c.preset = parse_preset(s);
-  } catch (const std::invalid_argument& e) {
-    fail(source, e.what());
-  }
-  integer("cluster_size", 1, kMaxClusterSize, &c.cluster_size);
-  int64_t seed = 0;
-  integer("seed", 0, std::numeric_limits<int64_t>::max(), &seed);
-  c.seed = static_cast<uint64_t>(seed);
-  integer("samples", 1, kMaxSamples, &c.samples);
-  integer("batch_size", 1, kMaxBatchSize, &c.batch_size);
-  real("lr", &c.lr);
-  reals("lr_milestones", &c.lr_milestones);
-  real("lr_gamma", &c.lr_gamma);
-  real("noise_max_px", &c.noise_max_px);
-  real("outlier_max", &c.outlier_max);
-  integer("threads", 1, kMaxThreads, &c.threads);
-  integer("log_every", 1, kMaxEvery, &c.log_every);
-  integer("checkpoint_every", 1, kMaxEvery, &c.checkpoint_every);
-  integer("val_every", 0, kMaxEvery, &c.val_every);
-  integer("curve_start", 0, kMaxSamples, &c.curve_start);
-  integer("val_samples", 1, kMaxValSamples, &c.val_samples);
-  int64_t val_seed = static_cast<int64_t>(c.val_seed);
-  integer("val_seed", 0, std::numeric_limits<int64_t>::max(), &val_seed);
-  c.val_seed = static_cast<uint64_t>(val_seed);
-  real("val_outlier_ratio", &c.val_outlier_ratio);
-  reals("val_noise_px", &c.val_noise_px);
-  str("out", &c.out);
-  str("log", &c.log);
-  c.checkpoint = c.out + ".ckpt";
-  str("checkpoint", &c.checkpoint);
-  const std::string err = c.check();
-  if (!err.empty()) fail(source, err);
-  return c;
-}
-
-TrainConfig load_train_config(const std::string& path) {
-  std::ifstream is(path);
-  if (!is) throw std::runtime_error(path + ": cannot open training config");
-  std::ostringstream ss;
-  ss << is.rdbuf();
-  return parse_train_config(ss.str(), path);
-}
-
-// ---------------------------------------------------------------------------------------------------------
-// Training.
-
-namespace {
 
 struct Batch {
   std::vector<float> input;   // [B, n, m, dim]
@@ -399,83 +171,65 @@ class Trainer {
   void save_checkpoint(int64_t step, double elapsed_s, double loss_sum, int64_t loss_count,
                        const std::string& path) {
     sync_module();
-    NetFile file;
-    file.kind = "checkpoint";
-    file.meta["config"] = c_.to_toml();
-    file.meta["step"] = std::to_string(step);
-    file.meta["elapsed_s"] = fmt_double(elapsed_s);
-    // The loss window of the next log row, so that a resumed run logs the same means.
-    char hex[64];
-    std::snprintf(hex, sizeof(hex), "%a", loss_sum);
-    file.meta["loss_sum"] = hex;
-    file.meta["loss_count"] = std::to_string(loss_count);
-    // Adam's state: its step count, then exp_avg and exp_avg_sq of every parameter in registration order,
-    // as raw little-endian floats.
-    file.meta["adam_step"] = std::to_string(adam_.step);
-    std::string state;
+    TrainCheckpoint c;
+    c.config_toml = c_.to_toml();
+    c.step = step;
+    c.elapsed_s = elapsed_s;
+    c.loss_sum = loss_sum;
+    c.loss_count = loss_count;
+    c.adam_step = adam_.step;
     for (const NetParams* moments : {&adam_.exp_avg, &adam_.exp_avg_sq})
       for (const auto& t : moments->tensors())
-        state.append(reinterpret_cast<const char*>(t.second->data()), t.second->size() * sizeof(float));
-    file.meta["adam_state"] = std::move(state);
-    file.payload = module_to_bytes(net_);
+        c.adam_state.append(reinterpret_cast<const char*>(t.second->data()),
+                            t.second->size() * sizeof(float));
+    c.payload = module_to_bytes(net_);
     ensure_parent(path);
-    write_net_file(file, path);
+    write_train_checkpoint(c, path);
   }
 
   // Returns the step the checkpoint was written at.
   int64_t load_checkpoint(const std::string& path, double* elapsed_s, double* loss_sum, int64_t* loss_count) {
-    const NetFile file = read_net_file(path);
-    if (file.kind != "checkpoint")
-      throw std::runtime_error(path + ": holds '" + file.kind + "', not a checkpoint");
+    const TrainCheckpoint c = read_train_checkpoint(path);
     // Neither the data stream nor a step depends on the budget or the schedule except through each step's
     // learning rate: a run may continue under a config that differs only in `samples` and `lr_milestones`
     // if every step already taken had the learning rate this config gives it. Then the result is exactly
     // that of this config run from the start (a constant-rate run extended, or given a late decay).
-    const TrainConfig old = parse_train_config(file.get("config"), path);
-    const int64_t done = std::stoll(file.get("step"));
+    const TrainConfig& old = c.config;
     TrainConfig same = c_;
     same.samples = old.samples;
     same.lr_milestones = old.lr_milestones;
     same.threads = old.threads;  // the kernels compute the same bits for every thread count
-    int64_t differs = -1;
-    for (int64_t s = 0; s < done && differs < 0; ++s)
-      if (old.lr_at(s) != c_.lr_at(s)) differs = s;
-    if (file.get("config") != same.to_toml())
+    if (c.config_toml != same.to_toml())
       throw std::runtime_error(
           path +
           ": the checkpoint was written by a different training config (only samples, lr_milestones and "
           "threads may change):\n" +
-          file.get("config"));
+          c.config_toml);
+    const int64_t differs = first_lr_difference(old, c_, c.step);
     if (differs >= 0)
       throw std::runtime_error(path + ": step " + std::to_string(differs) + " of the checkpoint ran at lr " +
-                               fmt_double(old.lr_at(differs)) + ", this config gives it " +
-                               fmt_double(c_.lr_at(differs)) + ": it cannot continue this run");
-    module_from_bytes(net_, file.payload, path);
+                               toml_double(old.lr_at(differs)) + ", this config gives it " +
+                               toml_double(c_.lr_at(differs)) + ": it cannot continue this run");
+    module_from_bytes(net_, c.payload, path);
     params_ = params_of(net_);
     module_stale_ = false;
-    if (!file.meta.count("adam_state"))
-      throw std::runtime_error(path +
-                               ": a checkpoint of the LibTorch trainer of an earlier build (no adam_state); "
-                               "this build cannot continue it: train afresh without --resume");
-    const std::string& state = file.meta.at("adam_state");
-    if (state.size() != 2 * params_.size() * sizeof(float))
-      throw std::runtime_error(path + ": adam_state holds " + std::to_string(state.size()) +
-                               " bytes, this network needs " +
-                               std::to_string(2 * params_.size() * sizeof(float)));
+    // read_train_checkpoint checked the size against the config's network, which this one is.
+    if (c.adam_state.size() != 2 * params_.size() * sizeof(float))
+      throw std::logic_error(path + ": adam_state does not fit the network");
     adam_ = make_adam_state(params_);
-    adam_.step = std::stoll(file.get("adam_step"));
+    adam_.step = c.adam_step;
     size_t at = 0;
     for (NetParams* moments : {&adam_.exp_avg, &adam_.exp_avg_sq})
       for (auto& t : moments->tensors()) {
-        std::memcpy(t.second->data(), state.data() + at, t.second->size() * sizeof(float));
+        std::memcpy(t.second->data(), c.adam_state.data() + at, t.second->size() * sizeof(float));
         at += t.second->size() * sizeof(float);
       }
-    *elapsed_s = std::stod(file.get("elapsed_s"));
-    if (file.meta.count("loss_sum")) {  // absent in checkpoints of the first builds: the window restarts
-      *loss_sum = std::strtod(file.get("loss_sum").c_str(), nullptr);
-      *loss_count = std::stoll(file.get("loss_count"));
+    *elapsed_s = c.elapsed_s;
+    if (c.has_loss_window) {
+      *loss_sum = c.loss_sum;
+      *loss_count = c.loss_count;
     }
-    return std::stoll(file.get("step"));
+    return c.step;
   }
 
   void save_final(int64_t steps, const std::string& path) {
@@ -527,18 +281,25 @@ void truncate_log(const std::string& path, const std::string& header, int64_t st
   std::ifstream is(path);
   std::vector<std::string> kept;
   std::string line;
-  bool first = true;
+  int line_no = 0;
   while (std::getline(is, line)) {
-    if (first) {
-      first = false;
+    if (++line_no == 1) {
       if (line != header) throw std::runtime_error(path + ": not the training log of this config");
       continue;
     }
-    if (!line.empty() && std::stoll(line.substr(0, line.find(','))) <= step) kept.push_back(line);
+    if (line.empty()) continue;
+    int64_t row_step = 0;
+    try {
+      row_step =
+          parse_integer(line.substr(0, line.find(',')), "step", 0, std::numeric_limits<int64_t>::max());
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + e.what());
+    }
+    if (row_step <= step) kept.push_back(line);
   }
-  std::ofstream os(path, std::ios::trunc);
-  os << header << '\n';
-  for (const std::string& l : kept) os << l << '\n';
+  std::string text = header + '\n';
+  for (const std::string& l : kept) text += l + '\n';
+  write_file_atomically(path, text);
 }
 
 std::string format_duration(double s) {
@@ -568,11 +329,15 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
     if (options.progress) std::cerr << config.name << ": resumed at step " << step << " of " << total << '\n';
   } else {
     ensure_parent(config.log);
-    std::ofstream os(config.log, std::ios::trunc);
-    if (!os) throw std::runtime_error(config.log + ": cannot open for writing");
-    os << header << '\n';
+    write_file_atomically(config.log, header + '\n');
   }
+  // Appended row by row (a run may stop at any step); a failed append (a full disk) ends the run.
   std::ofstream log(config.log, std::ios::app);
+  if (!log) throw std::runtime_error(config.log + ": cannot open for appending");
+  auto log_row = [&](const std::string& row) {
+    log << row << '\n' << std::flush;
+    if (!log) throw std::runtime_error(config.log + ": write failed (disk full or file too large?)");
+  };
   const std::vector<std::vector<Problem>> val = trainer.validation_sets();
 
   // Curve points: the steps at which curve_start * 2^k samples have been seen.
@@ -619,7 +384,7 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
         if (at_val) row << trainer.validate(set);
       }
       row << ',' << std::fixed << std::setprecision(1) << elapsed_before + seconds_since(t0);
-      log << row.str() << '\n' << std::flush;
+      log_row(row.str());
       loss_sum = 0;
       loss_count = 0;
       if (options.progress) {
@@ -649,7 +414,7 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
     row << step << ',' << step * config.batch_size << ',' << config.lr_at(step - 1) << ',';
     for (const std::vector<Problem>& set : val) row << ',' << trainer.validate(set);
     row << ',' << std::fixed << std::setprecision(1) << elapsed_before;
-    log << row.str() << '\n' << std::flush;
+    log_row(row.str());
   }
   summary.steps = step;
   summary.samples = step * config.batch_size;

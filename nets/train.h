@@ -45,8 +45,17 @@ struct TrainConfig {
 };
 
 // Throws std::runtime_error "FILE: what is wrong" for parse errors, missing or unknown keys, bad values.
+// (nets/train_config.cc: no LibTorch.)
 TrainConfig load_train_config(const std::string& path);
 TrainConfig parse_train_config(const std::string& toml_text, const std::string& source);
+
+// The first step before `steps` that `a` and `b` give different learning rates, or -1 (whether a checkpoint
+// of `a` may continue as `b`). Checks at the milestones only: instant for any budget.
+int64_t first_lr_difference(const TrainConfig& a, const TrainConfig& b, int64_t steps);
+
+// `v` as a TOML float that reads back as the same double (17 digits, ".0" where it would read as an
+// integer): the config records of weight files and checkpoints.
+std::string toml_double(double v);
 
 struct TrainRunOptions {
   bool resume = false;     // continue from config.checkpoint

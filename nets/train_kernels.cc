@@ -153,18 +153,28 @@ void TrainWorkspaceDeleter::operator()(TrainWorkspace* ws) const { delete ws; }
 TrainWorkspacePtr make_train_workspace() { return TrainWorkspacePtr(new TrainWorkspace); }
 
 #ifdef PNPBENCH_TK_HAVE_NATIVE
+#if defined(__clang__)
+// clang has no target pragma: the attribute goes on every function of the native kernels instead.
+#pragma clang attribute push(__attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,fma"))), \
+                             apply_to = function)
+#else
 // GCC 12's _mm512_max_ps starts from _mm512_undefined_ps(), which -Wmaybe-uninitialized misreports.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512bw,avx512vl,avx512dq,fma")
+#endif
 namespace tk_native {
 #define PNPBENCH_TK_NATIVE 1
 #include "nets/train_kernels_impl.inc"
 #undef PNPBENCH_TK_NATIVE
 }  // namespace tk_native
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
 #pragma GCC diagnostic pop
+#endif
 #endif
 
 namespace tk_portable {

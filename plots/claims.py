@@ -35,13 +35,20 @@ def load(directory, name):
         return None
     rows = read_summary(path)
     variable = swept_variable(rows)
-    return {"variable": variable, "solvers": by_solver(rows, variable), "name": name}
+    return {"variable": variable, "solvers": by_solver(rows, variable), "name": name, "path": path}
+
+
+def number(fig, row, column):
+    try:
+        return float(row[column])
+    except ValueError:
+        raise ValueError(f"{fig['path']}: {row['solver']}: {column} '{row[column]}' is not a number") from None
 
 
 def curve(fig, solver, column="err3d_median"):
     if fig is None or solver not in fig["solvers"]:
         return None
-    return [(float(r[fig["variable"]]), float(r[column])) for r in fig["solvers"][solver]]
+    return [(number(fig, r, fig["variable"]), number(fig, r, column)) for r in fig["solvers"][solver]]
 
 
 def best_of(fig, solvers, column="err3d_median"):
@@ -51,14 +58,26 @@ def best_of(fig, solvers, column="err3d_median"):
     if not curves:
         return None, []
     first = next(iter(curves.values()))
+    for c in curves.values():
+        paired(first, c)  # the same levels, or an error
     best = [(x, min(c[i][1] for c in curves.values())) for i, (x, _) in enumerate(first)]
     return best, list(curves)
+
+
+def paired(a, b):
+    """[(x, va, vb)] for two curves of one sweep, level by level. Curves over different levels (a solver
+    missing a level, rows out of order) are an error, never paired by position."""
+    xa, xb = [x for x, _ in a], [x for x, _ in b]
+    if xa != xb:
+        raise ValueError(f"curves over different levels ({', '.join(f'{x:g}' for x in xa)} against "
+                         f"{', '.join(f'{x:g}' for x in xb)})")
+    return [(x, va, vb) for (x, va), (_, vb) in zip(a, b)]
 
 
 def crossover(a, b):
     """Smallest x from which a < b at every higher level; None when a >= b at the last level."""
     x_cross = None
-    for (x, va), (_, vb) in zip(reversed(a), reversed(b)):
+    for x, va, vb in reversed(paired(a, b)):
         if va < vb:
             x_cross = x
         else:
@@ -67,7 +86,7 @@ def crossover(a, b):
 
 
 def ratio_at(a, b, x):
-    for (xa, va), (_, vb) in zip(a, b):
+    for xa, va, vb in paired(a, b):
         if xa == x:
             return vb / va if va > 0 else math.inf
     return math.nan
@@ -109,7 +128,7 @@ def claim1(d):
             continue
         e, p = curve(fig, "ransac-epnp"), curve(fig, "ransac-p3p")
         # Noise 0 is left out: both are at rounding level (1e-7) there and their ratio means nothing.
-        ratios = [vp / ve for (x, ve), (_, vp) in zip(e, p) if ve > 1e-5]
+        ratios = [vp / ve for _, ve, vp in paired(e, p) if ve > 1e-5]
         above += sum(1 for r in ratios if r > 1)
         levels += len(ratios)
         em, pm = curve(fig, "ransac-epnp", "err3d_mean"), curve(fig, "ransac-p3p", "err3d_mean")
@@ -149,7 +168,7 @@ def net_vs(d, name, net, others, low_levels):
     best, present = best_of(fig, others)
     best_mean, _ = best_of(fig, others, "err3d_mean")
     n, n_mean = curve(fig, net), curve(fig, net, "err3d_mean")
-    low = [(x, vn, vb) for (x, vn), (_, vb) in zip(n, best) if x in low_levels]
+    low = [(x, vn, vb) for x, vn, vb in paired(n, best) if x in low_levels]
     low_ok = all(vb < vn for _, vn, vb in low)
     c_med, c_mean = crossover(n, best), crossover(n_mean, best_mean)
     end = n[-1][0]
@@ -159,7 +178,8 @@ def net_vs(d, name, net, others, low_levels):
     text = (f"{name} (median error): {low_txt}; {net} lower from {lvl(fig, c_med)} on (on the mean: "
             f"{lvl(fig, c_mean)}); at {lvl(fig, end)} the best other is ×{f3(end_ratio)} the network's")
     low_max = max(x for x, _, _ in low) if low else 0
-    return text, (low_ok, c_med, c_mean, end_ratio, f"σ ≤ {low_max:g} px" if low_max > 0 else "σ = 0")
+    return text, (low_ok, c_med, c_mean, end_ratio, f"σ ≤ {low_max:g} px" if low_max > 0 else "σ = 0",
+                  lvl(fig, end))
 
 
 def claim2(d):
@@ -167,15 +187,15 @@ def claim2(d):
     t2, r2 = net_vs(d, "ransac_outliers", "net-grouped", ["ransac-epnp", "ransac-p3p"], [0])
     if r1 is None:
         return t1, "not measured"
-    low_ok, c_med, _, end_ratio, low = r1
+    low_ok, c_med, _, end_ratio, low, end = r1
     if low_ok and c_med is not None and end_ratio >= MUCH:
         verdict = (f"**holds**: RANSAC better at {low}, the network from σ = {c_med:g} px, "
-                   f"×{f3(end_ratio)} at 30 px")
+                   f"×{f3(end_ratio)} at {end}")
     elif c_med is not None:
-        verdict = (f"**partly**: the network wins from σ = {c_med:g} px (×{f3(end_ratio)} at 30 px)"
+        verdict = (f"**partly**: the network wins from σ = {c_med:g} px (×{f3(end_ratio)} at {end})"
                    + ("" if low_ok else ", but RANSAC is not better at the lowest noise"))
     else:
-        verdict = "**does not hold**: the network does not overtake RANSAC by σ = 30 px"
+        verdict = f"**does not hold**: the network does not overtake RANSAC by {end}"
     return t1 + ("<br>" + t2 if r2 else ""), verdict
 
 
@@ -192,8 +212,8 @@ def claim3(d):
             if u is None:
                 parts.append(f"{name}: {other} not measured")
                 continue
-            ratios = [vu / vg for (_, vg), (_, vu) in zip(g, u) if vg > 0]
-            wins = sum(1 for (_, vg), (_, vu) in zip(g, u) if vg < vu)
+            ratios = [vu / vg for _, vg, vu in paired(g, u) if vg > 0]
+            wins = sum(1 for _, vg, vu in paired(g, u) if vg < vu)
             med = statistics.median(ratios)
             verdicts.append((wins, len(g), med))
             parts.append(f"{name}: {other}/grouped median error ratio {f3(med)} (range {f3(min(ratios))}–"
@@ -220,13 +240,13 @@ def claim4(d):
     t2, r2 = net_vs(d, "pvnet_outliers", "net-grouped", ["pvnet-voting", "pvnet-uncertainty"], [0])
     if r1 is None:
         return t1, "not measured"
-    low_ok, c_med, _, end_ratio, low = r1
+    low_ok, c_med, _, end_ratio, low, end = r1
     if low_ok and c_med is not None:
         verdict = f"**holds**: voting better at {low}, the network from σ = {c_med:g} px"
     elif c_med is not None:
         verdict = f"**partly**: the network wins from σ = {c_med:g} px, but voting is not better at {low}"
     else:
-        verdict = "**does not hold**: the network does not overtake voting by σ = 30 px"
+        verdict = f"**does not hold**: the network does not overtake voting by {end}"
     return t1 + ("<br>" + t2 if r2 else ""), verdict
 
 
@@ -269,15 +289,16 @@ def main():
     if not os.path.isdir(d):
         print(f"claims: error: {d}: no such directory", file=sys.stderr)
         return 2
-    print("| # | The paper's claim | What pnpbench measured | Verdict |")
-    print("|---|---|---|---|")
+    # Every claim is checked before anything is printed: an error leaves no half table on stdout.
+    lines = ["| # | The paper's claim | What pnpbench measured | Verdict |", "|---|---|---|---|"]
     for i, (claim, check) in enumerate(CLAIMS, 1):
         try:
             measured, verdict = check(d)
-        except (OSError, ValueError) as e:
+        except (OSError, ValueError, KeyError) as e:
             print(f"claims: error: {e}", file=sys.stderr)
             return 1
-        print(f"| {i} | {claim} | {measured} | {verdict} |")
+        lines.append(f"| {i} | {claim} | {measured} | {verdict} |")
+    print("\n".join(lines))
     return 0
 
 

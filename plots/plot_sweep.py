@@ -129,8 +129,19 @@ def draw(path, out_dir):
     written = []
     for ext in ("png", "svg"):
         out = os.path.join(target, f"{stem}.{ext}")
-        # No date in the metadata and a fixed hash salt, so that the same CSV gives the same file.
-        fig.savefig(out, dpi=110 if ext == "png" else None, metadata={"Date": None} if ext == "svg" else {})
+        # No date in the metadata and a fixed hash salt, so that the same CSV gives the same file. Written to
+        # a temporary beside it, flushed and renamed into place: a failure never leaves half a figure.
+        tmp = f"{out}.tmp.{os.getpid()}"
+        try:
+            with open(tmp, "wb") as f:
+                fig.savefig(f, format=ext, dpi=110 if ext == "png" else None,
+                            metadata={"Date": None} if ext == "svg" else {})
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, out)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
         written.append(out)
     plt.close(fig)
     return written

@@ -6,12 +6,13 @@ COLUMNS is the Python copy of the one column list in experiments/summary.cc (sum
 import csv
 import math
 
-# Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied) is missing from files
-# written before it existed; the others before it are what the scripts read.
+# Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied) and "invalid" (poses that
+# broke the validity rule; empty where not recorded) are missing from files written before they existed; the
+# others before them are what the scripts read.
 COLUMNS = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "samples", "failures", "failure_rate",
            "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75", "err2d_mean_px", "err2d_median_px",
            "rot_deg_median", "trans_pct_median", "add_01d", "rep_5px", "ms_per_solve", "seed", "repeat_spread",
-           "solver_note", "swept"]
+           "solver_note", "swept", "invalid"]
 AXES = ("noise_px", "outlier_ratio")
 REQUIRED = COLUMNS[:COLUMNS.index("err3d_q75") + 1]
 

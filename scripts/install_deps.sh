@@ -9,6 +9,7 @@ packages=(
   libcli11-dev libgtest-dev libbenchmark-dev libtomlplusplus-dev
   libopenblas0-openmp python3-matplotlib
   slurm-wlm munge
+  clang pybind11-dev python3-dev python3-numpy
 )
 
 missing=()

@@ -24,8 +24,8 @@ std::string LmRefineOptions::check() const {
 LmRefineOptions LmRefineOptions::from_params(const SolverParams& params) {
   LmRefineOptions o;
   o.loss = params.get_string("lm_loss", o.loss);
-  o.scale_px = params.get_double("lm_scale_px", o.scale_px);
-  o.max_iterations = params.get_int("lm_iterations", o.max_iterations);
+  o.scale_px = params.get_double("lm_scale_px", o.scale_px, 0, kMaxThresholdPx);
+  o.max_iterations = params.get_int("lm_iterations", o.max_iterations, 1, kMaxLmIterations);
   o.final_step = params.get_string("lm_final", o.final_step);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
@@ -63,9 +63,13 @@ class LmRefinedSolver final : public Solver {
   Estimate solve(const Problem& problem) const override {
     return refine_pose_lm(problem, base_->solve(problem), options_);
   }
-  // The base solver keeps its batched path (a network's batched inference); refinement runs per problem.
-  std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const override {
-    std::vector<Estimate> out = base_->solve_batch(problems, threads);
+
+ protected:
+  // The base solver keeps its batched path (a network's batched inference) and obeys the same validity
+  // rule: under kChecked an invalid base pose is a failure, never refined. Refinement runs per problem.
+  std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                       PoseValidity validity) const override {
+    std::vector<Estimate> out = base_->solve_batch(problems, threads, validity);
     const long n = static_cast<long>(problems.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
     for (long i = 0; i < n; ++i) {
@@ -75,7 +79,7 @@ class LmRefinedSolver final : public Solver {
         out[i] = refine_pose_lm(*problems[i], out[i], options_);
       } catch (const std::exception& e) {
         out[i] = Estimate{};
-        out[i].message = e.what();
+        out[i].message = failure_message(e);
       }
       out[i].ms = base_ms +
                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -220,6 +224,8 @@ Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const L
   const Pose pose = pose_of(rotation, translation);
   est.R = pose.R;
   est.t = pose.t;
+  est.invalid = false;  // a new pose: solve_batch judges it afresh
+  est.message.clear();
   return est;
 }
 

@@ -14,9 +14,9 @@ std::string OpenCvRansacOptions::check() const {
 
 OpenCvRansacOptions OpenCvRansacOptions::from_params(const SolverParams& params) {
   OpenCvRansacOptions o;
-  o.iterations = params.get_int("iterations", o.iterations);
-  o.reprojection_px = params.get_double("reprojection_px", o.reprojection_px);
-  o.confidence = params.get_double("confidence", o.confidence);
+  o.iterations = params.get_int("iterations", o.iterations, 1, kMaxRansacIterations);
+  o.reprojection_px = params.get_double("reprojection_px", o.reprojection_px, 0, kMaxThresholdPx);
+  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;

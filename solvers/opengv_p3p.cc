@@ -21,9 +21,9 @@ std::string OpenGvP3pOptions::check() const {
 
 OpenGvP3pOptions OpenGvP3pOptions::from_params(const SolverParams& params) {
   OpenGvP3pOptions o;
-  o.reprojection_px = params.get_double("reprojection_px", o.reprojection_px);
-  o.max_iterations = params.get_int("max_iterations", o.max_iterations);
-  o.confidence = params.get_double("confidence", o.confidence);
+  o.reprojection_px = params.get_double("reprojection_px", o.reprojection_px, 0, kMaxThresholdPx);
+  o.max_iterations = params.get_int("max_iterations", o.max_iterations, 1, kMaxRansacIterations);
+  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
   const std::string refine = params.get_string("refine", "true");
   if (refine != "true" && refine != "false") throw std::invalid_argument("refine must be true or false");
   o.refine = refine == "true";

@@ -86,9 +86,9 @@ std::vector<std::string> PvnetUncertaintyOptions::keys() {
 PvnetUncertaintyOptions PvnetUncertaintyOptions::from_params(const SolverParams& params) {
   PvnetUncertaintyOptions o;
   o.voting = PvnetVotingOptions::from_params(params);
-  o.ratio_window = params.get_double("ratio_window", o.ratio_window);
-  o.min_variance_px2 = params.get_double("min_variance_px2", o.min_variance_px2);
-  o.max_iterations = params.get_int("max_iterations", o.max_iterations);
+  o.ratio_window = params.get_double("ratio_window", o.ratio_window, 0, 1);
+  o.min_variance_px2 = params.get_double("min_variance_px2", o.min_variance_px2, 0, 1e6);
+  o.max_iterations = params.get_int("max_iterations", o.max_iterations, 0, kMaxLmIterations);
   o.start = params.get_string("start", o.start);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);

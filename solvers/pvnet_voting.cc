@@ -221,10 +221,12 @@ std::vector<std::string> PvnetVotingOptions::keys() {
 
 PvnetVotingOptions PvnetVotingOptions::from_params(const SolverParams& params) {
   PvnetVotingOptions o;
-  o.hypotheses = params.get_int("hypotheses", o.hypotheses);
-  o.cosine_threshold = params.get_double("cosine_threshold", o.cosine_threshold);
-  o.min_inlier_ratio = params.get_double("min_inlier_ratio", o.min_inlier_ratio);
-  o.min_inliers = params.get_int("min_inliers", o.min_inliers);
+  // Each cluster holds its hypotheses and scores each against every candidate: 10^5 is ~2 MB a thread and
+  // 200 times PVNet's 512 in time.
+  o.hypotheses = params.get_int("hypotheses", o.hypotheses, 1, 100000);
+  o.cosine_threshold = params.get_double("cosine_threshold", o.cosine_threshold, 0, 1);
+  o.min_inlier_ratio = params.get_double("min_inlier_ratio", o.min_inlier_ratio, 0, 1);
+  o.min_inliers = params.get_int("min_inliers", o.min_inliers, 2, 1000000);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;

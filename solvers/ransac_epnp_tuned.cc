@@ -16,7 +16,8 @@ std::string RansacTuningOptions::check() const {
 
 RansacTuningOptions RansacTuningOptions::from_params(const SolverParams& params) {
   RansacTuningOptions o;
-  o.tuning_samples = params.get_int("tuning_samples", o.tuning_samples);
+  // Every tuning problem is held in memory and solved 15 times per level.
+  o.tuning_samples = params.get_int("tuning_samples", o.tuning_samples, 1, 10000);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;

@@ -8,6 +8,7 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "common/parse.h"
 #include "synth/rng.h"
 
 namespace pnpbench {
@@ -46,11 +47,23 @@ bool SolverRegistry::contains(const std::string& name) const {
 }
 
 std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const SolverParams& params) const {
+  try {
+    return make_unchecked(name, params);
+  } catch (const std::invalid_argument& e) {
+    // An option's own message ("solver option 'hypotheses' ... out of range") names the solver here once.
+    const std::string what = e.what();
+    if (what.rfind("solver '", 0) == 0 || what.rfind("unknown solver", 0) == 0) throw;
+    throw std::invalid_argument("solver " + quoted_excerpt(name) + ": " + what);
+  }
+}
+
+std::unique_ptr<Solver> SolverRegistry::make_unchecked(const std::string& name,
+                                                       const SolverParams& params) const {
   if (ends_with_lm(name)) {
     const std::string base = base_of_lm(name);
     SolverParams base_params, lm_params;
     split_lm_params(params, &base_params, &lm_params);
-    std::unique_ptr<Solver> solver = make(base, base_params);
+    std::unique_ptr<Solver> solver = make_unchecked(base, base_params);
     if (!solver->accepts(CorrType::kPoint))
       throw std::invalid_argument("solver '" + name + "': +lm refines reprojection errors, and '" + base +
                                   "' takes no point correspondences");
@@ -61,8 +74,8 @@ std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const Solv
     if (std::find(it->option_keys.begin(), it->option_keys.end(), kv.first) == it->option_keys.end()) {
       std::string keys;
       for (const std::string& k : it->option_keys) keys += (keys.empty() ? "" : ", ") + k;
-      throw std::invalid_argument("solver '" + name + "' has no option '" + kv.first +
-                                  "' (options: " + (keys.empty() ? "none" : keys) + ")");
+      throw std::invalid_argument("solver '" + name + "' has no option " + quoted_excerpt(kv.first) +
+                                  " (options: " + (keys.empty() ? "none" : keys) + ")");
     }
   }
   return it->make(params);
@@ -74,7 +87,7 @@ const SolverInfo& SolverRegistry::info(const std::string& name) const {
   if (it == infos_.end()) {
     std::string known;
     for (const SolverInfo& i : list()) known += (known.empty() ? "" : ", ") + i.name;
-    throw std::invalid_argument("unknown solver '" + name + "' (known: " + known + ")");
+    throw std::invalid_argument("unknown solver " + quoted_excerpt(name) + " (known: " + known + ")");
   }
   return *it;
 }

@@ -46,8 +46,9 @@ class SolverRegistry {
   void add(SolverInfo info);  // throws on a duplicate name
   bool contains(const std::string& name) const;
   // Any registered NAME also exists as NAME+lm (solvers/lm_refine.h), whose lm_* options go to the
-  // refinement. Throws std::invalid_argument naming the unknown solver (and the known ones) or the unknown
-  // option.
+  // refinement. Throws std::invalid_argument naming the unknown solver (and the known ones), the unknown
+  // option, or the solver and an option out of its range ("solver 'pvnet-voting': solver option
+  // 'hypotheses' 2000000000 is out of range (allowed: 1 to 100000)").
   std::unique_ptr<Solver> make(const std::string& name, const SolverParams& params = {}) const;
   // The entry of `name`; for NAME+lm, NAME's (the hybrid is learned when NAME is). Throws like make().
   const SolverInfo& info(const std::string& name) const;
@@ -57,6 +58,7 @@ class SolverRegistry {
   std::vector<SolverInfo> list() const;  // sorted by name
 
  private:
+  std::unique_ptr<Solver> make_unchecked(const std::string& name, const SolverParams& params) const;
   std::vector<SolverInfo> infos_;
 };
 

@@ -1,6 +1,9 @@
 #include "solvers/solver.h"
 
+#include "common/parse.h"
+
 #include <chrono>
+#include <new>
 #include <stdexcept>
 
 namespace pnpbench {
@@ -10,54 +13,108 @@ std::string SolverParams::get_string(const std::string& key, const std::string& 
   return it == values.end() ? fallback : it->second;
 }
 
-double SolverParams::get_double(const std::string& key, double fallback) const {
+double SolverParams::get_double(const std::string& key, double fallback, double min, double max) const {
   auto it = values.find(key);
   if (it == values.end()) return fallback;
-  size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(it->second, &used);
-  } catch (const std::exception&) {
-    used = 0;
+  return parse_real(it->second, "solver option '" + key + "'", min, max);
+}
+
+int SolverParams::get_int(const std::string& key, int fallback, int min, int max) const {
+  auto it = values.find(key);
+  if (it == values.end()) return fallback;
+  return static_cast<int>(parse_integer(it->second, "solver option '" + key + "'", min, max));
+}
+
+std::string failure_message(const std::exception& e) {
+  if (dynamic_cast<const std::bad_alloc*>(&e)) return "out of memory while solving this problem";
+  return e.what();
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+void apply_pose_validity(const Problem& problem, PoseValidity validity, Estimate* estimate) {
+  if (!estimate->success || estimate->invalid) return;
+  const std::string why = invalid_pose_reason(problem, estimate->pose());
+  if (why.empty()) return;
+  estimate->invalid = true;
+  // Raw keeps what the solver returned, as the reference implementation does, but never a non-finite pose.
+  if (validity == PoseValidity::kRaw && estimate->R.allFinite() && estimate->t.allFinite()) {
+    estimate->message = "invalid pose (kept: pose_validity raw): " + why;
+    return;
   }
-  if (used == 0 || used != it->second.size())
-    throw std::invalid_argument("solver option '" + key + "' must be a number, got '" + it->second + "'");
-  return v;
+  Estimate failure;
+  failure.invalid = true;
+  failure.ms = estimate->ms;
+  failure.message = "invalid pose: " + why;
+  *estimate = failure;
 }
 
-int SolverParams::get_int(const std::string& key, int fallback) const {
-  if (!has(key)) return fallback;
-  const double v = get_double(key, fallback);
-  if (v != static_cast<int>(v))
-    throw std::invalid_argument("solver option '" + key + "' must be an integer, got '" + values.at(key) +
-                                "'");
-  return static_cast<int>(v);
+Estimate timed_solve(const Solver& solver, const Problem& problem, PoseValidity validity) {
+  return solver.solve_batch({&problem}, 1, validity).front();
 }
 
-Estimate timed_solve(const Solver& solver, const Problem& problem) {
-  const auto start = std::chrono::steady_clock::now();
-  Estimate est;
-  try {
-    const std::string defect = problem.validate();
-    if (!defect.empty()) throw std::invalid_argument("invalid problem: " + defect);
-    est = solver.solve(problem);
-    if (est.success && (!est.R.allFinite() || !est.t.allFinite())) {
-      est = Estimate{};
-      est.message = "solver returned a non-finite pose";
+std::vector<Estimate> Solver::solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                          PoseValidity validity) const {
+  const long n = static_cast<long>(problems.size());
+  std::vector<Estimate> out(problems.size());
+  // Degenerate problems fail here, before the solver; malformed ones go on to do_solve_batch, which says so.
+  std::vector<char> degenerate(problems.size(), 0);
+  if (validity == PoseValidity::kChecked) {
+#pragma omp parallel for schedule(dynamic, 16) num_threads(threads > 0 ? threads : 1)
+    for (long i = 0; i < n; ++i) {
+      const auto start = Clock::now();
+      if (!problems[i]->validate().empty()) continue;
+      const std::string why = degenerate_problem_reason(*problems[i]);
+      if (why.empty()) continue;
+      degenerate[i] = 1;
+      out[i].message = "degenerate problem: " + why;
+      out[i].ms = ms_since(start);
     }
-  } catch (const std::exception& e) {
-    est = Estimate{};
-    est.message = e.what();
   }
-  est.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  return est;
+  std::vector<const Problem*> todo;
+  std::vector<size_t> where;
+  for (size_t i = 0; i < problems.size(); ++i) {
+    if (degenerate[i]) continue;
+    todo.push_back(problems[i]);
+    where.push_back(i);
+  }
+  std::vector<Estimate> solved = do_solve_batch(todo, threads, validity);
+  if (solved.size() != todo.size())
+    throw std::logic_error("solver '" + name() + "' returned " + std::to_string(solved.size()) +
+                           " estimates for " + std::to_string(todo.size()) + " problems");
+  for (size_t j = 0; j < todo.size(); ++j) {
+    apply_pose_validity(*todo[j], validity, &solved[j]);
+    out[where[j]] = std::move(solved[j]);
+  }
+  return out;
 }
 
-std::vector<Estimate> Solver::solve_batch(const std::vector<const Problem*>& problems, int threads) const {
+std::vector<Estimate> Solver::do_solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                             PoseValidity) const {
   std::vector<Estimate> out(problems.size());
   const long n = static_cast<long>(problems.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
-  for (long i = 0; i < n; ++i) out[i] = timed_solve(*this, *problems[i]);
+  for (long i = 0; i < n; ++i) {
+    const auto start = Clock::now();
+    Estimate& est = out[i];
+    try {
+      const std::string defect = problems[i]->validate();
+      if (!defect.empty()) throw std::invalid_argument("invalid problem: " + defect);
+      est = solve(*problems[i]);
+    } catch (const std::exception& e) {
+      est = Estimate{};
+      est.message = failure_message(e);
+    }
+    est.ms = ms_since(start);
+  }
   return out;
 }
 

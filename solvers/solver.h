@@ -5,11 +5,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <exception>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "solvers/pose_validity.h"
 #include "synth/problem.h"
 
 namespace pnpbench {
@@ -18,36 +20,68 @@ struct Estimate {
   bool success = false;  // false: no pose; R and t are then unset and must not be read
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // cam_from_obj
   Eigen::Vector3d t = Eigen::Vector3d::Zero();
-  int inliers = -1;                     // consensus size where the method has one, else -1
-  double ms = 0.0;                      // wall time of this solve (for a batch: its share of the batch)
-  std::string message;                  // why it failed, when it did
+  int inliers = -1;     // consensus size where the method has one, else -1
+  double ms = 0.0;      // wall time of this solve (for a batch: its share of the batch)
+  std::string message;  // why it failed, when it did; why the pose is invalid, when it is
+  // The pose the solver returned broke the validity rule (pose_validity.h): a failure under
+  // PoseValidity::kChecked, kept as a success under kRaw. A solver that makes a new pose from another's
+  // estimate (+lm) judges it afresh.
+  bool invalid = false;
   Pose pose() const { return {R, t}; }  // meaningful only when success
 };
 
 // Solver options as strings from a config table; each solver reads what it knows. The registry rejects
-// keys a solver does not declare, so a typo is an error instead of a silent default.
+// keys a solver does not declare, so a typo is an error instead of a silent default. Every number has a
+// range, so that an option that would take absurd memory or time (hypotheses = 2000000000) is refused when
+// the solver is made, not problem by problem: the getters throw std::invalid_argument "solver option 'KEY'
+// VALUE is out of range (allowed: MIN to MAX)" or "... is not a number / an integer".
 struct SolverParams {
   std::map<std::string, std::string> values;
   bool has(const std::string& key) const { return values.count(key) > 0; }
   std::string get_string(const std::string& key, const std::string& fallback) const;
-  double get_double(const std::string& key, double fallback) const;  // throws on a non-number
-  int get_int(const std::string& key, int fallback) const;           // throws on a non-integer
+  double get_double(const std::string& key, double fallback, double min, double max) const;
+  int get_int(const std::string& key, int fallback, int min, int max) const;
 };
+
+// The ranges of the solver options shared by several solvers (each solver's from_params gives the rest).
+constexpr int kMaxRansacIterations = 1000000;  // RANSAC iterations: seconds per problem at the top
+constexpr double kMaxThresholdPx = 10000;      // inlier thresholds and loss scales, pixels
+constexpr int kMaxLmIterations = 10000;        // Levenberg-Marquardt iterations
 
 class Solver {
  public:
   virtual ~Solver() = default;
   virtual std::string name() const = 0;
   virtual bool accepts(CorrType type) const = 0;
-  // Must be thread-safe: sweeps call it from several threads on one instance.
+  // The solver's own answer, unjudged. Must be thread-safe: sweeps call it from several threads on one
+  // instance.
   virtual Estimate solve(const Problem& problem) const = 0;
-  // Batched entry point; the default solves the problems one by one on `threads` threads. A learned
-  // solver overrides it for batched inference.
-  virtual std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads) const;
+  // The entry point of sweeps and `solve`: every estimate obeys the validity rule (`validity`), whatever
+  // do_solve_batch returns. Under kChecked a degenerate problem fails without reaching the solver and a pose
+  // that breaks the rule is a failure marked invalid; under kRaw such a pose is kept, marked invalid.
+  std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                    PoseValidity validity = PoseValidity::kChecked) const;
+
+ protected:
+  // The batched solve itself, one estimate per problem. The default solves the problems one by one on
+  // `threads` threads, validating each and turning exceptions into failures, so one bad problem never ends
+  // a sweep; a learned solver overrides it for batched inference, and a composite one passes `validity` on
+  // to its bases' solve_batch. An override must give the same guarantees; solve_batch judges the poses.
+  virtual std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                               PoseValidity validity) const;
 };
 
-// Validates the problem, times solve() and turns exceptions and non-finite poses into failures, so one bad
-// problem never ends a sweep. Batched overrides of solve_batch must give the same guarantees.
-Estimate timed_solve(const Solver& solver, const Problem& problem);
+// One problem through solve_batch: the same estimate as its batched path.
+Estimate timed_solve(const Solver& solver, const Problem& problem,
+                     PoseValidity validity = PoseValidity::kChecked);
+
+// The validity rule applied to `estimate`, a solve of `problem` (solve_batch applies it to every estimate;
+// a composite solver applies it to its candidates): a success whose pose breaks the rule becomes invalid,
+// and under kChecked a failure. An estimate already judged invalid is left as it is.
+void apply_pose_validity(const Problem& problem, PoseValidity validity, Estimate* estimate);
+
+// The failure message of an exception caught in a solve: its what(), but words for std::bad_alloc (whose
+// what() is "std::bad_alloc").
+std::string failure_message(const std::exception& e);
 
 }  // namespace pnpbench

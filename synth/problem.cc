@@ -60,9 +60,9 @@ std::string Problem::validate() const {
     if (!std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.dx) || !std::isfinite(c.dy))
       return "correspondence " + std::to_string(i) + " holds a NaN or infinite value";
   }
-  if (!(camera.fx > 0) || !(camera.fy > 0) || !std::isfinite(camera.cx) || !std::isfinite(camera.cy) ||
-      camera.width <= 0 || camera.height <= 0)
-    return "camera intrinsics are invalid (fx, fy must be > 0, image size positive)";
+  if (!(camera.fx > 0) || !(camera.fy > 0) || !std::isfinite(camera.fx) || !std::isfinite(camera.fy) ||
+      !std::isfinite(camera.cx) || !std::isfinite(camera.cy) || camera.width <= 0 || camera.height <= 0)
+    return "camera intrinsics are invalid (fx, fy must be finite and > 0, image size positive)";
   if (!(diameter > 0) || !std::isfinite(diameter)) return "object diameter must be positive";
   if (has_ground_truth && (!cam_from_obj.R.allFinite() || !cam_from_obj.t.allFinite()))
     return "ground-truth pose is not finite";

@@ -12,9 +12,12 @@ function(pnpbench_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+pnpbench_add_test(test_parse test_parse.cc)
+pnpbench_add_test(test_file_io test_file_io.cc)
 pnpbench_add_test(test_generator test_generator.cc)
 pnpbench_add_test(test_generator_stats test_generator_stats.cc)
 pnpbench_add_test(test_solvers test_solvers.cc)
+pnpbench_add_test(test_validity test_validity.cc)
 pnpbench_add_test(test_sweep test_sweep.cc LIBS OpenMP::OpenMP_CXX)
 pnpbench_add_test(test_cli test_cli.cc)
 add_dependencies(test_cli pnpbench_cli)
@@ -22,9 +25,20 @@ pnpbench_add_test(test_pvnet test_pvnet.cc)
 pnpbench_add_test(test_compare test_compare.cc)
 add_dependencies(test_compare pnpbench_cli)
 pnpbench_add_test(test_reproduce test_reproduce.cc)
+pnpbench_add_test(test_score test_score.cc)
+add_dependencies(test_score pnpbench_cli)
+# nets/ without LibTorch: the kernels, the training config and checkpoint readers (every configuration);
+# test_train_kernels compares with LibTorch where it is built.
+pnpbench_add_test(test_nets_core test_nets_core.cc LIBS pnpbench_nets_core)
+if(PNPBENCH_WITH_TORCH)
+  pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets)
+  target_compile_definitions(test_train_kernels PRIVATE PNPBENCH_WITH_TORCH=1)
+else()
+  pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets_core)
+  target_compile_definitions(test_train_kernels PRIVATE PNPBENCH_WITH_TORCH=0)
+endif()
 if(PNPBENCH_WITH_TORCH)
   pnpbench_add_test(test_nets test_nets.cc LIBS pnpbench_nets)
-  pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets)
   pnpbench_add_test(test_lm_refine test_lm_refine.cc)
   pnpbench_add_test(test_hybrid test_hybrid.cc)
 endif()
@@ -45,3 +59,36 @@ endforeach()
 add_test(NAME Slurm.ShardedSweepEqualsUnsharded
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/test_slurm.sh $<TARGET_FILE:pnpbench_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Slurm.ShardedSweepEqualsUnsharded PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+
+# The Python module (python/): one CTest test per class of test_python.py, run by the interpreter it was
+# built for with PYTHONPATH=build/python, as a user runs it; exit 77 (skipped) only where that interpreter
+# is missing.
+if(PNPBENCH_BUILD_PYTHON)
+  foreach(case Solvers Problem Files Solve Score Sweep Gil)
+    add_test(NAME Python.${case}
+      COMMAND sh -c "if [ -x \"$0\" ]; then exec \"$0\" \"$1\" \"$2\" -v; else echo \"SKIPPED: $0 not found\"; exit 77; fi"
+              "${PNPBENCH_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/test_python.py" ${case}Test)
+    set_tests_properties(Python.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PNPBENCH_EXE=$<TARGET_FILE:pnpbench_cli>")
+  endforeach()
+endif()
+
+# The installed package: `cmake --install` into a temporary prefix, examples/consumer built against it with
+# find_package(pnpbench) and run, and the installed binary and module checked.
+if(PNPBENCH_BUILD_PYTHON)
+  set(_consumer_python ${PNPBENCH_PYTHON})
+  set(_consumer_site ${PNPBENCH_PYTHON_INSTALL_DIR})
+else()
+  set(_consumer_python "")
+  set(_consumer_site "")
+endif()
+# A sanitizer build's libraries need the sanitizer runtime linked into the consumer too.
+set(_consumer_link_flags "")
+if(PNPBENCH_SANITIZE)
+  string(REPLACE ";" "," _san "${PNPBENCH_SANITIZE}")
+  set(_consumer_link_flags "-fsanitize=${_san}")
+endif()
+add_test(NAME Install.ConsumerFindsThePackage
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_consumer.sh ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          "${_consumer_python}" "${_consumer_site}" "${_consumer_link_flags}")
+set_tests_properties(Install.ConsumerFindsThePackage PROPERTIES TIMEOUT 600)

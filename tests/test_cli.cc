@@ -1,7 +1,10 @@
 // The command line as a user meets it: every bad input gets one clear line and a non-zero exit.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -14,7 +17,9 @@
 namespace {
 
 using Result = pnpbench::testing::CliResult;
-Result run(const std::string& args) { return pnpbench::testing::run_cli(args); }
+Result run(const std::string& args, const std::string& shell_prefix = "") {
+  return pnpbench::testing::run_cli(args, shell_prefix);
+}
 
 std::string tmp(const std::string& name) { return pnpbench::testing::temp_path("cli_" + name); }
 
@@ -36,11 +41,14 @@ values = [0.0, 0.3]
 noise_px = 2
 )";
 
-void expect_error(const Result& r, const std::string& needle) {
-  EXPECT_NE(r.rc, 0) << r.out;
-  EXPECT_NE(r.out.find(needle), std::string::npos) << "expected '" << needle << "' in: " << r.out;
-  EXPECT_EQ(r.out.find("terminate called"), std::string::npos) << r.out;
+// kConfig with its line that starts with `key` replaced by `replacement` (one or more lines).
+std::string config_with(const std::string& key, const std::string& replacement) {
+  std::string text = kConfig;
+  const size_t at = text.find(key);
+  return text.replace(at, text.find('\n', at) - at, replacement);
 }
+
+using testing::expect_error;
 
 // The learned solvers and the train commands exist only in a build with LibTorch (`list` says when not).
 bool built_with_torch() { return run("list").out.find("not in this build") == std::string::npos; }
@@ -140,6 +148,11 @@ class ProblemFiles : public ::testing::Test {
     const size_t end = s.find('\n', at);
     return s.replace(at, end - at, replacement);
   }
+  // `solve` on the problems file edited so, saved as `name`.
+  Result solve_edited(const std::string& name, const std::string& marker, const std::string& replacement) {
+    write(tmp(name), edited(marker, replacement));
+    return run("solve --solver ransac-epnp --in " + tmp(name) + " --out " + tmp("e.csv"));
+  }
   std::string problems_;
 };
 
@@ -207,6 +220,308 @@ TEST_F(ProblemFiles, FewerThanFourKeypointsIsNamed) {
                "at least 4 keypoints");
 }
 
+// Issue 12: an index or size beyond int read from a problems file wrapped (a cluster index of 2^31 crashed
+// every solver, a width of 2^32 + 640 read as 640); each is now an error naming the file, line and range.
+TEST_F(ProblemFiles, IntegersBeyondTheirRangeAreNamedNotWrapped) {
+  const Result k = solve_edited("k.csv", "corr,0,3,", "corr,0,2147483648,1,1,1,1,0");
+  EXPECT_NE(k.rc, -1) << "no signal: " << k.out;
+  expect_error(k, "cluster index 2147483648 is out of range (allowed: 0 to 7)");
+  EXPECT_NE(k.out.find(tmp("k.csv") + ":"), std::string::npos) << k.out;
+  expect_error(solve_edited("w.csv", "camera,0,", "camera,0,800,800,320,240,4294967936,480,point,2"),
+               "width 4294967936 is out of range (allowed: 1 to 2147483647)");
+  expect_error(solve_edited("o.csv", "corr,0,0,", "corr,0,0,1,1,1,1,2"),
+               "is_outlier 2 is out of range (allowed: 0 to 1)");
+  expect_error(solve_edited("fx.csv", "camera,0,", "camera,0,inf,800,320,240,640,480,point,2"),
+               "problem 0: camera intrinsics are invalid (fx, fy must be finite and > 0");
+  expect_error(solve_edited("x.csv", "corr,0,0,", "corr,0,0,1e999,1,1,1,0"),
+               "x '1e999' is beyond the range of a double");
+}
+
+// Issue 12: a megabyte field was echoed in full.
+TEST_F(ProblemFiles, AHugeFieldIsQuotedShort) {
+  const Result r =
+      solve_edited("huge.csv", "corr,0,0,", "corr,0,0," + std::string(1000000, '9') + "x,1,1,1,0");
+  expect_error(r, "(1000001 characters)");
+  EXPECT_LT(r.out.size(), 400u) << r.out.substr(0, 400);
+}
+
+// Issue 12: an output path that is an input overwrote it; the check compares files, not strings.
+TEST_F(ProblemFiles, AnOutputThatIsAnInputIsRefused) {
+  const std::string in = tmp("problems.csv");
+  const std::string other_spelling = std::filesystem::path(in).parent_path().string() + "/./" +
+                                     std::filesystem::path(in).filename().string();
+  expect_error(run("solve --solver ransac-epnp --in " + in + " --out " + other_spelling), "is the file --in");
+  EXPECT_EQ(read(in), problems_);
+  write(tmp("g.toml"), kConfig);
+  expect_error(run("generate --config " + tmp("g.toml") + " --samples 1 --out " + tmp("g.toml")),
+               "is the file --config");
+  expect_error(run("sweep --quiet --config " + tmp("g.toml") + " --out " + tmp("g.toml")),
+               "is the file --config");
+  EXPECT_EQ(read(tmp("g.toml")), kConfig);
+}
+
+bool is_char_device(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode);
+}
+
+// Issue 12: `--out /dev/full` exited 0 ("wrote ..."), and as root the rename replaced the device node.
+TEST(Cli, AFailedWriteIsAnErrorAndTheDeviceStays) {
+  write(tmp("full.toml"), kConfig);
+  ASSERT_EQ(run("generate --config " + tmp("full.toml") + " --samples 1 --out " + tmp("full.csv")).rc, 0);
+  ASSERT_EQ(run("sweep --quiet --config " + tmp("full.toml") + " --samples 2 --shard 1/1 --out " +
+                tmp("full.part.csv"))
+                .rc,
+            0);
+  for (const std::string& cmd :
+       {"sweep --quiet --config " + tmp("full.toml") + " --samples 2",
+        "generate --config " + tmp("full.toml"), "solve --solver epnp-all --in " + tmp("full.csv"),
+        "merge " + tmp("full.part.csv")}) {
+    const Result r = run(cmd + " --out /dev/full");
+    expect_error(r, "/dev/full: write failed: No space left on device");
+    EXPECT_EQ(r.out.find("wrote"), std::string::npos) << r.out;
+    EXPECT_TRUE(is_char_device("/dev/full")) << cmd;
+  }
+  // A pipe is written in place too: /dev/stdout is this test's pipe.
+  const Result out = run("merge " + tmp("full.part.csv") + " --out /dev/stdout");
+  EXPECT_EQ(out.rc, 0) << out.out;
+  EXPECT_NE(out.out.find("solver,corr_type,preset"), std::string::npos) << out.out;
+  // Redirected to a file with stderr, /dev/stdout is that descriptor: neither stream writes over the other.
+  const Result redirected = run("merge " + tmp("full.part.csv") + " --out /dev/stdout > " + tmp("both.txt"));
+  EXPECT_EQ(redirected.rc, 0) << redirected.out;
+  const std::string both = read(tmp("both.txt"));
+  EXPECT_EQ(both.rfind("solver,corr_type,preset", 0), 0u) << both;
+  EXPECT_NE(both.find("\nwrote /dev/stdout from 1 parts\n"), std::string::npos) << both;
+}
+
+// Issue 12: under a file-size limit the process died of SIGXFSZ and left an empty file where a good one was.
+TEST(Cli, AFileSizeLimitIsAnErrorAndTheOldFileStays) {
+  write(tmp("limit.toml"), kConfig);
+  const std::string out = tmp("limit.csv");
+  ASSERT_EQ(run("generate --config " + tmp("limit.toml") + " --samples 1 --out " + out).rc, 0);
+  const std::string good = read(out);
+  ASSERT_GT(good.size(), 150000u) << "bigger than the limit below";
+  const Result r =
+      run("generate --config " + tmp("limit.toml") + " --samples 2 --out " + out, "ulimit -f 100;");
+  EXPECT_NE(r.rc, -1) << "no signal: " << r.out;
+  expect_error(r, out + ": write failed: File too large");
+  EXPECT_EQ(read(out), good);
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(out).parent_path()))
+    EXPECT_EQ(e.path().string().find(out + ".tmp"), std::string::npos) << "temporary left: " << e.path();
+}
+
+// Issue 12: sizes that would need absurd memory or time are refused up front, saying so.
+TEST(Cli, AbsurdSizesAreRefusedUpFront) {
+  write(tmp("huge_samples.toml"), config_with("samples", "samples = 1000000000000"));
+  expect_error(
+      run("sweep --config " + tmp("huge_samples.toml")),
+      "key 'samples' 1000000000000 is out of range (allowed: 1 to 10000000): more problems per level would "
+      "need too much memory and time");
+  write(tmp("ok.toml"), kConfig);
+  expect_error(run("generate --config " + tmp("ok.toml") + " --samples 10000000 --out " + tmp("never.csv")),
+               "GB, more than the 20 GB generate writes");
+  EXPECT_FALSE(std::filesystem::exists(tmp("never.csv")));
+  // CLI11 alone clamped 10^23 to 2^63 - 1 and read 0x10 as 16.
+  expect_error(run("sweep --config " + tmp("ok.toml") + " --samples 100000000000000000000000"),
+               "--samples: value 100000000000000000000000 is out of range (allowed: 1 to 10000000)");
+  expect_error(run("sweep --config " + tmp("ok.toml") + " --samples 0x10"), "'0x10' is not an integer");
+  expect_error(run("sweep --config " + tmp("ok.toml") + " --seed 18446744073709551616"),
+               "--seed: value '18446744073709551616' is out of range");
+  expect_error(run("sweep --config " + tmp("ok.toml") + " --seed -1"), "'-1' is not an unsigned integer");
+  expect_error(run("reproduce --samples 100000000 --out-dir " + tmp("never")), "--samples: value 100000000");
+  write(tmp("wrap.toml"), config_with("samples", "cluster_size = 4294967496"));
+  expect_error(run("sweep --config " + tmp("wrap.toml")),
+               "line 2: key 'cluster_size' 4294967496 is out of range (allowed: 1 to 10000)");
+  write(tmp("wrap2.toml"), config_with("samples", "repeats = 4294967297"));
+  expect_error(run("sweep --config " + tmp("wrap2.toml")), "key 'repeats' 4294967297 is out of range");
+  if (built_with_torch()) {
+    expect_error(run("bench-nets --problems 2000000000"), "--problems: value 2000000000 is out of range");
+    // A weight file, log or checkpoint path that is the training config would replace it.
+    const std::string train_cfg = tmp("train.toml");
+    write(train_cfg, read(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/train_grouped_point.toml"));
+    const std::string before = read(train_cfg);
+    for (const char* flag : {"--out", "--log", "--checkpoint"})
+      expect_error(run("train --config " + train_cfg + " " + flag + " " + train_cfg), "is the file --config");
+    EXPECT_EQ(read(train_cfg), before);
+    expect_error(run("train --config " + tmp("ok.toml") + " --samples 100000000000000000000000"),
+                 "--samples: value 100000000000000000000000 is out of range");
+  }
+}
+
+// Issue 12: pvnet-voting with hypotheses = 2000000000 failed every problem with "std::bad_alloc" and exited
+// 0; every numeric solver option has a range, checked when the solver is made.
+TEST(Cli, SolverOptionsOutOfRangeAreRefusedWhenTheSolverIsMade) {
+  write(tmp("hyp.toml"), config_with("solvers",
+                                     "corr_type = \"vector\"\nsolvers = [\"pvnet-voting\"]\n"
+                                     "[solver_options.pvnet-voting]\nhypotheses = 2000000000"));
+  const Result r = run("sweep --quiet --config " + tmp("hyp.toml") + " --out " + tmp("hyp.csv"));
+  expect_error(r,
+               "solver 'pvnet-voting': solver option 'hypotheses' 2000000000 is out of range (allowed: 1 to "
+               "100000)");
+  EXPECT_EQ(r.out.find("bad_alloc"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(tmp("hyp.csv")));
+  write(tmp("one.csv"), "camera,0,800,800,320,240,640,480,point,2\n");
+  for (const auto& [option, message] : std::vector<std::pair<std::string, std::string>>{
+           {"iterations=2000000000",
+            "solver option 'iterations' 2000000000 is out of range (allowed: 1 to 1000000)"},
+           {"confidence=1.5", "solver option 'confidence' 1.5 is out of range (allowed: 0 to 1)"},
+           {"reprojection_px=1e308",
+            "solver option 'reprojection_px' 1e308 is out of range (allowed: 0 to 10000)"},
+       })
+    expect_error(run("solve --solver ransac-epnp --option " + option + " --in " + tmp("one.csv") + " --out " +
+                     tmp("e.csv")),
+                 "solver 'ransac-epnp': " + message);
+  expect_error(run("solve --solver ransac-epnp+lm --option lm_iterations=100000000 --in " + tmp("one.csv") +
+                   " --out " + tmp("e.csv")),
+               "solver 'ransac-epnp+lm': solver option 'lm_iterations' 100000000 is out of range");
+}
+
+// Issue 12: a sweep whose problems cannot be generated said "generator: generator: ...".
+TEST(Cli, AGeneratorErrorIsSaidOnce) {
+  write(tmp("gen_err.toml"), config_with("samples", "samples = 1\ncluster_size = 5000"));
+  const Result r = run("sweep --quiet --config " + tmp("gen_err.toml") + " --out " + tmp("gen_err.csv"));
+  expect_error(r, "generator: no pose with at least 5000 mask cells");
+  EXPECT_EQ(r.out.find("generator: generator:"), std::string::npos) << r.out;
+}
+
+// Issue 12: range errors printed DBL_MAX in 309 digits (CLI11's NonNegativeNumber).
+TEST(Cli, RangeErrorsPrintPlainNumbers) {
+  const std::string base = std::string(PNPBENCH_SOURCE_DIR) + "/tests/data/quick_baseline.csv";
+  const Result r = run("compare " + base + " " + base + " --tolerance -1e308");
+  EXPECT_EQ(r.rc, 2) << r.out;
+  EXPECT_NE(r.out.find("--tolerance must be a finite number >= 0, got -1e+308"), std::string::npos) << r.out;
+  EXPECT_LT(r.out.size(), 200u) << r.out;
+}
+
+// Issue 12: a huge solver name from a config was echoed in full; names that become file names are plain.
+TEST(Cli, ConfigNamesAreShortInMessagesAndPlainAsFileNames) {
+  write(tmp("long.toml"), config_with("solvers", "solvers = [\"" + std::string(1000000, 'x') + "\"]"));
+  const Result r = run("sweep --config " + tmp("long.toml") + " --out " + tmp("x.csv"));
+  expect_error(r, "unknown solver 'xxxx");
+  EXPECT_NE(r.out.find("(1000000 characters)"), std::string::npos) << r.out.substr(0, 300);
+  EXPECT_LT(r.out.size(), 1000u);
+  for (const auto& [name, why] :
+       std::vector<std::pair<std::string, std::string>>{{"../victim", "holds a path separator"},
+                                                        {"a\\nb", "holds a control character"},
+                                                        {"", "is empty"},
+                                                        {"..", "is '.' or holds '..'"}}) {
+    write(tmp("named.toml"), "name = \"" + name + "\"\n" + kConfig);
+    expect_error(run("sweep --config " + tmp("named.toml")), why);
+  }
+}
+
+// Issue 12: `reproduce` with name = "../victim" and an unmakeable solver deleted ../victim.csv and exited 0;
+// two configs of one name left an empty out-dir while the log said "wrote".
+TEST(Cli, ReproduceWritesAndRemovesOnlyInsideItsOutDir) {
+  namespace fs = std::filesystem;
+  const fs::path root = tmp("repro_root");
+  fs::remove_all(root);
+  fs::create_directories(root / "configs");
+  write((root / "victim.csv").string(), "precious\n");
+  write((root / "configs" / "a.toml").string(),
+        "name = \"../victim\"\n" + config_with("solvers", "solvers = [\"nope\"]"));
+  const std::string out_dir = (root / "out").string();
+  expect_error(
+      run("reproduce --no-plots --quiet --configs " + (root / "configs").string() + " --out-dir " + out_dir),
+      "name '../victim' holds a path separator");
+  EXPECT_EQ(read((root / "victim.csv").string()), "precious\n");
+  fs::remove(root / "configs" / "a.toml");
+  write((root / "configs" / "a.toml").string(), "name = \"same\"\n" + std::string(kConfig));
+  write((root / "configs" / "b.toml").string(), "name = \"same\"\n" + std::string(kConfig));
+  const Result r = run("reproduce --no-plots --quiet --samples 2 --configs " + (root / "configs").string() +
+                       " --out-dir " + out_dir);
+  expect_error(r, "name 'same' is also the name of");
+  EXPECT_EQ(r.out.find("wrote"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out_dir)) << "refused before anything is written";
+}
+
+// Issue 12: merge accepted a part whose rows were edited (the README promised an error).
+TEST(Cli, MergeRefusesAnEditedPartAndAVersion1One) {
+  write(tmp("edit.toml"), kConfig);
+  const std::string cfg = "sweep --quiet --config " + tmp("edit.toml");
+  for (int k = 1; k <= 2; ++k)
+    ASSERT_EQ(
+        run(cfg + " --shard " + std::to_string(k) + "/2 --out " + tmp("e" + std::to_string(k) + ".csv")).rc,
+        0);
+  const std::string part = read(tmp("e1.csv"));
+  ASSERT_EQ(part.rfind("# pnpbench sweep part v2\n# checksum fnv1a64 ", 0), 0u) << part.substr(0, 80);
+  // One digit of one row changed.
+  std::string edited = part;
+  const size_t row = edited.find("\n0,0,0,");
+  ASSERT_NE(row, std::string::npos);
+  const size_t digit = edited.find_first_of("123456789", row + 8);
+  edited[digit] = edited[digit] == '9' ? '8' : '9';
+  write(tmp("edited.csv"), edited);
+  write(tmp("merged.csv"), "keep\n");
+  expect_error(run("merge --out " + tmp("merged.csv") + " " + tmp("edited.csv") + " " + tmp("e2.csv")),
+               tmp("edited.csv") + ":2: the part's checksum does not match its contents");
+  EXPECT_EQ(read(tmp("merged.csv")), "keep\n");
+  std::string v1 = part;
+  v1.replace(0, 24, "# pnpbench sweep part v1");
+  write(tmp("v1.csv"), v1);
+  expect_error(run("merge --out " + tmp("merged.csv") + " " + tmp("v1.csv") + " " + tmp("e2.csv")),
+               tmp("v1.csv") +
+                   ":1: a version 1 part file, from before parts carried a checksum of their rows: "
+                   "run its shard again");
+  expect_error(run("merge --out " + tmp("e2.csv") + " " + tmp("e1.csv") + " " + tmp("e2.csv")),
+               "is the file part");
+  ASSERT_EQ(run("merge --out " + tmp("merged.csv") + " " + tmp("e1.csv") + " " + tmp("e2.csv")).rc, 0);
+}
+
+// The fields of the estimates CSV row of problem `id`.
+std::vector<std::string> estimate_row(const std::string& csv, const std::string& id) {
+  std::istringstream in(csv);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(id + ",", 0) != 0) continue;
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    return f;
+  }
+  return {};
+}
+
+// Issue 12: with every correspondence identical ransac-epnp reported a success with t of about 1e14.
+TEST_F(ProblemFiles, IdenticalCorrespondencesAreADegenerateProblemAndRawKeepsTheAbsurdPose) {
+  std::istringstream in(problems_);
+  std::string out, line;
+  while (std::getline(in, line)) {
+    if (line.rfind("corr,0,", 0) == 0) {
+      const size_t k_end = line.find(',', 7);
+      line = line.substr(0, k_end) + ",100,100,1,1,0";
+    }
+    out += line + "\n";
+  }
+  write(tmp("same.csv"), out);
+  const Result checked =
+      run("solve --solver ransac-epnp --in " + tmp("same.csv") + " --out " + tmp("same_est.csv"));
+  ASSERT_EQ(checked.rc, 0) << checked.out;
+  EXPECT_NE(checked.out.find("(1 failures, 0 invalid poses)"), std::string::npos) << checked.out;
+  const std::string est = read(tmp("same_est.csv"));
+  const std::vector<std::string> row = estimate_row(est, "0");
+  ASSERT_EQ(row.size(), 23u) << est;
+  EXPECT_EQ(row[2], "0");
+  EXPECT_EQ(row[21], "0") << "a degenerate problem is a failure, not an invalid pose";
+  EXPECT_EQ(row[22].rfind("degenerate problem: the predicted image points coincide", 0), 0u) << row[22];
+  EXPECT_EQ(estimate_row(est, "1").at(2), "1") << "the other problems are solved";
+
+  const Result raw = run("solve --solver ransac-epnp --pose-validity raw --in " + tmp("same.csv") +
+                         " --out " + tmp("same_raw.csv"));
+  ASSERT_EQ(raw.rc, 0) << raw.out;
+  EXPECT_NE(raw.out.find("(0 failures, 1 invalid poses)"), std::string::npos) << raw.out;
+  const std::vector<std::string> kept = estimate_row(read(tmp("same_raw.csv")), "0");
+  ASSERT_EQ(kept.size(), 23u);
+  EXPECT_EQ(kept[2], "1") << "raw keeps what the solver returned";
+  EXPECT_EQ(kept[21], "1") << "and marks it invalid";
+  EXPECT_EQ(kept[22].rfind("invalid pose (kept: pose_validity raw): the object would be ", 0), 0u)
+      << kept[22];
+  EXPECT_GT(std::abs(std::stod(kept[16])), 1e10) << "t_z";
+
+  expect_error(run("solve --solver ransac-epnp --pose-validity lax --in " + tmp("same.csv") + " --out " +
+                   tmp("same_lax.csv")),
+               "--pose-validity");
+}
+
 std::string without_timing(const std::string& csv) {
   std::istringstream in(csv);
   std::string out, line;
@@ -243,6 +558,29 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   expect_error(run("merge --out " + tmp("m2.csv") + " " + tmp("p1.csv") + " " + tmp("p2.csv")),
                "missing shard(s) 3");
   expect_error(run("merge --out " + tmp("m3.csv") + " " + tmp("t1.csv")), "not a pnpbench sweep part file");
+}
+
+TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
+  write(tmp("pv.toml"), kConfig);
+  const Result raw =
+      run("sweep --quiet --pose-validity raw --config " + tmp("pv.toml") + " --out " + tmp("pv.csv"));
+  ASSERT_EQ(raw.rc, 0) << raw.out;
+  const std::string csv = read(tmp("pv.csv"));
+  EXPECT_NE(csv.find(",swept,invalid\n"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",outlier_ratio,0\n"), std::string::npos) << "invalid = 0 at these levels: " << csv;
+  // The flag travels in the part files: their merge is the raw sweep, and a checked part is foreign to it.
+  const std::string cfg = "sweep --quiet --config " + tmp("pv.toml");
+  ASSERT_EQ(run(cfg + " --pose-validity raw --shard 1/2 --out " + tmp("pv1.csv")).rc, 0);
+  ASSERT_EQ(run(cfg + " --pose-validity raw --shard 2/2 --out " + tmp("pv2.csv")).rc, 0);
+  ASSERT_EQ(run(cfg + " --shard 2/2 --out " + tmp("pvc2.csv")).rc, 0);
+  ASSERT_EQ(run("merge --out " + tmp("pvm.csv") + " " + tmp("pv1.csv") + " " + tmp("pv2.csv")).rc, 0);
+  EXPECT_EQ(without_timing(read(tmp("pvm.csv"))), without_timing(csv));
+  expect_error(run("merge --out " + tmp("pvx.csv") + " " + tmp("pv1.csv") + " " + tmp("pvc2.csv")),
+               "part of a different sweep");
+  expect_error(run(cfg + " --pose-validity lax --out " + tmp("pvl.csv")), "--pose-validity");
+  write(tmp("pv_bad.toml"), std::string("pose_validity = \"lax\"\n") + kConfig);
+  expect_error(run("sweep --quiet --config " + tmp("pv_bad.toml") + " --out " + tmp("pvb.csv")),
+               "pose_validity must be \"checked\" or \"raw\", got \"lax\"");
 }
 
 }  // namespace

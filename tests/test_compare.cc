@@ -135,8 +135,12 @@ TEST(Compare, MalformedFilesAreNamed) {
   EXPECT_NE(error_of("solver,noise_px\nx,1\n").find("column 'corr_type' missing"), std::string::npos);
   EXPECT_NE(error_of(std::string(kHeader) + "ransac-epnp,point,paper,0\n").find("expected 9 fields, got 4"),
             std::string::npos);
-  EXPECT_NE(error_of(planted(1, 8, "oops")).find("column 'err3d_mean' is not a number: 'oops'"),
+  EXPECT_NE(error_of(planted(1, 8, "oops")).find("column 'err3d_mean' 'oops' is not a number"),
             std::string::npos);
+  // Issue 12: a megabyte cell was echoed in full.
+  const std::string huge = error_of(planted(1, 8, std::string(1000000, '1') + "x"));
+  EXPECT_NE(huge.find("(1000001 characters) is not a number"), std::string::npos) << huge.substr(0, 300);
+  EXPECT_LT(huge.size(), 300u);
   EXPECT_NE(error_of(std::string(kHeader) + kRows + "ransac-epnp,point,paper,0,0.1,0,0.001,x,0.002\n")
                 .find("a second row for solver 'ransac-epnp'"),
             std::string::npos);

@@ -128,7 +128,9 @@ TEST(HybridLm, BadOptionsGiveAClearError) {
   };
   expect("hybrid-lm", params({{"lm_final", "median"}}), "lm_final must be tukey, inliers or none");
   expect("ransac-epnp+lm", params({{"lm_final", "median"}}), "lm_final must be tukey, inliers or none");
-  expect("hybrid-lm", params({{"lm_scale_px", "-1"}}), "lm_scale_px must be > 0");
+  expect("hybrid-lm", params({{"lm_scale_px", "-1"}}),
+         "solver 'hybrid-lm': solver option 'lm_scale_px' -1 is out of range (allowed: 0 to 10000)");
+  expect("hybrid-lm", params({{"lm_scale_px", "0"}}), "lm_scale_px must be > 0");
   expect("hybrid-lm", params({{"weights", "x.pnw"}}), "has no option 'weights'");
   expect("hybrid-lm", params({{"net_solver", "no-such-solver"}}), "unknown solver 'no-such-solver'");
   expect("hybrid-lm", params({{"ransac_solver", "ransac-epnp+lm"}}), "is refined already");

@@ -60,7 +60,9 @@ TEST(LmFinalStep, BadOptionsGiveAClearError) {
   for (const auto& [key, value, part] : {std::tuple<std::string, std::string, std::string>{
                                              "lm_final", "median", "lm_final must be tukey, inliers or none"},
                                          {"lm_scale_px", "0", "lm_scale_px must be > 0"},
-                                         {"lm_iterations", "0", "lm_iterations must be at least 1"}}) {
+                                         {"lm_iterations", "0",
+                                          "solver 'ransac-epnp+lm': solver option 'lm_iterations' 0 is out "
+                                          "of range (allowed: 1 to 10000)"}}) {
     try {
       SolverRegistry::instance().make("ransac-epnp+lm", params({{key, value}}));
       ADD_FAILURE() << key << " = " << value << ": no error";

@@ -20,12 +20,14 @@
 #include "nets/net_solvers.h"
 #include "nets/train.h"
 #include "solvers/registry.h"
+#include "tests/expect_error.h"
 #include "tests/temp_path.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
 namespace {
 
+using testing::expect_error;
 using testing::make_problem;
 
 constexpr int kM = 16;
@@ -253,15 +255,6 @@ TEST_F(Nets, WeightFilesRecordWhatTheyHold) {
   EXPECT_EQ(f.get("train_config"), grouped_->to_toml());
 }
 
-void expect_error(const std::function<void()>& f, const std::string& needle) {
-  try {
-    f();
-    ADD_FAILURE() << "no error; expected one containing '" << needle << "'";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
-  }
-}
-
 TEST_F(Nets, BadWeightFilesAreClearErrors) {
   const std::string bytes = read(grouped_->out);
   const std::string truncated = tmp("truncated.pnw"), foreign = tmp("foreign.pnw"),
@@ -394,131 +387,6 @@ TEST_F(Nets, ALateDecayContinuesAConstantRun) {
   EXPECT_EQ(a.back()[3], b.back()[3]);  // the last logged loss
 }
 
-// The inference MLP kernels against a float64 evaluation of the same weights, and the AVX-512 kernels
-// against the portable ones, on random weights of the network's shapes (grouped 4 -> 128 -> 128 -> 128,
-// wide 7 -> 128 -> 128 -> 1024), groups of 200 rows (not a multiple of the 6-row tile).
-TEST(LocalMlp, MatchesAFloat64EvaluationAndThePortableKernels) {
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
-  const auto random = [&](size_t n) {
-    std::vector<float> v(n);
-    for (float& x : v) x = u(rng);
-    return v;
-  };
-  for (const auto& [in, pooled] : {std::pair<int, int>{4, 128}, std::pair<int, int>{7, 1024}}) {
-    const int width = 128, groups = 3, m = 200;
-    const auto w1 = random(in * width), b1 = random(width), w2 = random(width * width), b2 = random(width),
-               w3 = random(width * pooled), b3 = random(pooled), x = random(groups * m * in);
-    // The float64 reference.
-    std::vector<double> ref(groups * pooled, -1e300);
-    for (int g = 0; g < groups; ++g)
-      for (int r = 0; r < m; ++r) {
-        const float* xr = x.data() + (g * m + r) * in;
-        std::vector<double> h1(width), h2(width);
-        for (int c = 0; c < width; ++c) {
-          double s = b1[c];
-          for (int k = 0; k < in; ++k) s += double{xr[k]} * w1[k * width + c];
-          h1[c] = s > 0 ? s : 0.1 * s;
-        }
-        for (int c = 0; c < width; ++c) {
-          double s = b2[c];
-          for (int k = 0; k < width; ++k) s += h1[k] * w2[k * width + c];
-          h2[c] = s > 0 ? s : 0.1 * s;
-        }
-        for (int c = 0; c < pooled; ++c) {
-          double s = b3[c];
-          for (int k = 0; k < width; ++k) s += h2[k] * w3[k * pooled + c];
-          ref[g * pooled + c] = std::max(ref[g * pooled + c], s);
-        }
-      }
-    for (const Precision precision : {Precision::kFp32, Precision::kBf16}) {
-      const bool bf16 = precision == Precision::kBf16;
-      LocalMlp mlp(precision, in, width, pooled, w1.data(), b1.data(), w2.data(), b2.data(), w3.data(),
-                   b3.data(), 0.1f);
-      std::vector<float> fast(groups * pooled), portable(groups * pooled);
-      mlp.pool(x.data(), groups, m, fast.data());
-      mlp.set_portable(true);
-      mlp.pool(x.data(), groups, m, portable.data());
-      double worst_ref = 0, worst_kernels = 0, scale = 0;
-      for (int i = 0; i < groups * pooled; ++i) {
-        scale = std::max(scale, std::fabs(ref[i]));
-        worst_ref = std::max(worst_ref, std::fabs(fast[i] - ref[i]));
-        worst_kernels = std::max(worst_kernels, double{std::fabs(fast[i] - portable[i])});
-      }
-      // Measured, outputs of magnitude ~2: bf16 5e-3 from float64 (it keeps 8 bits) and 3e-5 (4 inputs) or
-      // 6e-4 (1024 wide) between its kernels, which sum in different orders; fp32 ~1e-6, kernels identical.
-      EXPECT_LT(worst_ref, (bf16 ? 0.01 : 1e-5) * scale) << in << (bf16 ? " bf16" : " fp32");
-      if (LocalMlp::native(precision) && bf16) {
-        EXPECT_LT(worst_kernels, 2e-3 * scale) << in;
-      } else if (LocalMlp::native(precision)) {
-        EXPECT_EQ(worst_kernels, 0.0) << in;
-      }
-      if (bf16) {
-        EXPECT_GT(worst_ref, 1e-4 * scale);  // the rounding is really there: not the fp32 path
-      }
-    }
-  }
-  EXPECT_EQ(to_bf16(1.0f), 0x3f80);
-  EXPECT_EQ(from_bf16(to_bf16(1.00390625f)), 1.0f);  // halfway, rounds to even
-  EXPECT_EQ(from_bf16(to_bf16(1.01171875f)), 1.015625f);
-  EXPECT_TRUE(std::isnan(from_bf16(to_bf16(std::nanf("")))));
-}
-
-TEST(TrainConfig, ParsesAndRejectsBadFiles) {
-  const std::string base =
-      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
-      "log = \"a.csv\"\n";
-  const TrainConfig c = parse_train_config(base, "t.toml");
-  EXPECT_EQ(c.batch_size, 32);
-  EXPECT_EQ(c.checkpoint, "a.pnw.ckpt");
-  EXPECT_EQ(parse_train_config(c.to_toml(), "round trip").to_toml(), c.to_toml());
-  expect_error([&] { parse_train_config(base + "lr_typo = 1\n", "t.toml"); },
-               "t.toml: unknown key 'lr_typo'");
-  expect_error([&] { parse_train_config("arch = \"grouped\"\n", "t.toml"); }, "missing key");
-  expect_error([&] { parse_train_config(base + "lr = \"fast\"\n", "t.toml"); }, "'lr' must be a number");
-  expect_error([&] { parse_train_config(base + "lr_milestones = [0.9, 0.5]\n", "t.toml"); }, "increasing");
-  expect_error([&] { parse_train_config(base + "noise_max_px = -1\n", "t.toml"); }, "noise_max_px");
-  expect_error([&] { parse_train_config(base + "name = [\n", "t.toml"); }, "line");
-  std::string deep = base;
-  deep.replace(deep.find("grouped"), 7, "deep");
-  expect_error([&] { parse_train_config(deep, "t.toml"); }, "unknown network");
-}
-
-// Issue 12: numbers out of range are errors naming the key, the line and the allowed range (never a wrap to
-// another value), sizes beyond sense are refused before anything is written, and the three output files must
-// differ.
-TEST(TrainConfig, OutOfRangeValuesAreErrorsNamingKeyLineAndRange) {
-  const std::string base =
-      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
-      "log = \"a.csv\"\n";
-  // 4294967328 = 2^32 + 32 once trained with batch 32, 4294967297 = 2^32 + 1 with one thread.
-  expect_error([&] { parse_train_config(base + "batch_size = 4294967328\n", "t.toml"); },
-               "t.toml: line 8: key 'batch_size' = 4294967328 is out of range: allowed 1 to 4096");
-  expect_error([&] { parse_train_config(base + "threads = 4294967297\n", "t.toml"); },
-               "t.toml: line 8: key 'threads' = 4294967297 is out of range: allowed 1 to 256");
-  expect_error([&] { parse_train_config(base + "cluster_size = 100000\n", "t.toml"); },
-               "key 'cluster_size' = 100000 is out of range: allowed 1 to 4800");
-  std::string huge = base;
-  huge.replace(huge.find("samples = 64"), 12, "samples = 9223372036854775807");
-  expect_error([&] { parse_train_config(huge, "t.toml"); },
-               "key 'samples' = 9223372036854775807 is out of range: allowed 1 to 10000000000");
-  expect_error(
-      [&] { parse_train_config(base + "batch_size = 4096\ncluster_size = 4800\n", "t.toml"); },
-      "batch_size x cluster_size too large: two batches of input would take 4800 MiB (at most 4096)");
-  expect_error([&] { parse_train_config(base + "val_noise_px = [5, -5]\n", "t.toml"); },
-               "t.toml: val_noise_px must hold finite numbers >= 0");
-  expect_error([&] { parse_train_config(base + "lr = inf\n", "t.toml"); }, "lr must be a finite number > 0");
-  expect_error([&] { parse_train_config(base + "checkpoint = \"a.csv\"\n", "t.toml"); },
-               "out, log and checkpoint must be three different files");
-  std::string same = base;
-  same.replace(same.find("log = \"a.csv\""), 13, "log = \"./a.pnw\"");
-  expect_error([&] { parse_train_config(same, "t.toml"); }, "three different files");
-  // The largest sensible values are accepted.
-  const TrainConfig c = parse_train_config(base + "batch_size = 4096\nthreads = 256\n", "t.toml");
-  EXPECT_EQ(c.batch_size, 4096);
-  EXPECT_EQ(c.threads, 256);
-}
-
 // A run whose validation levels are invalid stops before it touches its log.
 TEST(TrainConfig, BadValuesStopARunBeforeItWritesAnything) {
   TrainConfig c = tiny_config("bad_val", NetArch::kGrouped, 4);
@@ -526,27 +394,6 @@ TEST(TrainConfig, BadValuesStopARunBeforeItWritesAnything) {
   c.val_noise_px = {-5};
   expect_error([&] { train(c, {false, 0, false}); }, "val_noise_px must hold finite numbers >= 0");
   EXPECT_EQ(read(c.log), "an earlier log\n");
-}
-
-TEST(TrainConfig, MultiStepSchedule) {
-  TrainConfig c;
-  c.samples = 3200;  // 100 steps of 32
-  c.lr = 1e-3;
-  c.lr_milestones = {0.5, 0.8, 0.9};
-  EXPECT_DOUBLE_EQ(c.lr_at(0), 1e-3);
-  EXPECT_DOUBLE_EQ(c.lr_at(49), 1e-3);
-  EXPECT_DOUBLE_EQ(c.lr_at(50), 1e-4);
-  EXPECT_DOUBLE_EQ(c.lr_at(80), 1e-5);
-  EXPECT_NEAR(c.lr_at(99), 1e-6, 1e-18);
-}
-
-TEST(NetFormat, DecodesTheProtocolTranslationBox) {
-  const float out[7] = {1, 0, 0, 0, -0.5f, 0.5f, 0};
-  const Pose p = decode_pose(out);
-  EXPECT_LT((p.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
-  EXPECT_NEAR(p.t.x(), -2.0, 1e-6);
-  EXPECT_NEAR(p.t.y(), 2.0, 1e-6);
-  EXPECT_NEAR(p.t.z(), 6.0, 1e-6);
 }
 
 TEST(NetSolvers, DefaultWeightsNameTheFileAndTheCommand) {

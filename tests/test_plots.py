@@ -209,7 +209,7 @@ CLAIM_HEADER = ["| # | The paper's claim | What pnpbench measured | Verdict |", 
 VERDICTS = {
     "claims_hold": [
         "**holds**: P3P/EPnP error ratio 1.05 (median over sweeps); EPnP fails more often at high outlier ratios",
-        "**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 10 px, ×3 at 30 px",
+        "**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 10 px, ×3 at σ = 30 px",
         "**holds**: grouped lower at every level against both ablations (median ratio ≥ ×1.5)",
         "**holds**: voting better at σ ≤ 1 px, the network from σ = 10 px",
         "**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the network "
@@ -218,7 +218,7 @@ VERDICTS = {
     "claims_partly": [
         "**roughly**: the same shape and order of magnitude, but EPnP's median error is lower at 6 of 6 levels "
         "(P3P/EPnP ×1.3)",
-        "**partly**: the network wins from σ = 10 px (×1.2 at 30 px)",
+        "**partly**: the network wins from σ = 10 px (×1.2 at σ = 30 px)",
         "**holds** at 9 of 10 levels (sweeps × ablations); median ratios ×1.5 or more",
         "**partly**: the network wins from σ = 1 px, but voting is not better at σ ≤ 1 px",
         "**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the network "
@@ -344,13 +344,41 @@ class ClaimsTest(unittest.TestCase):
         r = run("claims.py", bad)
         self.assertEqual((r.returncode, r.stderr), (1, f"claims: error: {os.path.join(bad, 'ransac_noise.csv')}: not "
                                                        "a pnpbench summary CSV, missing column(s) err3d_median\n"))
-        self.assertEqual(r.stdout.splitlines(), CLAIM_HEADER)
+        self.assertEqual(r.stdout, "")  # no half table before the error
         with tempfile.TemporaryDirectory() as tmp:
             header, rows = read_csv(data("claims_hold", "ransac_noise.csv"))
             rows[5]["err3d_median"] = "abc"
+            path = os.path.join(tmp, "ransac_noise.csv")
+            write_csv(path, header, rows)
+            r = run("claims.py", tmp)
+            self.assertEqual((r.returncode, r.stdout, r.stderr),
+                             (1, "", f"claims: error: {path}: {rows[5]['solver']}: err3d_median 'abc' is not a number\n"))
+
+    def test_curves_are_paired_by_level_not_by_position(self):
+        # ransac-p3p without its first level: pairing by position would compare sigma = 1 with sigma = 0.
+        with tempfile.TemporaryDirectory() as tmp:
+            header, rows = read_csv(data("claims_hold", "ransac_noise.csv"))
+            first = min(float(r["noise_px"]) for r in rows)
+            rows = [r for r in rows if not (r["solver"] == "ransac-p3p" and float(r["noise_px"]) == first)]
             write_csv(os.path.join(tmp, "ransac_noise.csv"), header, rows)
             r = run("claims.py", tmp)
-            self.assertEqual((r.returncode, r.stderr), (1, "claims: error: could not convert string to float: 'abc'\n"))
+            self.assertEqual((r.returncode, r.stdout), (1, ""))
+            self.assertTrue(r.stderr.startswith("claims: error: curves over different levels ("), r.stderr)
+
+    def test_the_verdict_names_the_sweeps_last_level(self):
+        # The holding set with its last level (30 px) relabelled 20 px: the verdict speaks of 20 px, not of a
+        # hard-coded 30.
+        with tempfile.TemporaryDirectory() as tmp:
+            for f in os.listdir(data("claims_hold")):
+                shutil.copy(data("claims_hold", f), tmp)
+            header, rows = read_csv(os.path.join(tmp, "ransac_noise.csv"))
+            for r in rows:
+                if float(r["noise_px"]) == 30:
+                    r["noise_px"] = "20"
+            write_csv(os.path.join(tmp, "ransac_noise.csv"), header, rows)
+            verdict = self.claims(tmp)[1][3]
+            self.assertTrue(verdict.endswith(" at σ = 20 px"), verdict)
+            self.assertNotIn("30 px", verdict)
 
 
 def png_size(path):

@@ -4,9 +4,12 @@
 
 #include <cmath>
 #include <limits>
+#include <new>
+#include <set>
 
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
+#include "solvers/lm_refine.h"
 #include "solvers/registry.h"
 #include "tests/accuracy_regression.h"
 #include "tests/test_problems.h"
@@ -129,6 +132,48 @@ TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
   }
 }
 
+// The validity rule (README, "Pose validity"): on ordinary levels (0 to 10 px, no outliers) no solver's
+// pose breaks it, so that those numbers are the same under raw and checked (a pose the rule accepts is
+// never changed: tests/test_validity.cc) and unchanged by the rule.
+TEST_P(SolverProperties, NoPoseIsInvalidOnOrdinaryLevels) {
+  for (CorrType type : types_) {
+    std::vector<Problem> problems;
+    for (double noise : {0.0, 2.0, 5.0, 10.0})
+      for (uint64_t i = 0; i < 10; ++i) problems.push_back(make_problem(noise, 0.0, i, type));
+    std::vector<const Problem*> ptrs;
+    for (const Problem& p : problems) ptrs.push_back(&p);
+    const std::vector<Estimate> est = solver_->solve_batch(ptrs, 2, PoseValidity::kChecked);
+    int successes = 0;
+    for (size_t i = 0; i < problems.size(); ++i) {
+      EXPECT_FALSE(est[i].invalid) << to_string(type) << " problem " << i << ": " << est[i].message;
+      successes += est[i].success ? 1 : 0;
+    }
+    EXPECT_GE(successes, 36) << to_string(type) << ": most of 40 ordinary problems are solved";
+  }
+}
+
+// A problem whose correspondences are all one point determines no pose: every solver fails on it, with
+// the reason, in the single and in the batched path, and the problems beside it in a batch are unaffected.
+TEST_P(SolverProperties, ADegenerateProblemIsAFailure) {
+  for (CorrType type : types_) {
+    Problem degenerate = make_problem(1.0, 0.0, 3, type);
+    for (Correspondence& c : degenerate.corrs) c = degenerate.corrs.front();
+    const Problem ordinary = make_problem(1.0, 0.0, 4, type);
+    const Estimate e = timed_solve(*solver_, degenerate);
+    EXPECT_FALSE(e.success);
+    EXPECT_EQ(e.message.rfind("degenerate problem: ", 0), 0u) << e.message;
+    const std::vector<Estimate> batch = solver_->solve_batch({&ordinary, &degenerate, &ordinary}, 2);
+    ASSERT_EQ(batch.size(), 3u);
+    EXPECT_EQ(batch[1].message, e.message);
+    const Estimate alone = timed_solve(*solver_, ordinary);
+    ASSERT_TRUE(alone.success) << alone.message;
+    for (size_t i : {0, 2}) {
+      ASSERT_TRUE(batch[i].success) << batch[i].message;
+      EXPECT_LT((batch[i].t - alone.t).norm(), 1e-5);
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(AllRegistered, SolverProperties, ::testing::ValuesIn(registered_names()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
                            return testing::test_name(info.param);
@@ -151,6 +196,75 @@ TEST(Registry, RejectsUnknownSolversAndOptions) {
   EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
   bad.values["iterations"] = "0";
   EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
+}
+
+// Issue 12: an option that would take absurd memory or time (pvnet-voting hypotheses = 2000000000 failed
+// every problem with "std::bad_alloc") is refused when the solver is made, naming solver, key and range.
+TEST(Registry, EveryNumericOptionHasARangeCheckedWhenMade) {
+  register_all_solvers();
+  const SolverRegistry& registry = SolverRegistry::instance();
+  auto error_of = [&](const std::string& solver, const std::string& key, const std::string& value) {
+    SolverParams p;
+    p.values[key] = value;
+    try {
+      registry.make(solver, p);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(
+      error_of("pvnet-voting", "hypotheses", "2000000000"),
+      "solver 'pvnet-voting': solver option 'hypotheses' 2000000000 is out of range (allowed: 1 to 100000)");
+  EXPECT_EQ(error_of("ransac-epnp+lm", "lm_iterations", "1e9"),
+            "solver 'ransac-epnp+lm': solver option 'lm_iterations' '1e9' is not an integer");
+  // Every numeric key of every solver: 2 * 10^9 is beyond each range (the string-valued keys say why not
+  // otherwise). hybrid-lm passes its net_KEY and ransac_KEY to its bases, which check them (below).
+  const std::set<std::string> text_keys = {"refine", "start", "lm_loss", "lm_final", "weights", "precision"};
+  int checked = 0;
+  for (const SolverInfo& info : registry.list()) {
+    const std::string& solver = info.name;
+    if (solver == "hybrid-lm") continue;
+    for (const std::string& key : info.option_keys) {
+      if (text_keys.count(key)) continue;
+      // hybrid-lm's net_solver / ransac_solver name solvers, and its net_KEY / ransac_KEY options are its
+      // bases' keys, checked above under their own solver's name.
+      if (key.rfind("net_", 0) == 0 || key.rfind("ransac_", 0) == 0) continue;
+      const std::string e = error_of(solver, key, "2000000000");
+      EXPECT_EQ(e.rfind("solver '" + solver + "': solver option '" + key +
+                            "' 2000000000 is out of range (allowed: ",
+                        0),
+                0u)
+          << e;
+      ++checked;
+    }
+  }
+  for (const std::string& key : LmRefineOptions::keys()) {
+    if (text_keys.count(key)) continue;
+    EXPECT_NE(error_of("epnp-all+lm", key, "2000000000").find("is out of range"), std::string::npos) << key;
+    ++checked;
+  }
+  EXPECT_GE(checked, 20);
+  if (registry.contains("hybrid-lm")) {
+    EXPECT_NE(error_of("hybrid-lm", "ransac_iterations", "2000000000")
+                  .find("solver option 'iterations' 2000000000 is out of range (allowed: 1 to 1000000)"),
+              std::string::npos);
+  }
+}
+
+// A per-problem failure never reads "std::bad_alloc".
+TEST(TimedSolve, OutOfMemoryIsSaidInWords) {
+  class Hungry final : public Solver {
+   public:
+    std::string name() const override { return "hungry"; }
+    bool accepts(CorrType) const override { return true; }
+    Estimate solve(const Problem&) const override { throw std::bad_alloc(); }
+  };
+  const Estimate e = timed_solve(Hungry(), testing::make_problem(0, 0));
+  EXPECT_FALSE(e.success);
+  EXPECT_EQ(e.message, "out of memory while solving this problem");
+  EXPECT_EQ(failure_message(std::bad_alloc()), "out of memory while solving this problem");
+  EXPECT_EQ(failure_message(std::runtime_error("why")), "why");
 }
 
 // Accuracy regression bounds for the paper's baselines and the strong classical solvers (see

@@ -198,6 +198,89 @@ TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
   }
 }
 
+// The part's checksum line as the README gives it: FNV-1a 64 of every other line with its newline.
+std::string with_checksum(const std::string& part) {
+  std::istringstream in(part);
+  uint64_t h = 1469598103934665603ULL;
+  std::string line, rest;
+  int n = 0;
+  while (std::getline(in, line)) {
+    if (++n == 2) continue;  // the checksum line itself
+    for (unsigned char c : line + "\n") {
+      h ^= c;
+      h *= 1099511628211ULL;
+    }
+    rest += line + "\n";
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  const size_t first = rest.find('\n') + 1;
+  return rest.substr(0, first) + "# checksum fnv1a64 " + hex + "\n" + rest.substr(first);
+}
+
+// Issue 12: part rows were read with stoi and friends (a bare "stoi" message, values wrapped); a part that
+// passes its checksum but holds a value out of range (a hand-made one) is refused naming column and line.
+TEST_F(SweepDeterminism, PartRowsAreRangeCheckedBehindTheirChecksum) {
+  SweepConfig small = config_;
+  small.samples = 3;
+  write_part_csv(run_sweep(small, quiet()), temp_path("rows.csv"));
+  const std::string part = read_file(temp_path("rows.csv"));
+  ASSERT_EQ(with_checksum(part), part) << "the checksum is the documented one";
+  auto merge_error = [&](const std::string& from, const std::string& to) {
+    std::string text = part;
+    text.replace(text.find(from), from.size(), to);
+    std::ofstream(temp_path("bad_rows.csv")) << with_checksum(text);
+    try {
+      merge_parts({temp_path("bad_rows.csv")});
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string path = temp_path("bad_rows.csv");
+  EXPECT_NE(merge_error("\n1,1,2,", "\n2,1,2,").find("solver_idx 2 is out of range (allowed: 0 to 1)"),
+            std::string::npos);
+  EXPECT_NE(
+      merge_error("\n0,0,0,", "\n0,0,4294967296,").find("index 4294967296 is out of range (allowed: 0 to 2)"),
+      std::string::npos);
+  EXPECT_NE(merge_error("\n0,0,0,1,", "\n0,0,0,7,").find("success 7 is out of range (allowed: 0 to 1)"),
+            std::string::npos);
+  EXPECT_EQ(merge_error("\n0,0,0,1,", "\n0,0,0,x,").rfind(path + ":", 0), 0u) << "names the part and line";
+  // The same edit without the checksum's update is refused as an edit.
+  std::string edited = part;
+  edited.replace(edited.find("\n0,0,0,1,"), 9, "\n0,0,0,0,");
+  std::ofstream(temp_path("edited.csv")) << edited;
+  try {
+    merge_parts({temp_path("edited.csv")});
+    FAIL() << "merged an edited part";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(":2: the part's checksum does not match"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(SweepConfig, IntegersKeepTheirRangeAndNamesArePlain) {
+  const std::string ok = kSmallSweep;
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string text = ok;
+    return text.replace(text.find(from), from.size(), to);
+  };
+  expect_config_error(with("samples = 30", "samples = 20000000"),
+                      "key 'samples' 20000000 is out of range (allowed: 1 to 10000000)");
+  expect_config_error(with("samples = 30", "samples = 30\ncluster_size = 4294967496"),
+                      "key 'cluster_size' 4294967496 is out of range (allowed: 1 to 10000)");
+  expect_config_error(with("samples = 30", "samples = 30\nrepeats = 4294967297"),
+                      "key 'repeats' 4294967297 is out of range (allowed: 1 to 100)");
+  expect_config_error(with("seed = 99", "seed = -1"), "key 'seed' -1 is out of range");
+  expect_config_error(with("name = \"small\"", "name = \"../small\""),
+                      "name '../small' holds a path separator");
+  expect_config_error(with("name = \"small\"", "name = \"\""), "name '' is empty");
+  // Results are kept in memory: samples x levels x solvers is bounded too.
+  std::string many = with("values = [0, 10]", "values = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10]");
+  many = many.replace(many.find("samples = 30"), 12, "samples = 10000000");
+  expect_config_error(many, "results, more than 100000000");
+}
+
 TEST_F(SweepDeterminism, SummarySaysWhichAxisWasSweptAndReadsFilesWithoutTheColumn) {
   const SweepResults r = run_sweep(config_, quiet());
   ASSERT_EQ(r.levels.size(), 2u);

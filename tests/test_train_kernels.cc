@@ -1,5 +1,6 @@
-// The training kernels (nets/train_kernels.h) against LibTorch's autograd and Adam on the same batch, and
-// their determinism: the same bits for every thread count and for the portable and AVX-512 kernels.
+// The training kernels (nets/train_kernels.h) against LibTorch's autograd and Adam on the same batch (where
+// LibTorch is built), and their determinism: the same bits for every thread count and for the portable and
+// AVX-512 kernels.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -67,6 +68,7 @@ Batch make_batch(NetArch arch, int B, int m, bool spread_inputs = false) {
   return b;
 }
 
+#if PNPBENCH_WITH_TORCH
 // max |a - b| / max |b| over one tensor.
 double relative_error(const std::vector<float>& a, const std::vector<float>& b) {
   double worst = 0, scale = 0;
@@ -76,6 +78,7 @@ double relative_error(const std::vector<float>& a, const std::vector<float>& b) 
   }
   return scale > 0 ? worst / scale : worst;
 }
+#endif  // PNPBENCH_WITH_TORCH
 
 bool same_bits(const NetParams& a, const NetParams& b) {
   const auto ta = a.tensors(), tb = b.tensors();
@@ -87,6 +90,7 @@ bool same_bits(const NetParams& a, const NetParams& b) {
 
 const NetArch kArchs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide};
 
+#if PNPBENCH_WITH_TORCH
 // m = 23: neither the clusters (grouped) nor the 184 rows of an ungrouped problem fill whole 6-row tiles.
 TEST(TrainKernels, GradientsMatchLibTorchAutograd) {
   for (const NetArch arch : kArchs) {
@@ -108,6 +112,8 @@ TEST(TrainKernels, GradientsMatchLibTorchAutograd) {
     }
   }
 }
+
+#endif  // PNPBENCH_WITH_TORCH
 
 TEST(TrainKernels, GradientsAreTheSameBitsForEveryThreadCountAndKernel) {
   for (const NetArch arch : kArchs) {
@@ -135,6 +141,7 @@ TEST(TrainKernels, GradientsAreTheSameBitsForEveryThreadCountAndKernel) {
   }
 }
 
+#if PNPBENCH_WITH_TORCH
 TEST(TrainKernels, AdamMatchesTorchOptimAdam) {
   NetParams ours = random_params(NetArch::kGrouped, 13), ref = ours, one_thread = ours;
   AdamState s_ours = make_adam_state(ours), s_ref = make_adam_state(ref), s_one = make_adam_state(ours);
@@ -161,6 +168,7 @@ TEST(TrainKernels, AdamMatchesTorchOptimAdam) {
     EXPECT_LT(relative_error(*va[t].second, *vb[t].second), 1e-6) << a[t].first;
   }
 }
+#endif  // PNPBENCH_WITH_TORCH
 
 }  // namespace
 }  // namespace pnpbench

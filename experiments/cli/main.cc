@@ -3,7 +3,9 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 
+#include <csignal>
 #include <iostream>
+#include <new>
 #include <stdexcept>
 
 #include "experiments/cli/commands.h"
@@ -39,8 +41,14 @@ int main_impl(int argc, char** argv) {
 }  // namespace pnpbench
 
 int main(int argc, char** argv) {
+  // Beyond a file-size limit (ulimit -f) a write then fails with EFBIG, which is reported as an error,
+  // instead of the default SIGXFSZ ending the process with the output half written.
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     return pnpbench::main_impl(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::cerr << "pnpbench: error: out of memory\n";
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << "pnpbench: error: " << e.what() << '\n';
     return 1;

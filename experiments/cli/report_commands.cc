@@ -34,8 +34,8 @@ struct CompareCli {
 // Exit status: 0 no regression, 1 a regression, 2 a file that cannot be read or is not a summary CSV.
 int run_compare(const CompareCli& cli) {
   if (!std::isfinite(cli.tolerance) || cli.tolerance < 0) {
-    std::cerr << "pnpbench compare: error: --tolerance must be a finite number >= 0, got " << cli.tolerance
-              << '\n';
+    std::cerr << "pnpbench compare: error: --tolerance must be a finite number >= 0, got "
+              << plain_number(cli.tolerance) << '\n';
     return 2;
   }
   CompareOptions options;
@@ -69,7 +69,7 @@ void add_report_commands(CLI::App& app, int* exit_code) {
   repro_cmd
       ->add_option("--samples", o.samples,
                    "Problems per level (default: the configs' 2000, 200 with --quick)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_flag(1, kMaxSweepSamples));
   repro_cmd->add_option("--threads", o.threads, "Threads (default: all cores)")->check(threads_range(0));
   repro_cmd->add_option("--python", o.python, "Python with matplotlib for the plots")->capture_default_str();
   repro_cmd->add_option("--cache", o.cache_dir,
@@ -89,9 +89,10 @@ void add_report_commands(CLI::App& app, int* exit_code) {
       "exit 1 if any, 2 on an unreadable file");
   compare_cmd->add_option("baseline", compare->baseline, "Baseline summary CSV")->required();
   compare_cmd->add_option("new", compare->now, "New summary CSV")->required();
-  compare_cmd->add_option("--tolerance", compare->tolerance, "Tolerance")
-      ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+  // Checked by run_compare, so that a bad value is exit 2 with a plain number (CLI11's NonNegativeNumber
+  // printed its bound, DBL_MAX, in 309 digits).
+  compare_cmd->add_option("--tolerance", compare->tolerance, "Tolerance (a finite number >= 0)")
+      ->capture_default_str();
   compare_cmd->callback([compare, exit_code] { *exit_code = run_compare(*compare); });
 }
 

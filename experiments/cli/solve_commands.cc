@@ -1,15 +1,19 @@
-// `pnpbench list` and `pnpbench solve`: the registry's solvers, and one solver on a problems CSV.
-#include <opencv2/core.hpp>
-
+// `pnpbench list`, `solve` and `score`: the registry's solvers, one solver on a problems CSV, and the poses
+// of any solver (an estimates CSV) scored into a summary CSV.
 #include <iostream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "common/file_io.h"
+#include "common/parse.h"
 #include "experiments/cli/commands.h"
 #include "experiments/problem_io.h"
 #include "experiments/register_all.h"
+#include "experiments/score.h"
+#include "experiments/solve.h"
+#include "experiments/summary.h"
 #include "solvers/registry.h"
 
 namespace pnpbench {
@@ -38,7 +42,7 @@ SolverParams parse_option_flags(const std::vector<std::string>& options) {
   for (const std::string& kv : options) {
     const size_t eq = kv.find('=');
     if (eq == std::string::npos || eq == 0)
-      throw std::invalid_argument("--option must be KEY=VALUE, got '" + kv + "'");
+      throw std::invalid_argument("--option must be KEY=VALUE, got " + quoted_excerpt(kv));
     params.values[kv.substr(0, eq)] = kv.substr(eq + 1);
   }
   return params;
@@ -48,27 +52,40 @@ struct SolveCli {
   std::string solver, in, out;
   std::vector<std::string> options;
   int threads = 0;
+  std::string pose_validity = "checked";
 };
 
 int run_solve(const SolveCli& cli) {
+  refuse_output_over_input(cli.out, "--out", cli.in, "--in");
   const std::unique_ptr<Solver> solver =
       SolverRegistry::instance().make(cli.solver, parse_option_flags(cli.options));
   const std::vector<ProblemRecord> records = read_problems_csv(cli.in);
   std::vector<const Problem*> ptrs;
-  for (const ProblemRecord& r : records) {
-    if (!solver->accepts(r.problem.corr_type))
-      throw std::invalid_argument(cli.in + ": problem " + std::to_string(r.id) + " has " +
-                                  to_string(r.problem.corr_type) + " correspondences, which solver '" +
-                                  cli.solver + "' does not accept");
-    ptrs.push_back(&r.problem);
-  }
-  const std::vector<Estimate> estimates =
-      solver->solve_batch(ptrs, cli.threads > 0 ? cli.threads : cv::getNumberOfCPUs());
+  for (const ProblemRecord& r : records) ptrs.push_back(&r.problem);
+  const std::vector<Estimate> estimates = solve_problems(
+      *solver, cli.solver, ptrs,
+      [&](size_t i) { return cli.in + ": problem " + std::to_string(records[i].id); }, cli.threads,
+      parse_pose_validity(cli.pose_validity));
   write_estimates_csv(records, cli.solver, estimates, cli.out);
-  int failures = 0;
-  for (const Estimate& e : estimates) failures += e.success ? 0 : 1;
-  std::cerr << "wrote " << estimates.size() << " estimates (" << failures << " failures) to " << cli.out
-            << '\n';
+  int failures = 0, invalid = 0;
+  for (const Estimate& e : estimates) {
+    failures += e.success ? 0 : 1;
+    invalid += e.invalid ? 1 : 0;
+  }
+  std::cerr << "wrote " << estimates.size() << " estimates (" << failures << " failures, " << invalid
+            << " invalid poses) to " << cli.out << '\n';
+  return 0;
+}
+
+struct ScoreCli {
+  std::string problems, estimates, out, failure_policy = "exclude";
+};
+
+int run_score(const ScoreCli& cli) {
+  const std::vector<SummaryRow> rows =
+      score_files(cli.problems, cli.estimates, parse_failure_policy(cli.failure_policy));
+  write_summary_csv(rows, cli.out);
+  std::cerr << "wrote " << rows.size() << " rows to " << cli.out << '\n';
   return 0;
 }
 
@@ -85,7 +102,23 @@ void add_solve_commands(CLI::App& app, int* exit_code) {
   solve->add_option("--out", cli->out, "Estimates CSV")->required();
   solve->add_option("--option", cli->options, "Solver option KEY=VALUE (repeatable)");
   solve->add_option("--threads", cli->threads, "Threads (default: all cores)")->check(threads_range(0));
+  add_pose_validity_flag(solve, &cli->pose_validity, "checked");
   solve->callback([cli, exit_code] { *exit_code = run_solve(*cli); });
+
+  auto score = std::make_shared<ScoreCli>();
+  CLI::App* score_cmd = app.add_subcommand(
+      "score", "Score an estimates CSV (any solver's poses) against its problems CSV into a summary CSV");
+  score_cmd->add_option("--problems", score->problems, "Problems CSV (with ground truth)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  score_cmd->add_option("--estimates", score->estimates, "Estimates CSV (the format `solve` writes)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  score_cmd->add_option("--out", score->out, "Summary CSV: a row per solver and level record")->required();
+  score_cmd->add_option(
+      "--failure-policy", score->failure_policy,
+      "How a failure enters the numbers: exclude (default) or fallback, as in a sweep config");
+  score_cmd->callback([score, exit_code] { *exit_code = run_score(*score); });
 }
 
 }  // namespace pnpbench

@@ -5,13 +5,15 @@
 #include <string>
 #include <vector>
 
+#include "common/file_io.h"
+#include "common/parse.h"
 #include "experiments/cli/commands.h"
 #include "experiments/config.h"
 #include "experiments/parts.h"
 #include "experiments/problem_io.h"
+#include "experiments/solve.h"
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
-#include "synth/generator.h"
 
 namespace pnpbench {
 namespace {
@@ -19,24 +21,41 @@ namespace {
 struct SweepCli {
   std::string config, out, shard;
   int64_t samples = 0;  // 0: the config's
-  int64_t seed = -1;    // -1: the config's
+  uint64_t seed = 0;
+  bool seed_given = false;
   int threads = 0;
   bool quiet = false;
+  std::string pose_validity;  // empty: the config's
 };
 
 void add_sweep_config_flags(CLI::App* cmd, SweepCli* cli) {
   cmd->add_option("--config", cli->config, "Sweep config (TOML)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--samples", cli->samples, "Problems per level (overrides the config)")
-      ->check(CLI::PositiveNumber);
-  cmd->add_option("--seed", cli->seed, "Seed (overrides the config)")->check(CLI::NonNegativeNumber);
+      ->check(integer_flag(1, kMaxSweepSamples));
+  cmd->add_option_function<std::string>(
+         "--seed",
+         [cli](const std::string& text) {
+           cli->seed = parse_unsigned(text, "--seed");
+           cli->seed_given = true;
+         },
+         "Seed (overrides the config)")
+      ->check(unsigned_flag());
 }
 
 SweepConfig load_config_from_cli(const SweepCli& cli) {
   SweepConfig config = load_sweep_config(cli.config);
   if (cli.samples > 0) config.samples = cli.samples;
-  if (cli.seed >= 0) config.seed = static_cast<uint64_t>(cli.seed);
+  if (cli.seed_given) config.seed = cli.seed;
+  if (!cli.pose_validity.empty()) config.pose_validity = parse_pose_validity(cli.pose_validity);
+  const std::string err = config.check();
+  if (!err.empty()) throw std::invalid_argument(cli.config + " with the command-line overrides: " + err);
   return config;
 }
+
+// A problems file is about this many bytes per correspondence (a corr line at full precision), and
+// generate refuses to write more than kMaxProblemsFileBytes.
+constexpr double kBytesPerCorrespondence = 60;
+constexpr double kMaxProblemsFileBytes = 20e9;
 
 void set_sweep_options_from_cli(const SweepCli& cli, SweepRunOptions* options) {
   options->threads = cli.threads;
@@ -50,6 +69,7 @@ int run_sweep_command(const SweepCli& cli) {
   set_sweep_options_from_cli(cli, &options);
   const std::string out =
       cli.out.empty() ? config.name + (cli.shard.empty() ? ".csv" : ".part.csv") : cli.out;
+  refuse_output_over_input(out, "--out", cli.config, "--config");
   const SweepResults results = run_sweep(config, options);
   if (cli.shard.empty()) {
     write_summary_csv(results, out);
@@ -61,6 +81,7 @@ int run_sweep_command(const SweepCli& cli) {
 }
 
 int run_merge(const std::string& out, const std::vector<std::string>& parts) {
+  for (const std::string& part : parts) refuse_output_over_input(out, "--out", part, "part");
   write_summary_csv(merge_parts(parts), out);
   std::cerr << "wrote " << out << " from " << parts.size() << " parts\n";
   return 0;
@@ -68,21 +89,23 @@ int run_merge(const std::string& out, const std::vector<std::string>& parts) {
 
 int run_generate(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
-  std::vector<ProblemRecord> records;
+  refuse_output_over_input(cli.out, "--out", cli.config, "--config");
+  const int64_t problems = config.samples * config.num_levels();
+  const double bytes = static_cast<double>(problems) * preset_keypoints(config.base.preset).size() *
+                       config.base.cluster_size * kBytesPerCorrespondence;
+  if (bytes > kMaxProblemsFileBytes)
+    throw std::invalid_argument(
+        "generate: " + std::to_string(problems) + " problems of " + std::to_string(config.base.cluster_size) +
+        " correspondences per keypoint would make a problems file of about " + plain_number(bytes / 1e9) +
+        " GB, more than the " + plain_number(kMaxProblemsFileBytes / 1e9) +
+        " GB generate writes; ask for fewer (--samples)");
+  // Problem by problem into the file: memory stays that of one problem whatever the count.
+  ProblemsWriter out(cli.out);
   for (int l = 0; l < config.num_levels(); ++l) {
-    const GeneratorOptions level = config.level(l);
-    for (int64_t i = 0; i < config.samples; ++i) {
-      ProblemRecord r;
-      r.id = l * config.samples + i;
-      r.problem = generate_problem(level, config.seed, l, i);
-      r.level = l;
-      r.noise_px = level.noise_px;
-      r.outlier_ratio = level.outlier_ratio;
-      records.push_back(std::move(r));
-    }
+    for (int64_t i = 0; i < config.samples; ++i) out.add(generate_problem_record(config, l, i));
   }
-  write_problems_csv(records, cli.out);
-  std::cerr << "wrote " << records.size() << " problems to " << cli.out << '\n';
+  out.commit();
+  std::cerr << "wrote " << problems << " problems to " << cli.out << '\n';
   return 0;
 }
 
@@ -96,6 +119,7 @@ void add_sweep_commands(CLI::App& app, int* exit_code) {
   sweep_cmd->add_option("--threads", sweep->threads, "Threads (default: all cores)")->check(threads_range(0));
   sweep_cmd->add_option("--shard", sweep->shard, "Run shard K of N (K/N) and write a part file for `merge`");
   sweep_cmd->add_flag("--quiet", sweep->quiet, "No progress line");
+  add_pose_validity_flag(sweep_cmd, &sweep->pose_validity, "the config's pose_validity, else checked");
   sweep_cmd->callback([sweep, exit_code] { *exit_code = run_sweep_command(*sweep); });
 
   auto merge_out = std::make_shared<std::string>();

@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/file_io.h"
 #include "experiments/cli/commands.h"
 #include "nets/local_mlp.h"
 #include "nets/net_solvers.h"
@@ -41,6 +42,9 @@ void set_train_config_from_cli(const TrainCli& cli, TrainConfig* config) {
 int run_train(const TrainCli& cli) {
   TrainConfig config = load_train_config(cli.config);
   set_train_config_from_cli(cli, &config);
+  refuse_output_over_input(config.out, "out", cli.config, "--config");
+  refuse_output_over_input(config.log, "log", cli.config, "--config");
+  refuse_output_over_input(config.checkpoint, "checkpoint", cli.config, "--config");
   TrainRunOptions options;
   options.resume = cli.resume;
   options.stop_after = cli.stop_after;
@@ -51,6 +55,9 @@ int run_train(const TrainCli& cli) {
               << config.checkpoint << ")\n";
   return 0;
 }
+
+// bench-nets' sizes are bounded so that a typo cannot ask for hours or gigabytes.
+constexpr int kMaxBenchSteps = 100000, kMaxBenchRepeats = 1000, kMaxBenchProblems = 1000000;
 
 struct BenchCli {
   int threads = 2, train_steps = 10, repeats = 5, problems = 2048;
@@ -118,7 +125,7 @@ void add_train_commands(CLI::App& app, int* exit_code) {
       ->required()
       ->check(CLI::ExistingFile);
   train->add_option("--samples", train_cli->samples, "Sample budget (overrides the config)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_flag(1, INT64_MAX));
   train->add_option("--out", train_cli->out, "Weight file (overrides the config; checkpoint: OUT.ckpt)");
   train->add_option("--log", train_cli->log, "CSV log (overrides the config)");
   train->add_option("--checkpoint", train_cli->checkpoint, "Checkpoint file (overrides the config)");
@@ -126,7 +133,7 @@ void add_train_commands(CLI::App& app, int* exit_code) {
       ->check(threads_range(1));
   train->add_flag("--resume", train_cli->resume, "Continue from the checkpoint");
   train->add_option("--stop-after", train_cli->stop_after, "Stop after this many steps, with a checkpoint")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_flag(1, INT64_MAX));
   train->add_flag("--quiet", train_cli->quiet, "No progress lines");
   train->callback([train_cli, exit_code] { *exit_code = run_train(*train_cli); });
 
@@ -134,11 +141,11 @@ void add_train_commands(CLI::App& app, int* exit_code) {
   CLI::App* bench = app.add_subcommand("bench-nets", "Training samples/s and batched inference problems/s");
   bench->add_option("--threads", bench_cli->threads, "LibTorch threads")->check(threads_range(1));
   bench->add_option("--train-steps", bench_cli->train_steps, "Training steps per repeat")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_flag(1, kMaxBenchSteps));
   bench->add_option("--repeats", bench_cli->repeats, "Repeats (the median is reported)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_flag(1, kMaxBenchRepeats));
   bench->add_option("--problems", bench_cli->problems, "Problems per inference repeat")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_flag(1, kMaxBenchProblems));
   bench->add_option("--arch", bench_cli->arch, "grouped, ungrouped or ungrouped-wide");
   bench->callback([bench_cli, exit_code] { *exit_code = run_bench(*bench_cli); });
 }

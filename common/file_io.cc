@@ -1,0 +1,181 @@
+#include "common/file_io.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <climits>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "common/parse.h"
+
+namespace pnpbench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::atomic<unsigned> temp_counter{0};
+
+// A descriptor of this process named as a file (/dev/stdout, /dev/fd/1, /proc/self/fd/1): where a shell
+// redirected it to a regular file, that file belongs to the descriptor, and renaming over it would cut the
+// two apart.
+bool names_a_descriptor(const std::string& path) {
+  std::error_code ec;
+  const fs::path p = fs::absolute(path, ec);
+  if (ec) return false;
+  const std::string parent = fs::weakly_canonical(p.parent_path(), ec).string();
+  if (!ec && parent.rfind("/proc/", 0) == 0) return true;
+  if (!fs::is_symlink(p, ec)) return false;
+  const std::string target = fs::read_symlink(p, ec).string();
+  return !ec && target.rfind("/proc/", 0) == 0;
+}
+
+// The descriptor of this process that `path` names (/dev/stdout, /dev/stderr, /dev/fd/N, /proc/self/fd/N),
+// or -1. Written through a duplicate of it, the output shares the descriptor's offset: `> file 2>&1` then
+// keeps both streams, where a fresh open would write over one with the other.
+int descriptor_of(const std::string& path) {
+  if (path == "/dev/stdout") return 1;
+  if (path == "/dev/stderr") return 2;
+  const std::string prefixes[] = {"/dev/fd/", "/proc/self/fd/", "/proc/" + std::to_string(getpid()) + "/fd/"};
+  for (const std::string& prefix : prefixes) {
+    if (path.rfind(prefix, 0) != 0) continue;
+    try {
+      return static_cast<int>(parse_integer(path.substr(prefix.size()), "descriptor", 0, INT_MAX));
+    } catch (const std::invalid_argument&) {
+      return -1;
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(const std::string& path) : path_(path), target_(path) {
+  if (path.empty()) throw std::runtime_error("output file: the path is empty");
+  if (const int fd = descriptor_of(path); fd >= 0) {
+    fd_ = fcntl(fd, F_DUPFD_CLOEXEC, 0);
+    if (fd_ < 0) fail("cannot write to descriptor " + std::to_string(fd), errno);
+    return;
+  }
+  struct stat st;
+  const bool is_link = lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode);
+  if (is_link) {
+    // The link is kept; the file it names is the one replaced (a dangling link is replaced itself).
+    if (char* real = realpath(path.c_str(), nullptr)) {
+      target_ = real;
+      std::free(real);
+    }
+  }
+  const bool exists = stat(target_.c_str(), &st) == 0;
+  if ((exists && !S_ISREG(st.st_mode)) || names_a_descriptor(path)) {
+    fd_ = open(target_.c_str(), O_WRONLY | O_CLOEXEC | (exists && S_ISREG(st.st_mode) ? O_TRUNC : 0));
+    if (fd_ < 0) fail("cannot open for writing", errno);
+    return;
+  }
+  for (int attempt = 0; fd_ < 0; ++attempt) {
+    tmp_ = target_ + ".tmp." + std::to_string(getpid()) + "." + std::to_string(temp_counter++);
+    fd_ = open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd_ < 0 && (errno != EEXIST || attempt == 100)) {
+      const int error = errno;
+      tmp_.clear();
+      fail("cannot create a temporary file beside it", error);
+    }
+  }
+  // A file replaced keeps its permissions; a new one gets 0666 less the umask, as open() gave the temporary.
+  if (exists && fchmod(fd_, st.st_mode & 07777) != 0) fail("cannot set the permissions", errno);
+}
+
+AtomicFile::~AtomicFile() {
+  if (committed_) return;
+  if (fd_ >= 0) close(fd_);
+  if (!tmp_.empty()) unlink(tmp_.c_str());
+}
+
+void AtomicFile::fail(const std::string& what, int error) {
+  if (fd_ >= 0) close(fd_);
+  fd_ = -1;
+  if (!tmp_.empty()) unlink(tmp_.c_str());
+  tmp_.clear();
+  committed_ = true;  // nothing left for the destructor
+  throw std::runtime_error(path_ + ": " + what + ": " + std::strerror(error));
+}
+
+void AtomicFile::write(const std::string& bytes) {
+  if (committed_) throw std::logic_error(path_ + ": AtomicFile::write after commit");
+  const char* p = bytes.data();
+  size_t left = bytes.size();
+  while (left > 0) {
+    const ssize_t n = ::write(fd_, p, left);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      fail("write failed", errno);
+    }
+    p += n;
+    left -= static_cast<size_t>(n);
+  }
+}
+
+void AtomicFile::commit() {
+  if (committed_) throw std::logic_error(path_ + ": AtomicFile::commit twice");
+  // A pipe, a terminal or a device may not support fsync (EINVAL, EROFS): what was written was accepted.
+  if (fsync(fd_) != 0 && (!tmp_.empty() || (errno != EINVAL && errno != EROFS))) fail("fsync failed", errno);
+  const int fd = fd_;
+  fd_ = -1;
+  if (close(fd) != 0) fail("close failed", errno);
+  if (!tmp_.empty()) {
+    if (std::rename(tmp_.c_str(), target_.c_str()) != 0) fail("cannot rename " + tmp_ + " into place", errno);
+    // The rename itself reaches the disk with the folder's entry; a failure here changes nothing written.
+    const std::string dir = fs::path(target_).parent_path().string();
+    const int dfd = open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (dfd >= 0) {
+      fsync(dfd);
+      close(dfd);
+    }
+  }
+  committed_ = true;
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  AtomicFile file(path);
+  file.write(text);
+  file.commit();
+}
+
+bool same_file(const std::string& a, const std::string& b) {
+  std::error_code ec;
+  const bool same = fs::equivalent(a, b, ec);
+  return !ec && same;
+}
+
+void refuse_output_over_input(const std::string& out, const std::string& out_what, const std::string& in,
+                              const std::string& in_what) {
+  if (same_file(out, in))
+    throw std::invalid_argument(out_what + " " + quoted_excerpt(out) + " is the file " + in_what + " " +
+                                quoted_excerpt(in) + ": writing it would destroy the input");
+}
+
+std::string file_name_error(const std::string& name) {
+  if (name.empty()) return "is empty";
+  if (name.find_first_of("/\\") != std::string::npos) return "holds a path separator";
+  if (name == "." || name.find("..") != std::string::npos) return "is '.' or holds '..'";
+  for (unsigned char c : name)
+    if (c < 0x20 || c == 0x7f) return "holds a control character";
+  return "";
+}
+
+std::string read_file_text(const std::string& path, const std::string& what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open " + what);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace pnpbench

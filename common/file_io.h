@@ -1,0 +1,53 @@
+// Output files that are either written whole or not at all, and the checks on output paths that every
+// command makes before it runs: an output never replaces an input, and a name from a config that becomes a
+// file name stays a plain name.
+#pragma once
+
+#include <string>
+
+namespace pnpbench {
+
+// An output file written through a temporary beside it: write() appends, commit() flushes it to disk
+// (fsync), closes it and renames it over `path`; destroyed without commit() (an exception, say), it removes
+// the temporary and leaves `path` as it was. A target that exists and is not a regular file (/dev/full,
+// a FIFO, a terminal) is written directly, never renamed over (as root, a rename would replace the device
+// node); a descriptor named as a file (/dev/stdout, /dev/fd/N) is written through that descriptor, sharing
+// its offset. A symbolic link is followed: the file it names is replaced, the link kept. Every failure (open,
+// write, fsync, close, rename; ENOSPC, EFBIG under `ulimit -f`) throws std::runtime_error "PATH: what failed:
+// the system's reason".
+class AtomicFile {
+ public:
+  explicit AtomicFile(const std::string& path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  void write(const std::string& bytes);
+  void commit();
+
+ private:
+  [[noreturn]] void fail(const std::string& what, int error);
+  std::string path_;    // as given, for messages
+  std::string target_;  // the file replaced: path_, or where its symbolic link points
+  std::string tmp_;     // empty when writing to the target directly
+  int fd_ = -1;
+  bool committed_ = false;
+};
+
+// The whole file `path` as bytes; throws std::runtime_error "PATH: cannot open WHAT" when it cannot be read.
+std::string read_file_text(const std::string& path, const std::string& what);
+
+// The whole of `text` as the file `path`, through AtomicFile.
+void write_file_atomically(const std::string& path, const std::string& text);
+
+// True when both paths exist and are the same file (std::filesystem::equivalent: also through links and
+// different spellings).
+bool same_file(const std::string& a, const std::string& b);
+// Throws std::invalid_argument "OUT_WHAT PATH is also IN_WHAT: ..." when `out` is the file `in`.
+void refuse_output_over_input(const std::string& out, const std::string& out_what, const std::string& in,
+                              const std::string& in_what);
+
+// Empty when `name` can be used as a file name's stem inside a folder, else what is wrong with it: empty,
+// a path separator, "..", or a control character.
+std::string file_name_error(const std::string& name);
+
+}  // namespace pnpbench

@@ -1,0 +1,20 @@
+# libFuzzer targets, one per reader of a file from outside (scripts/fuzz.sh builds and runs them; their seed
+# corpora are corpus/TARGET/). The libraries are built with coverage instrumentation (PNPBENCH_FUZZ).
+set(PNPBENCH_FUZZ_TARGETS)
+function(pnpbench_add_fuzz_target name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE ${ARGN})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  pnpbench_target_defaults(${name})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+  set(PNPBENCH_FUZZ_TARGETS ${PNPBENCH_FUZZ_TARGETS} ${name} PARENT_SCOPE)
+endfunction()
+
+pnpbench_add_fuzz_target(fuzz_problems_csv pnpbench_experiments)
+pnpbench_add_fuzz_target(fuzz_sweep_toml pnpbench_experiments)
+pnpbench_add_fuzz_target(fuzz_train_toml pnpbench_nets_core)
+pnpbench_add_fuzz_target(fuzz_net_file pnpbench_nets_core)
+pnpbench_add_fuzz_target(fuzz_checkpoint pnpbench_nets_core)
+pnpbench_add_fuzz_target(fuzz_parts pnpbench_experiments)
+pnpbench_add_fuzz_target(fuzz_summary_csv pnpbench_experiments)
+add_custom_target(pnpbench_fuzz DEPENDS ${PNPBENCH_FUZZ_TARGETS})

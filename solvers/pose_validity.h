@@ -1,0 +1,40 @@
+// The pose-validity rule (README, "Pose validity"), one for every solver: a pose counts as a solution only if
+// it is a finite rotation and translation, puts every keypoint in front of the camera and is not absurdly
+// far, and the problem it solves is not degenerate. Pure functions of the problem and the pose, so that
+// applying the rule never makes a number depend on threads or shards.
+#pragma once
+
+#include <string>
+
+#include "synth/problem.h"
+
+namespace pnpbench {
+
+// kChecked (the default): a pose that breaks the rule is a failure. kRaw: the reference implementation's
+// treatment, every finite pose a solver returns is kept (and a pose that breaks the rule is still counted).
+enum class PoseValidity { kChecked, kRaw };
+// "checked" or "raw"; parse throws std::invalid_argument naming the accepted values.
+PoseValidity parse_pose_validity(const std::string& s);
+std::string to_string(PoseValidity validity);
+
+// The rule's tolerances (README, "Pose validity").
+constexpr double kRotationTolerance = 1e-6;  // largest |R^T R - I| entry of a rotation
+// The object's least size in the image, f * diameter / depth (f = max(fx, fy), depth that of its farthest
+// keypoint): an object less than a pixel across cannot be posed from its keypoints. (1e-3 px let through
+// the poses that shrink the object onto one cluster, 0.002 to 0.4 px across, err3d 1e3 to 3e5, which RANSAC
+// finds at 45 to 50 % outliers; legitimate poses of the protocol are 150 px and more.)
+constexpr double kMinProjectedSizePx = 1.0;
+constexpr double kDegenerateImageRel = 1e-9;   // RMS distance from a line, times max(width, height)
+constexpr double kDegenerateObjectRel = 1e-9;  // RMS distance from a line, times the diameter
+
+// Empty when the problem can determine a pose, else why not: its image evidence (point mode: the predicted
+// points (x + dx, y + dy); vector mode: the cells, or the cells with every direction along their line)
+// coincides or lies on one line, or its keypoints coincide or lie on one line. Expects a problem that
+// passed Problem::validate().
+std::string degenerate_problem_reason(const Problem& problem);
+
+// Empty when `pose` may be reported for `problem`, else why not: it is not finite, R is not a rotation,
+// a keypoint is at or behind the camera, or the object would be smaller than kMinProjectedSizePx.
+std::string invalid_pose_reason(const Problem& problem, const Pose& pose);
+
+}  // namespace pnpbench

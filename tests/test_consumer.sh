@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# The installed package as a downstream project meets it: `cmake --install` of this build into a temporary
+# prefix, examples/consumer configured against it with find_package(pnpbench), built and run; the installed
+# headers, binary and (where built) Python module checked too.
+#   tests/test_consumer.sh CMAKE BUILD_DIR SOURCE_DIR PYTHON PYTHON_INSTALL_DIR [LINK_FLAGS]
+# (PYTHON and PYTHON_INSTALL_DIR empty: no module; LINK_FLAGS for the consumer, e.g. a sanitizer runtime.)
+set -euo pipefail
+cmake_bin=$1 build=$2 src=$3 python=$4 site=$5 link_flags=${6:-}
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+prefix=$tmp/prefix
+
+"$cmake_bin" --install "$build" --prefix "$prefix" >"$tmp/install.log"
+for f in include/pnpbench/solvers/solver.h include/pnpbench/synth/generator.h include/pnpbench/experiments/sweep.h \
+  include/pnpbench/common/parse.h lib/cmake/pnpbench/pnpbenchConfig.cmake lib/cmake/pnpbench/pnpbenchConfigVersion.cmake \
+  bin/pnpbench; do
+  [ -e "$prefix/$f" ] || { echo "FAIL: $prefix/$f not installed"; exit 1; }
+done
+[ -e "$prefix/include/pnpbench/cli" ] && { echo "FAIL: the CLI's private headers were installed"; exit 1; }
+
+"$cmake_bin" -S "$src/examples/consumer" -B "$tmp/consumer" -DCMAKE_BUILD_TYPE=Release \
+  -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_EXE_LINKER_FLAGS="$link_flags" >"$tmp/configure.log" || { cat "$tmp/configure.log"; exit 1; }
+"$cmake_bin" --build "$tmp/consumer" -j 2 >"$tmp/build.log" || { cat "$tmp/build.log"; exit 1; }
+# The consumer must have found the installed package, not the build tree.
+grep -q "pnpbench_DIR:PATH=$prefix/lib/cmake/pnpbench" "$tmp/consumer/CMakeCache.txt" ||
+  { echo "FAIL: the consumer did not find pnpbench under $prefix"; grep pnpbench_DIR "$tmp/consumer/CMakeCache.txt"; exit 1; }
+"$tmp/consumer/consumer"
+
+"$prefix/bin/pnpbench" list | grep -q "^ransac-epnp$" || { echo "FAIL: the installed pnpbench does not list ransac-epnp"; exit 1; }
+
+if [ -n "$site" ]; then
+  PYTHONPATH="$prefix/$site" "$python" -c "
+import os, sys, pnpbench
+assert os.path.realpath(pnpbench.__file__).startswith(os.path.realpath('$prefix')), pnpbench.__file__
+assert 'ransac-epnp' in pnpbench.solvers(), pnpbench.solvers()
+print('installed module:', pnpbench.__file__)
+"
+fi
+echo "PASS: installed to $prefix, consumer built and run"

@@ -1,0 +1,133 @@
+// common/file_io.h: outputs written whole or not at all, devices written in place, the output-path checks.
+#include "common/file_io.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+#include "tests/expect_error.h"
+#include "tests/temp_path.h"
+
+namespace pnpbench {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fresh_dir(const std::string& name) {
+  const fs::path dir = fs::path(testing::temp_path("file_io_" + name));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir.string();
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int entries(const std::string& dir) {
+  int n = 0;
+  for (auto it = fs::directory_iterator(dir); it != fs::directory_iterator(); ++it) ++n;
+  return n;
+}
+
+using testing::error_of;
+
+TEST(AtomicFile, ReplacesTheFileWholeAndLeavesNoTemporary) {
+  const std::string dir = fresh_dir("replace");
+  const std::string path = dir + "/out.csv";
+  write_file_atomically(path, "first\n");
+  write_file_atomically(path, "second\n");
+  EXPECT_EQ(read(path), "second\n");
+  EXPECT_EQ(entries(dir), 1);
+}
+
+TEST(AtomicFile, AFailureBeforeCommitLeavesTheOldFile) {
+  const std::string dir = fresh_dir("abort");
+  const std::string path = dir + "/out.csv";
+  write_file_atomically(path, "good\n");
+  {
+    AtomicFile file(path);
+    file.write("half a fi");
+    // Destroyed without commit(), as when an exception passes.
+  }
+  EXPECT_EQ(read(path), "good\n");
+  EXPECT_EQ(entries(dir), 1) << "the temporary is removed";
+}
+
+TEST(AtomicFile, KeepsPermissionsAndSymbolicLinks) {
+  const std::string dir = fresh_dir("links");
+  const std::string target = dir + "/target.csv", link = dir + "/link.csv";
+  write_file_atomically(target, "old\n");
+  ASSERT_EQ(chmod(target.c_str(), 0640), 0);
+  fs::create_symlink("target.csv", link);
+  write_file_atomically(link, "new\n");
+  EXPECT_TRUE(fs::is_symlink(link)) << "the link is kept";
+  EXPECT_EQ(read(target), "new\n");
+  struct stat st;
+  ASSERT_EQ(stat(target.c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0640u);
+}
+
+// As root a rename over /dev/full would replace the device node; the device is written in place and its
+// error reported.
+TEST(AtomicFile, ADeviceIsWrittenInPlaceAndItsErrorReported) {
+  EXPECT_EQ(error_of([] { write_file_atomically("/dev/full", "x\n"); }),
+            "/dev/full: write failed: No space left on device");
+  struct stat st;
+  ASSERT_EQ(stat("/dev/full", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode)) << "/dev/full is still a character device";
+  EXPECT_NO_THROW(write_file_atomically("/dev/null", "x\n"));
+  ASSERT_EQ(stat("/dev/null", &st), 0);
+  EXPECT_TRUE(S_ISCHR(st.st_mode));
+}
+
+TEST(AtomicFile, UnwritablePlacesAreNamed) {
+  const std::string dir = fresh_dir("unwritable");
+  EXPECT_EQ(error_of([&] { write_file_atomically(dir, "x"); }),
+            dir + ": cannot open for writing: Is a directory");
+  EXPECT_NE(error_of([&] {
+              write_file_atomically(dir + "/no/such/dir/x.csv", "x");
+            }).find("cannot create a temporary file beside it: No such file or directory"),
+            std::string::npos);
+  EXPECT_EQ(error_of([] { write_file_atomically("", "x"); }), "output file: the path is empty");
+}
+
+TEST(SameFile, SeesThroughSpellingsAndLinks) {
+  const std::string dir = fresh_dir("same");
+  write_file_atomically(dir + "/a.csv", "a");
+  write_file_atomically(dir + "/b.csv", "b");
+  fs::create_symlink("a.csv", dir + "/l.csv");
+  EXPECT_TRUE(same_file(dir + "/a.csv", dir + "/./a.csv"));
+  EXPECT_TRUE(same_file(dir + "/l.csv", dir + "/a.csv"));
+  EXPECT_FALSE(same_file(dir + "/a.csv", dir + "/b.csv"));
+  EXPECT_FALSE(same_file(dir + "/a.csv", dir + "/missing.csv"));
+  EXPECT_NE(error_of([&] {
+              refuse_output_over_input(dir + "/./a.csv", "--out", dir + "/l.csv", "--in");
+            }).find("is the file --in"),
+            std::string::npos);
+  EXPECT_NO_THROW(refuse_output_over_input(dir + "/new.csv", "--out", dir + "/a.csv", "--in"));
+}
+
+TEST(FileName, PlainNamesOnly) {
+  EXPECT_EQ(file_name_error("noise_sweep"), "");
+  EXPECT_EQ(file_name_error("fig-3a.v2"), "");
+  EXPECT_EQ(file_name_error(""), "is empty");
+  EXPECT_EQ(file_name_error("../victim"), "holds a path separator");
+  EXPECT_EQ(file_name_error("a\\b"), "holds a path separator");
+  EXPECT_EQ(file_name_error(".."), "is '.' or holds '..'");
+  EXPECT_EQ(file_name_error("."), "is '.' or holds '..'");
+  EXPECT_EQ(file_name_error("a\nb"), "holds a control character");
+  EXPECT_EQ(file_name_error(std::string("a\x7f")), "holds a control character");
+}
+
+}  // namespace
+}  // namespace pnpbench

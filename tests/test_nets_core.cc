@@ -1,0 +1,305 @@
+// The torch-free part of nets/ (built and run in every configuration, also under the sanitizers): the
+// inference kernels, the training config, the checkpoint reader and the pose decoding.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "nets/local_mlp.h"
+#include "nets/net_format.h"
+#include "nets/train.h"
+#include "nets/train_checkpoint.h"
+#include "nets/train_kernels.h"
+#include "synth/generator.h"
+#include "tests/expect_error.h"
+#include "tests/temp_path.h"
+
+namespace pnpbench {
+namespace {
+
+using testing::expect_error;
+
+// The inference MLP kernels against a float64 evaluation of the same weights, and the AVX-512 kernels
+// against the portable ones, on random weights of the network's shapes (grouped 4 -> 128 -> 128 -> 128,
+// wide 7 -> 128 -> 128 -> 1024), groups of 200 rows (not a multiple of the 6-row tile).
+TEST(LocalMlp, MatchesAFloat64EvaluationAndThePortableKernels) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-0.3f, 0.3f);
+  const auto random = [&](size_t n) {
+    std::vector<float> v(n);
+    for (float& x : v) x = u(rng);
+    return v;
+  };
+  for (const auto& [in, pooled] : {std::pair<int, int>{4, 128}, std::pair<int, int>{7, 1024}}) {
+    const int width = 128, groups = 3, m = 200;
+    const auto w1 = random(in * width), b1 = random(width), w2 = random(width * width), b2 = random(width),
+               w3 = random(width * pooled), b3 = random(pooled), x = random(groups * m * in);
+    // The float64 reference.
+    std::vector<double> ref(groups * pooled, -1e300);
+    for (int g = 0; g < groups; ++g)
+      for (int r = 0; r < m; ++r) {
+        const float* xr = x.data() + (g * m + r) * in;
+        std::vector<double> h1(width), h2(width);
+        for (int c = 0; c < width; ++c) {
+          double s = b1[c];
+          for (int k = 0; k < in; ++k) s += double{xr[k]} * w1[k * width + c];
+          h1[c] = s > 0 ? s : 0.1 * s;
+        }
+        for (int c = 0; c < width; ++c) {
+          double s = b2[c];
+          for (int k = 0; k < width; ++k) s += h1[k] * w2[k * width + c];
+          h2[c] = s > 0 ? s : 0.1 * s;
+        }
+        for (int c = 0; c < pooled; ++c) {
+          double s = b3[c];
+          for (int k = 0; k < width; ++k) s += h2[k] * w3[k * pooled + c];
+          ref[g * pooled + c] = std::max(ref[g * pooled + c], s);
+        }
+      }
+    for (const Precision precision : {Precision::kFp32, Precision::kBf16}) {
+      const bool bf16 = precision == Precision::kBf16;
+      LocalMlp mlp(precision, in, width, pooled, w1.data(), b1.data(), w2.data(), b2.data(), w3.data(),
+                   b3.data(), 0.1f);
+      std::vector<float> fast(groups * pooled), portable(groups * pooled);
+      mlp.pool(x.data(), groups, m, fast.data());
+      mlp.set_portable(true);
+      mlp.pool(x.data(), groups, m, portable.data());
+      double worst_ref = 0, worst_kernels = 0, scale = 0;
+      for (int i = 0; i < groups * pooled; ++i) {
+        scale = std::max(scale, std::fabs(ref[i]));
+        worst_ref = std::max(worst_ref, std::fabs(fast[i] - ref[i]));
+        worst_kernels = std::max(worst_kernels, double{std::fabs(fast[i] - portable[i])});
+      }
+      // Measured, outputs of magnitude ~2: bf16 5e-3 from float64 (it keeps 8 bits) and 3e-5 (4 inputs) or
+      // 6e-4 (1024 wide) between its kernels, which sum in different orders; fp32 ~1e-6, kernels identical.
+      EXPECT_LT(worst_ref, (bf16 ? 0.01 : 1e-5) * scale) << in << (bf16 ? " bf16" : " fp32");
+      if (LocalMlp::native(precision) && bf16) {
+        EXPECT_LT(worst_kernels, 2e-3 * scale) << in;
+      } else if (LocalMlp::native(precision)) {
+        EXPECT_EQ(worst_kernels, 0.0) << in;
+      }
+      if (bf16) {
+        EXPECT_GT(worst_ref, 1e-4 * scale);  // the rounding is really there: not the fp32 path
+      }
+    }
+  }
+  EXPECT_EQ(to_bf16(1.0f), 0x3f80);
+  EXPECT_EQ(from_bf16(to_bf16(1.00390625f)), 1.0f);  // halfway, rounds to even
+  EXPECT_EQ(from_bf16(to_bf16(1.01171875f)), 1.015625f);
+  EXPECT_TRUE(std::isnan(from_bf16(to_bf16(std::nanf("")))));
+}
+
+TEST(TrainConfig, ParsesAndRejectsBadFiles) {
+  const std::string base =
+      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\n";
+  const TrainConfig c = parse_train_config(base, "t.toml");
+  EXPECT_EQ(c.batch_size, 32);
+  EXPECT_EQ(c.checkpoint, "a.pnw.ckpt");
+  EXPECT_EQ(parse_train_config(c.to_toml(), "round trip").to_toml(), c.to_toml());
+  expect_error([&] { parse_train_config(base + "lr_typo = 1\n", "t.toml"); },
+               "t.toml: unknown key 'lr_typo'");
+  expect_error([&] { parse_train_config("arch = \"grouped\"\n", "t.toml"); }, "missing key");
+  expect_error([&] { parse_train_config(base + "lr = \"fast\"\n", "t.toml"); }, "'lr' must be a number");
+  expect_error([&] { parse_train_config(base + "lr_milestones = [0.9, 0.5]\n", "t.toml"); }, "increasing");
+  expect_error([&] { parse_train_config(base + "noise_max_px = -1\n", "t.toml"); }, "noise_max_px");
+  expect_error([&] { parse_train_config(base + "name = [\n", "t.toml"); }, "line");
+  std::string deep = base;
+  deep.replace(deep.find("grouped"), 7, "deep");
+  expect_error([&] { parse_train_config(deep, "t.toml"); }, "unknown network");
+}
+
+// Issue 12: numbers out of range are errors naming the key, the line and the allowed range (never a wrap to
+// another value), sizes beyond sense are refused before anything is written, and the three output files must
+// differ.
+TEST(TrainConfig, OutOfRangeValuesAreErrorsNamingKeyLineAndRange) {
+  const std::string base =
+      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\n";
+  // 4294967328 = 2^32 + 32 once trained with batch 32, 4294967297 = 2^32 + 1 with one thread.
+  expect_error([&] { parse_train_config(base + "batch_size = 4294967328\n", "t.toml"); },
+               "t.toml: line 8: key 'batch_size' 4294967328 is out of range (allowed: 1 to 4096)");
+  expect_error([&] { parse_train_config(base + "threads = 4294967297\n", "t.toml"); },
+               "t.toml: line 8: key 'threads' 4294967297 is out of range (allowed: 1 to 256)");
+  expect_error([&] { parse_train_config(base + "cluster_size = 100000\n", "t.toml"); },
+               "key 'cluster_size' 100000 is out of range (allowed: 1 to 4800)");
+  std::string huge = base;
+  huge.replace(huge.find("samples = 64"), 12, "samples = 9223372036854775807");
+  expect_error(
+      [&] { parse_train_config(huge, "t.toml"); },
+      "key 'samples' 9223372036854775807 is out of range (allowed: 1 to 10000000000): more would take "
+      "months of training");
+  expect_error(
+      [&] { parse_train_config(base + "batch_size = 4096\ncluster_size = 4800\n", "t.toml"); },
+      "batch_size x cluster_size too large: two batches of input would take 4800 MiB (at most 4096)");
+  expect_error([&] { parse_train_config(base + "val_noise_px = [5, -5]\n", "t.toml"); },
+               "t.toml: val_noise_px must hold finite numbers >= 0");
+  expect_error([&] { parse_train_config(base + "lr = inf\n", "t.toml"); }, "lr must be a finite number > 0");
+  expect_error([&] { parse_train_config(base + "checkpoint = \"a.csv\"\n", "t.toml"); },
+               "out, log and checkpoint must be three different files");
+  std::string same = base;
+  same.replace(same.find("log = \"a.csv\""), 13, "log = \"./a.pnw\"");
+  expect_error([&] { parse_train_config(same, "t.toml"); }, "three different files");
+  // The largest sensible values are accepted.
+  const TrainConfig c = parse_train_config(base + "batch_size = 4096\nthreads = 256\n", "t.toml");
+  EXPECT_EQ(c.batch_size, 4096);
+  EXPECT_EQ(c.threads, 256);
+}
+
+// Found by fuzz_train_toml: a name or path holding a quote, a backslash or a control character wrote a
+// to_toml() record (kept in weight files and checkpoints) that did not parse, so the run could not resume.
+TEST(TrainConfig, TheRecordOfAnyNameAndPathReadsBack) {
+  TrainConfig c;
+  c.samples = 64;
+  c.name = "a \"quoted\" \\ name\twith\ttabs\nand a line\x7f";
+  c.out = "dir with \"quote\"/a.pnw";
+  c.log = "C:\\logs\\a.csv";
+  c.checkpoint = "a.ckpt";
+  const TrainConfig back = parse_train_config(c.to_toml(), "record");
+  EXPECT_EQ(back.name, c.name);
+  EXPECT_EQ(back.out, c.out);
+  EXPECT_EQ(back.log, c.log);
+  EXPECT_EQ(back.to_toml(), c.to_toml());
+  // Plain names are written as before, so that the records of existing files still compare equal.
+  c.name = "net-grouped-point";
+  EXPECT_NE(c.to_toml().find("name = \"net-grouped-point\"\n"), std::string::npos);
+}
+
+TEST(TrainConfig, MultiStepSchedule) {
+  TrainConfig c;
+  c.samples = 3200;  // 100 steps of 32
+  c.lr = 1e-3;
+  c.lr_milestones = {0.5, 0.8, 0.9};
+  EXPECT_DOUBLE_EQ(c.lr_at(0), 1e-3);
+  EXPECT_DOUBLE_EQ(c.lr_at(49), 1e-3);
+  EXPECT_DOUBLE_EQ(c.lr_at(50), 1e-4);
+  EXPECT_DOUBLE_EQ(c.lr_at(80), 1e-5);
+  EXPECT_NEAR(c.lr_at(99), 1e-6, 1e-18);
+}
+
+TEST(NetFormat, DecodesTheProtocolTranslationBox) {
+  const float out[7] = {1, 0, 0, 0, -0.5f, 0.5f, 0};
+  const Pose p = decode_pose(out);
+  EXPECT_LT((p.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_NEAR(p.t.x(), -2.0, 1e-6);
+  EXPECT_NEAR(p.t.y(), 2.0, 1e-6);
+  EXPECT_NEAR(p.t.z(), 6.0, 1e-6);
+}
+
+// A checkpoint of a tiny grouped run at step 4 of 10, with an Adam state of the right size.
+TrainCheckpoint tiny_checkpoint(const std::string& name) {
+  TrainConfig c;
+  c.name = name;
+  c.cluster_size = 16;
+  c.batch_size = 8;
+  c.samples = 80;
+  c.out = pnpbench::testing::temp_path(name + ".pnw");
+  c.log = pnpbench::testing::temp_path(name + ".csv");
+  c.checkpoint = pnpbench::testing::temp_path(name + ".ckpt");
+  TrainCheckpoint ck;
+  ck.config_toml = c.to_toml();
+  ck.config = c;
+  ck.step = 4;
+  ck.elapsed_s = 1.25;
+  ck.has_loss_window = true;
+  ck.loss_sum = 0.1;  // not a short binary fraction: the hex form must keep every bit
+  ck.loss_count = 4;
+  ck.adam_step = 4;
+  const size_t floats = NetParams(c.arch, static_cast<int>(preset_keypoints(c.preset).size())).size();
+  ck.adam_state.assign(2 * floats * sizeof(float), '\x01');
+  ck.payload = "not a LibTorch archive: only the network loader reads it";
+  return ck;
+}
+
+TEST(TrainCheckpoint, WritesAndReadsBackEveryEntry) {
+  const TrainCheckpoint ck = tiny_checkpoint("ckpt_round_trip");
+  write_train_checkpoint(ck, ck.config.checkpoint);
+  const TrainCheckpoint back = read_train_checkpoint(ck.config.checkpoint);
+  EXPECT_EQ(back.config_toml, ck.config_toml);
+  EXPECT_EQ(back.config.to_toml(), ck.config_toml);
+  EXPECT_EQ(back.step, 4);
+  EXPECT_EQ(back.elapsed_s, 1.25);
+  EXPECT_TRUE(back.has_loss_window);
+  EXPECT_EQ(back.loss_sum, 0.1);
+  EXPECT_EQ(back.loss_count, 4);
+  EXPECT_EQ(back.adam_step, 4);
+  EXPECT_EQ(back.adam_state, ck.adam_state);
+  EXPECT_EQ(back.payload, ck.payload);
+}
+
+// Issue 12: every number of a checkpoint is parsed with its range checked, and an error names the entry and
+// the file (the reader used bare stoll/stod: "stoll" for a damaged step, a wrap or a hang for a huge one).
+TEST(TrainCheckpoint, BadEntriesAreErrorsNamingTheEntryAndTheFile) {
+  const TrainCheckpoint ck = tiny_checkpoint("ckpt_bad");
+  const std::string& path = ck.config.checkpoint;
+  write_train_checkpoint(ck, path);
+  const NetFile good = read_net_file(path);
+  const auto expect_entry_error = [&](const std::string& key, const std::string* value,
+                                      const std::string& needle) {
+    NetFile f = good;
+    if (value)
+      f.meta[key] = *value;
+    else
+      f.meta.erase(key);
+    write_net_file(f, path);
+    expect_error([&] { read_train_checkpoint(path); }, path + ": " + needle);
+  };
+  const auto set = [&](const std::string& key, const std::string& value, const std::string& needle) {
+    expect_entry_error(key, &value, needle);
+  };
+  set("step", "ten", "step 'ten' is not an integer");
+  set("step", " 4", "step ' 4' is not an integer");
+  set("step", "11", "step 11 is out of range (allowed: 0 to 10)");
+  set("step", "-1", "step -1 is out of range (allowed: 0 to 10)");
+  set("step", "9223372036854775808", "step 9223372036854775808 is out of range (allowed: 0 to 10)");
+  set("adam_step", "3", "adam_step 3 differs from step 4");
+  set("adam_step", "4x", "adam_step '4x' is not an integer");
+  set("elapsed_s", "-1", "elapsed_s -1 is out of range (allowed: 0 to 1.797693135e+308)");
+  set("elapsed_s", "nan", "elapsed_s nan is out of range");
+  set("elapsed_s", "1e999", "elapsed_s '1e999' is beyond the range of a double");
+  set("loss_sum", "inf", "loss_sum inf is out of range");
+  set("loss_count", "5", "loss_count 5 is out of range (allowed: 0 to 4)");
+  set("adam_state", "short",
+      "adam_state holds 5 bytes, this network needs " + std::to_string(ck.adam_state.size()));
+  set("config", "name = [", "TOML parse error");
+  expect_entry_error("step", nullptr, "the checkpoint has no 'step' entry");
+  expect_entry_error("loss_count", nullptr, "the checkpoint has no 'loss_count' entry");
+  expect_entry_error("adam_state", nullptr, "a checkpoint of the LibTorch trainer of an earlier build");
+  NetFile weights = good;
+  weights.kind = "weights";
+  write_net_file(weights, path);
+  expect_error([&] { read_train_checkpoint(path); }, path + ": holds 'weights', not a checkpoint");
+  // Without a loss window (the first builds' checkpoints) the window restarts.
+  NetFile early = good;
+  early.meta.erase("loss_sum");
+  early.meta.erase("loss_count");
+  write_net_file(early, path);
+  const TrainCheckpoint back = read_train_checkpoint(path);
+  EXPECT_FALSE(back.has_loss_window);
+  EXPECT_EQ(back.loss_count, 0);
+}
+
+TEST(TrainConfig, FirstLrDifferenceIsFoundAtTheMilestones) {
+  TrainConfig constant, decayed;
+  constant.samples = decayed.samples = 3200;  // 100 steps of 32
+  constant.lr_milestones = {};
+  decayed.lr_milestones = {0.5};  // step 50
+  EXPECT_EQ(first_lr_difference(constant, decayed, 50), -1);
+  EXPECT_EQ(first_lr_difference(constant, decayed, 51), 50);
+  EXPECT_EQ(first_lr_difference(decayed, decayed, 100), -1);
+  TrainConfig faster = constant;
+  faster.lr = 2e-3;
+  EXPECT_EQ(first_lr_difference(constant, faster, 1), 0);
+  // The largest budget (10^10 steps of one sample) is compared at once, not step by step.
+  TrainConfig huge = decayed, late = decayed;
+  huge.samples = late.samples = 10'000'000'000;
+  huge.batch_size = late.batch_size = 1;
+  late.lr_milestones = {0.75};
+  EXPECT_EQ(first_lr_difference(huge, late, huge.total_steps()), 5'000'000'000);
+}
+
+}  // namespace
+}  // namespace pnpbench

@@ -1,0 +1,555 @@
+#!/usr/bin/python3
+"""Tests of the Python module pnpbench (python/pnpbench_module.cc) against the command line.
+
+    PYTHONPATH=build/python PNPBENCH_EXE=build/pnpbench /usr/bin/python3 tests/test_python.py [CLASS] [-v]
+
+CTest runs one class per test (tests/CMakeLists.txt) with those two variables set. Every function is checked
+against what the CLI does on the same input: the same solver names, problems, poses, rows and error messages.
+"""
+
+import csv
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+import numpy as np
+
+import pnpbench
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+EXE = os.environ.get("PNPBENCH_EXE", os.path.join(ROOT, "build", "pnpbench"))
+
+POINT_CONFIG = """seed = 5
+samples = 3
+solvers = ["epnp-all", "ransac-epnp"]
+[sweep]
+variable = "noise_px"
+values = [0.0, 3.0]
+outlier_ratio = 0.2
+"""
+VECTOR_CONFIG = """seed = 6
+samples = 3
+corr_type = "vector"
+solvers = ["pvnet-voting"]
+[sweep]
+variable = "outlier_ratio"
+values = [0.0, 0.3]
+noise_px = 2
+"""
+# Enough problems that a failure policy has failures to act on (ransac-epnp at 60 % outliers).
+SCORE_CONFIG = """seed = 11
+samples = 15
+solvers = ["epnp-all", "ransac-epnp"]
+failure_policy = "POLICY"
+[sweep]
+variable = "outlier_ratio"
+values = [0.1, 0.6]
+noise_px = 3
+"""
+
+
+def cli(*args, check=True):
+    """Runs pnpbench; returns (exit status, stdout, stderr)."""
+    r = subprocess.run([EXE, *args], capture_output=True, text=True)
+    if check and r.returncode != 0:
+        raise AssertionError("pnpbench %s failed: %s" % (" ".join(args), r.stderr))
+    return r.returncode, r.stdout, r.stderr
+
+
+def cli_error(*args):
+    """The one error line of a failing CLI call, without its 'pnpbench: error: ' prefix."""
+    rc, _, err = cli(*args, check=False)
+    assert rc != 0, "pnpbench %s should have failed" % " ".join(args)
+    line = err.strip().splitlines()[-1]
+    prefix = "pnpbench: error: "
+    assert line.startswith(prefix), line
+    return line[len(prefix):]
+
+
+def read_estimates(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+def summary_rows_from_csv(path):
+    """A summary CSV as the module's dicts type it: text, float or int by column (seed, samples, failures)."""
+    with open(path) as f:
+        reader = csv.DictReader(f)
+        header = reader.fieldnames
+        rows = []
+        for r in reader:
+            typed = {}
+            for k in header:
+                v = r[k]
+                if k in ("solver", "corr_type", "preset", "solver_note", "swept"):
+                    typed[k] = v
+                elif k in ("samples", "failures", "seed"):
+                    typed[k] = int(v)
+                else:
+                    typed[k] = float(v)
+            rows.append(typed)
+    return header, rows
+
+
+def same(a, b):
+    """Equality with nan == nan."""
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+class TempDirTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls._tmp = tempfile.TemporaryDirectory(prefix="pnpbench_py_")
+        cls.tmp = cls._tmp.name
+
+    @classmethod
+    def tearDownClass(cls):
+        cls._tmp.cleanup()
+
+    @classmethod
+    def write(cls, name, text):
+        path = os.path.join(cls.tmp, name)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def assertRowsEqual(self, a, b, skip=("ms_per_solve",)):
+        self.assertEqual(list(a.keys()), list(b.keys()))
+        for k in a:
+            if k not in skip:
+                self.assertTrue(same(a[k], b[k]), "%s: %r != %r" % (k, a[k], b[k]))
+
+
+class SolversTest(unittest.TestCase):
+    def test_names_are_those_list_shows(self):
+        _, out, _ = cli("list")
+        lines = out.splitlines()
+        # A solver is a line at column 0 followed by its indented description (the note has none).
+        listed = [l for i, l in enumerate(lines) if not l.startswith(" ") and i + 1 < len(lines)
+                  and lines[i + 1].startswith("    ") and l != "NAME+lm"]
+        self.assertEqual(pnpbench.solvers(), sorted(listed))
+        self.assertIn("ransac-epnp", pnpbench.solvers())
+
+    def test_module_reports_its_version(self):
+        self.assertRegex(pnpbench.__version__, r"^\d+\.\d+")
+
+
+def box_problem(noise=0.0, corr_type="point", m=5, seed=0):
+    """A problem built from arrays as a user would: the paper's box keypoints, cells around their true
+    projections, offsets pointing at them (plus noise)."""
+    rng = np.random.default_rng(seed)
+    kp = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+    c = np.cos(0.3)
+    R = np.array([[c, -np.sin(0.3), 0], [np.sin(0.3), c, 0], [0, 0, 1]])
+    t = np.array([0.2, -0.1, 6.0])
+    cam = (800.0, 800.0, 320.0, 240.0, 640, 480)
+    X = kp @ R.T + t
+    uv = np.stack([800 * X[:, 0] / X[:, 2] + 320, 800 * X[:, 1] / X[:, 2] + 240], axis=1)
+    cells = uv[:, None, :] + rng.uniform(-20, 20, size=(8, m, 2))
+    offsets = uv[:, None, :] - cells + rng.normal(0, noise, size=(8, m, 2))
+    if corr_type == "vector":
+        offsets = offsets / np.linalg.norm(offsets, axis=2, keepdims=True)
+    return pnpbench.Problem(kp, cells, offsets, corr_type=corr_type, camera=cam, pose=(R, t)), kp, cells, offsets, R, t
+
+
+class ProblemTest(TempDirTest):
+    def test_attributes_are_what_was_given(self):
+        p, kp, cells, offsets, R, t = box_problem(noise=1.0)
+        np.testing.assert_array_equal(p.keypoints, kp)
+        np.testing.assert_array_equal(p.cells, cells)
+        np.testing.assert_array_equal(p.offsets, offsets)
+        self.assertEqual(p.corr_type, "point")
+        self.assertEqual(p.camera, {"fx": 800.0, "fy": 800.0, "cx": 320.0, "cy": 240.0, "width": 640, "height": 480})
+        np.testing.assert_array_equal(p.pose[0], R)
+        np.testing.assert_array_equal(p.pose[1], t)
+        self.assertEqual(p.diameter, 2.0)
+        self.assertEqual(p.seed, 0)
+        self.assertIsNone(p.id)
+        self.assertIsNone(p.level)
+        self.assertIn("n=8", repr(p))
+
+    def test_defaults_camera_dict_ragged_clusters_and_no_pose(self):
+        _, kp, cells, offsets, _, _ = box_problem(m=8)
+        p = pnpbench.Problem(kp, cells, offsets)
+        self.assertEqual(p.camera, {"fx": 800.0, "fy": 800.0, "cx": 320.0, "cy": 240.0, "width": 640, "height": 480})
+        self.assertIsNone(p.pose)
+        cam = {"fx": 700, "fy": 710, "cx": 300, "cy": 200, "width": 600, "height": np.int64(400)}
+        q = pnpbench.Problem(kp.tolist(), [c[: k + 1] for k, c in enumerate(cells)],
+                             [o[: k + 1] for k, o in enumerate(offsets)], camera=cam, diameter=3.5, seed=9)
+        self.assertEqual(q.camera, {"fx": 700.0, "fy": 710.0, "cx": 300.0, "cy": 200.0, "width": 600, "height": 400})
+        self.assertIsInstance(q.cells, list)
+        self.assertEqual([c.shape for c in q.offsets], [(k + 1, 2) for k in range(8)])
+        np.testing.assert_array_equal(q.cells[3], cells[3][:4])
+        self.assertEqual((q.diameter, q.seed), (3.5, 9))
+
+    def test_a_problem_from_arrays_solves_like_the_same_problem_from_a_file(self):
+        original = pnpbench.generate(self.write("point.toml", POINT_CONFIG))
+        rebuilt = [pnpbench.Problem(p.keypoints, p.cells, p.offsets, p.corr_type, p.camera, p.pose, p.diameter, p.seed)
+                   for p in original]
+        for a, b in zip(pnpbench.solve("magsac", original), pnpbench.solve("magsac", rebuilt)):
+            self.assertTrue(a.success)
+            np.testing.assert_array_equal(a.R, b.R)
+            np.testing.assert_array_equal(a.t, b.t)
+
+    def test_bad_arguments_are_value_errors_naming_them(self):
+        _, kp, cells, offsets, R, t = box_problem()
+        cases = [
+            (dict(keypoints=kp[:, :2]), "keypoints must have shape (n, 3), got (8, 2)"),
+            (dict(keypoints="abc"), "keypoints must be an array of numbers"),
+            (dict(cells=cells[:7]), "cells must have shape (n, m, 2) with n = 8 keypoints, got (7, 5, 2)"),
+            (dict(cells=[c[: k + 1] for k, c in enumerate(cells[:7])]), "cells must hold n = 8 clusters"),
+            (dict(offsets=offsets[:, :4]), "cluster 0 has 5 cells but 4 offsets"),
+            (dict(corr_type="line"), "unknown correspondence type 'line' (expected 'point' or 'vector')"),
+            (dict(camera={"fx": 800}), "camera is missing 'fy'"),
+            (dict(camera={"fx": 1, "fy": 1, "cx": 1, "cy": 1, "width": 1, "height": 1, "k1": 0}),
+             "camera has no key 'k1'"),
+            (dict(camera=(800, 800, 320, 240, 0, 480)), "camera width 0 is out of range (allowed: 1 to 2147483647)"),
+            (dict(camera=(800, 800, 320, 240, 4294967936, 480)), "camera width 4294967936 is out of range"),
+            (dict(camera=(800, 800, 320, 240, 640.5, 480)), "camera width must be an integer, got 640.5"),
+            (dict(camera=(800, 800, 320, 240, 640)), "camera must be a dict or a tuple"),
+            (dict(camera=(-800, 800, 320, 240, 640, 480)), "invalid problem: camera intrinsics are invalid"),
+            (dict(pose=(R[:2], t)), "pose R must have shape (3, 3), got (2, 3)"),
+            (dict(pose=R), "pose must be a pair (R, t)"),
+            (dict(pose=(R, t[:2])), "pose t must have shape (3,), got (2,)"),
+            (dict(keypoints=kp[:3], cells=cells[:3], offsets=offsets[:3]),
+             "invalid problem: a problem needs at least 4 keypoints, this one has 3"),
+            (dict(diameter=0.0), "invalid problem: object diameter must be positive"),
+            (dict(seed=-1), "seed -1 is out of range"),
+        ]
+        nan = offsets.copy()
+        nan[0, 3, 1] = np.nan
+        cases.append((dict(offsets=nan), "invalid problem: correspondence 3 holds a NaN or infinite value"))
+        for change, message in cases:
+            args = dict(keypoints=kp, cells=cells, offsets=offsets)
+            args.update(change)
+            with self.assertRaises(ValueError, msg=message) as e:
+                pnpbench.Problem(**args)
+            self.assertIn(message, str(e.exception))
+
+
+class FilesTest(TempDirTest):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.config = cls.write("point.toml", POINT_CONFIG)
+        cls.problems_csv = os.path.join(cls.tmp, "problems.csv")
+        cli("generate", "--config", cls.config, "--samples", "4", "--seed", "9", "--out", cls.problems_csv)
+
+    def assertSameProblems(self, a, b):
+        self.assertEqual(len(a), len(b))
+        for p, q in zip(a, b):
+            for name in ("keypoints", "cells", "offsets"):
+                np.testing.assert_array_equal(getattr(p, name), getattr(q, name))
+            for name in ("corr_type", "camera", "diameter", "id", "level"):
+                self.assertEqual(getattr(p, name), getattr(q, name), name)
+            np.testing.assert_array_equal(p.pose[0], q.pose[0])
+            np.testing.assert_array_equal(p.pose[1], q.pose[1])
+
+    def test_generate_gives_the_problems_of_the_cli(self):
+        loaded = pnpbench.load_problems(self.problems_csv)
+        generated = pnpbench.generate(self.config, samples=4, seed=9)
+        self.assertEqual(len(loaded), 8)
+        self.assertSameProblems(generated, loaded)
+        self.assertEqual([p.id for p in loaded], list(range(8)))
+        self.assertEqual(loaded[5].level, {"level": 1, "noise_px": 3.0, "outlier_ratio": 0.2, "preset": "paper",
+                                           "swept": "noise_px", "seed": 9})
+        self.assertEqual(len(pnpbench.generate(self.config)), 6)  # the config's samples and seed
+
+    def test_vector_problems(self):
+        path = self.write("vector.toml", VECTOR_CONFIG)
+        csv_path = os.path.join(self.tmp, "vector.csv")
+        cli("generate", "--config", path, "--out", csv_path)
+        problems = pnpbench.generate(path)
+        self.assertSameProblems(problems, pnpbench.load_problems(csv_path))
+        self.assertEqual({p.corr_type for p in problems}, {"vector"})
+        np.testing.assert_allclose(np.linalg.norm(problems[0].offsets, axis=2), 1.0)
+
+    def test_errors_carry_the_cli_messages(self):
+        with open(self.problems_csv) as f:
+            text = f.read()
+        bad = self.write("bad.csv", text.replace("corr,0,0,", "corr,0,0,12,abc,", 1))
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.load_problems(bad)
+        self.assertEqual(str(e.exception), cli_error("solve", "--solver", "epnp-all", "--in", bad, "--out",
+                                                     os.path.join(self.tmp, "e.csv")))
+        self.assertIn("bad.csv:", str(e.exception))
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.load_problems(os.path.join(self.tmp, "nowhere.csv"))
+        self.assertIn("nowhere.csv: cannot open problems file", str(e.exception))
+        config = self.write("bad.toml", POINT_CONFIG + "colour = 1\n")
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.generate(config)
+        self.assertEqual(str(e.exception), cli_error("generate", "--config", config, "--out",
+                                                     os.path.join(self.tmp, "p.csv")))
+        for kwargs, message in [(dict(samples=0), "samples 0 is out of range (allowed: 1 to"),
+                                (dict(seed=-1), "seed -1 is out of range (allowed: 0 to"),
+                                (dict(samples=2 ** 70), "samples 1180591620717411303424 is out of range"),
+                                (dict(samples=1.5), "samples must be an integer, got 1.5")]:
+            with self.assertRaises(ValueError) as e:
+                pnpbench.generate(self.config, **kwargs)
+            self.assertIn(message, str(e.exception))
+
+
+class SolveTest(TempDirTest):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.files = {}
+        for kind, text in (("point", POINT_CONFIG), ("vector", VECTOR_CONFIG)):
+            path = os.path.join(cls.tmp, kind + ".csv")
+            cli("generate", "--config", cls.write(kind + ".toml", text), "--out", path)
+            cls.files[kind] = path
+
+    def cli_solve(self, solver, problems_csv, *options):
+        out = os.path.join(self.tmp, "est.csv")
+        cli("solve", "--solver", solver, "--in", problems_csv, "--out", out, *options)
+        return read_estimates(out)
+
+    def assertSamePoses(self, rows, estimates, what):
+        self.assertEqual(len(rows), len(estimates), what)
+        for row, e in zip(rows, estimates):
+            where = "%s, problem %s" % (what, row["problem"])
+            self.assertEqual(e.success, row["success"] == "1", where)
+            self.assertEqual(e.inliers, int(row["inliers"]), where)
+            # The CLI's message has ',' and line breaks replaced (a CSV cell).
+            self.assertEqual(e.message.replace(",", ";").replace("\n", ";").replace('"', ";"), row["message"], where)
+            if e.success:
+                R = np.array([float(row["r%d%d" % (i, j)]) for i in range(3) for j in range(3)]).reshape(3, 3)
+                t = np.array([float(row["t%d" % i]) for i in range(3)])
+                np.testing.assert_array_equal(e.R, R, where)  # %.17g: bit for bit
+                np.testing.assert_array_equal(e.t, t, where)
+            else:
+                self.assertIsNone(e.R)
+                self.assertIsNone(e.pose)
+
+    def test_every_solver_gives_the_cli_poses(self):
+        # Every registered solver is deterministic (a pose depends on the problem and the options only, the
+        # learned ones on their weights too), and a few +lm hybrids stand for the refinement.
+        names = pnpbench.solvers() + ["ransac-epnp+lm", "epnp-all+lm"]
+        compared = 0
+        for name in names:
+            for kind, path in self.files.items():
+                problems = pnpbench.load_problems(path)
+                try:
+                    estimates = pnpbench.solve(name, problems)
+                except ValueError as e:
+                    # A solver that cannot take these problems (or whose weights are missing) is refused by
+                    # both, with the same reason; the CLI names the problem by file and id (here its index).
+                    expected = re.sub(r"^problems\[(\d+)\]", path.replace("\\", "\\\\") + r": problem \1", str(e))
+                    self.assertEqual(expected, cli_error("solve", "--solver", name, "--in", path, "--out",
+                                                         os.path.join(self.tmp, "x.csv")))
+                    continue
+                self.assertSamePoses(self.cli_solve(name, path), estimates, "%s on %s" % (name, kind))
+                self.assertTrue(all(e.solver == name for e in estimates))
+                compared += 1
+        self.assertGreaterEqual(compared, 9)
+
+    def test_options_and_threads(self):
+        problems = pnpbench.load_problems(self.files["point"])
+        self.assertSamePoses(self.cli_solve("ransac-epnp", self.files["point"], "--option", "iterations=7",
+                                            "--option", "reprojection_px=2.5"),
+                             pnpbench.solve("ransac-epnp", problems, iterations=7, reprojection_px=2.5), "options")
+        self.assertSamePoses(self.cli_solve("opengv-p3p", self.files["point"], "--option", "refine=false"),
+                             pnpbench.solve("opengv-p3p", problems, refine=False), "a boolean option")
+        one = pnpbench.solve("ransac-p3p", problems, threads=1)
+        self.assertSamePoses(self.cli_solve("ransac-p3p", self.files["point"], "--threads", "2"), one, "threads")
+        self.assertEqual(pnpbench.solve("epnp-all", []), [])
+
+    def test_errors_carry_the_cli_messages(self):
+        problems = pnpbench.load_problems(self.files["point"])
+        out = os.path.join(self.tmp, "x.csv")
+        for name, kwargs, flags in [("nope", {}, []),
+                                    ("ransac-epnp", dict(colour=1), ["--option", "colour=1"]),
+                                    ("ransac-epnp", dict(iterations="lots"), ["--option", "iterations=lots"])]:
+            with self.assertRaises(ValueError) as e:
+                pnpbench.solve(name, problems, **kwargs)
+            self.assertEqual(str(e.exception), cli_error("solve", "--solver", name, "--in", self.files["point"],
+                                                         "--out", out, *flags))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.solve("ransac-epnp", pnpbench.load_problems(self.files["vector"]))
+        self.assertEqual(str(e.exception),
+                         "problems[0] has vector correspondences, which solver 'ransac-epnp' does not accept")
+        for threads, message in [(257, "threads 257 is out of range (allowed: 0 to 256)"),
+                                 (-1, "threads -1 is out of range (allowed: 0 to 256)"),
+                                 ("2", "threads must be an integer, got '2'")]:
+            with self.assertRaises(ValueError) as e:
+                pnpbench.solve("epnp-all", problems, threads=threads)
+            self.assertIn(message, str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.solve("ransac-epnp", problems, iterations=[1])
+        self.assertIn("solver option 'iterations' must be a string, number or boolean", str(e.exception))
+        with self.assertRaises(TypeError) as e:
+            pnpbench.solve("epnp-all", problems[:1] + ["not a problem"])
+        self.assertIn("problems[1] is not a pnpbench.Problem", str(e.exception))
+
+
+class ScoreTest(TempDirTest):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.configs = {}
+        cls.sweeps = {}
+        for policy in ("exclude", "fallback"):
+            cls.configs[policy] = cls.write(policy + ".toml", SCORE_CONFIG.replace("POLICY", policy))
+            out = os.path.join(cls.tmp, policy + ".csv")
+            cli("sweep", "--quiet", "--config", cls.configs[policy], "--out", out)
+            cls.sweeps[policy] = summary_rows_from_csv(out)[1]
+        cls.problems = pnpbench.generate(cls.configs["exclude"])
+
+    def by_level(self, level):
+        return [p for p in self.problems if p.level["level"] == level]
+
+    def test_score_of_solve_is_the_sweep_row(self):
+        for policy in ("exclude", "fallback"):
+            rows = self.sweeps[policy]
+            for solver in ("epnp-all", "ransac-epnp"):
+                for level in (0, 1):
+                    problems = self.by_level(level)
+                    row = pnpbench.score(problems, pnpbench.solve(solver, problems), failure_policy=policy)
+                    expected = [r for r in rows if r["solver"] == solver][level]
+                    self.assertRowsEqual(row, expected)
+        failures = sum(r["failures"] for r in self.sweeps["exclude"])
+        self.assertGreater(failures, 0, "the test needs failures to tell the policies apart")
+
+    def test_poses_of_ones_own_solver(self):
+        problems = self.by_level(1)
+        estimates = pnpbench.solve("ransac-epnp", problems)
+        poses = [e.pose for e in estimates]  # (R, t), None for a failure
+        self.assertIn(None, poses)
+        a = pnpbench.score(problems, estimates)
+        b = pnpbench.score(problems, poses)
+        # A None is a plain failure: the poses that `solve` failed as invalid count as failures in both, but
+        # as invalid poses only where the estimates say so.
+        self.assertRowsEqual(a, b, skip=("solver", "ms_per_solve", "invalid"))
+        self.assertEqual(b["invalid"], 0)
+        self.assertEqual(a["invalid"], sum(1 for e in estimates if e.invalid))
+        self.assertEqual(b["solver"], "")
+        self.assertTrue(math.isnan(b["ms_per_solve"]))  # no timing for the caller's poses
+        lists = [None if p is None else (p[0].tolist(), list(p[1])) for p in poses]
+        self.assertRowsEqual(pnpbench.score(problems, lists), b)
+        # The truth scores zero error; all levels together have no single level.
+        truth = pnpbench.score(self.problems, [p.pose for p in self.problems])
+        self.assertEqual((truth["err3d_mean"], truth["failures"], truth["samples"]), (0.0, 0, 30))
+        self.assertTrue(math.isnan(truth["outlier_ratio"]))
+        self.assertEqual(truth["noise_px"], 3.0)
+
+    def test_errors(self):
+        problems = self.by_level(0)
+        estimates = pnpbench.solve("epnp-all", problems)
+        cases = [
+            ((problems, estimates[:-1]), "score: 15 problems but 14 estimates"),
+            ((problems, estimates[:1] + pnpbench.solve("ransac-epnp", problems[1:])),
+             "estimates[1] is by solver 'ransac-epnp' but estimates[0] by 'epnp-all'"),
+            ((problems[:1], [(np.eye(3), np.zeros(2))]), "estimates[0] t must have shape (3,), got (2,)"),
+            ((problems[:1], [(np.eye(3) * np.nan, np.zeros(3))]), "estimates[0] holds a NaN or infinite value"),
+            ((problems[:1], ["pose"]), "estimates[0] must be a pair (R, t)"),
+            (([], []), "no problems to score"),
+        ]
+        _, kp, cells, offsets, _, _ = box_problem()
+        cases.append((([pnpbench.Problem(kp, cells, offsets)], [None]),
+                       "problems[0] has no ground-truth pose (pose record): scoring needs one"))
+        for args, message in cases:
+            with self.assertRaises(ValueError, msg=message) as e:
+                pnpbench.score(*args)
+            self.assertIn(message, str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.score(problems, estimates, failure_policy="drop")
+        self.assertIn("unknown failure_policy 'drop' (expected 'exclude' or 'fallback')", str(e.exception))
+
+    def test_readme_example_runs(self):
+        """The README's Python section, as written there."""
+        with open(os.path.join(ROOT, "README.md")) as f:
+            readme = f.read()
+        start = readme.index("```python\n", readme.index("## Python")) + len("```python\n")
+        code = readme[start:readme.index("```", start)]
+        r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
+                           env=dict(os.environ))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("ransac-epnp", "epnp-all"):
+            self.assertRegex(r.stdout, r"(?m)^%s +err3d" % name)
+
+
+class SweepTest(TempDirTest):
+    def test_rows_equal_the_cli_csv(self):
+        config = self.write("s.toml", POINT_CONFIG.replace('"ransac-epnp"]', '"ransac-epnp", "ransac-epnp-tuned"]') +
+                            '[solver_options."ransac-epnp-tuned"]\ntuning_samples = 5\n')
+        out = os.path.join(self.tmp, "s.csv")
+        cli("sweep", "--quiet", "--config", config, "--samples", "5", "--seed", "3", "--out", out)
+        header, expected = summary_rows_from_csv(out)
+        rows = pnpbench.sweep(config, samples=5, seed=3)
+        self.assertEqual(len(rows), 6)
+        self.assertEqual(list(rows[0].keys()), header)
+        for a, b in zip(rows, expected):
+            self.assertRowsEqual(a, b)
+        self.assertNotEqual(rows[4]["solver_note"], "")  # the tuned solver's choice travels too
+        for a, b in zip(pnpbench.sweep(config, samples=5, seed=3, threads=1), rows):
+            self.assertRowsEqual(a, b)
+
+    def test_errors_carry_the_cli_messages(self):
+        for name, text in [("unknown.toml", POINT_CONFIG.replace('"epnp-all"', '"nope"')),
+                           ("badkey.toml", POINT_CONFIG + "colour = 1\n")]:
+            config = self.write(name, text)
+            with self.assertRaises((ValueError, RuntimeError)) as e:
+                pnpbench.sweep(config)
+            self.assertEqual(str(e.exception), cli_error("sweep", "--quiet", "--config", config, "--out",
+                                                         os.path.join(self.tmp, "x.csv")))
+        config = self.write("ok.toml", POINT_CONFIG)
+        for kwargs, message in [(dict(threads=300), "threads 300 is out of range (allowed: 0 to 256)"),
+                                (dict(samples=0), "samples 0 is out of range"),
+                                (dict(seed=-2), "seed -2 is out of range")]:
+            with self.assertRaises(ValueError) as e:
+                pnpbench.sweep(config, **kwargs)
+            self.assertIn(message, str(e.exception))
+
+
+class GilTest(TempDirTest):
+    """solve and sweep release the GIL: another Python thread runs while they work.
+
+    The main thread keeps the GIL unless it blocks or releases it (a switch interval of 1000 s forbids a
+    forced switch), and the other thread counts, yielding at every step. Between two reads of the count in
+    the main thread, it can change only if the call between them released the GIL: with the GIL held the
+    difference is exactly 0, whatever the machine's speed.
+    """
+
+    def count_during(self, call):
+        counter = [0]
+        stop = threading.Event()
+
+        def count():
+            while not stop.is_set():
+                counter[0] += 1
+                time.sleep(0.0005)  # releases the GIL, long enough for the main thread to take it
+
+        old = sys.getswitchinterval()
+        sys.setswitchinterval(1000)
+        worker = threading.Thread(target=count)
+        try:
+            worker.start()
+            before = counter[0]
+            call()
+            after = counter[0]
+        finally:
+            stop.set()
+            worker.join()
+            sys.setswitchinterval(old)
+        return after - before
+
+    def test_solve_and_sweep_release_the_gil(self):
+        config = self.write("g.toml", POINT_CONFIG)
+        problems = pnpbench.generate(config, samples=50)
+        self.assertGreater(self.count_during(lambda: pnpbench.solve("ransac-epnp", problems, threads=1)), 0)
+        self.assertGreater(self.count_during(lambda: pnpbench.sweep(config, samples=50, threads=1)), 0)
+        # The control: a call that keeps the GIL leaves the count unchanged.
+        self.assertEqual(self.count_during(lambda: sum(i * i for i in range(200000))), 0)
+
+
+if __name__ == "__main__":
+    unittest.main()
