@@ -252,11 +252,92 @@ PNPBENCH_BF16_TARGET void dense_native(const float* in, int64_t rows, int K, con
 
 #pragma GCC diagnostic pop
 
+// ---- AVX2 + FMA fp32 kernels, for CPUs without AVX-512: the same bits as the portable ones. ----
+#define PNPBENCH_AVX2_TARGET __attribute__((target("avx2,fma")))
+
+// out[r] = act(bias + A[r] W) for r < rows (act: leaky when kLeaky), or (kPool) mx = max(mx, max over rows
+// of A[r] W); A [rows][K] (row r read at A + min(r, rows - 1) * K), W [K][N], N a multiple of 16. 6-row x
+// 16-column tiles: 12 accumulators, 2 loads and 6 broadcasts per k; each element is one chain of fused
+// multiply-adds over k in order, as in the portable kernels.
+template <bool kPool, bool kLeaky>
+PNPBENCH_AVX2_TARGET void gemm_avx2(const float* A, int64_t rows, int K, const float* W, int N,
+                                    const float* bias, float slope, float* out, float* mx) {
+  const __m256 s = _mm256_set1_ps(slope);
+  for (int c0 = 0; c0 < N; c0 += 16) {
+    __m256 best0 = kPool ? _mm256_loadu_ps(mx + c0) : _mm256_setzero_ps();
+    __m256 best1 = kPool ? _mm256_loadu_ps(mx + c0 + 8) : _mm256_setzero_ps();
+    const __m256 init0 = kPool ? _mm256_setzero_ps() : _mm256_loadu_ps(bias + c0);
+    const __m256 init1 = kPool ? _mm256_setzero_ps() : _mm256_loadu_ps(bias + c0 + 8);
+    for (int64_t r0 = 0; r0 < rows; r0 += kTileRows) {
+      const int nr = static_cast<int>(std::min<int64_t>(kTileRows, rows - r0));
+      const float* a[kTileRows];
+      for (int r = 0; r < kTileRows; ++r) a[r] = A + (r0 + std::min(r, nr - 1)) * K;
+      __m256 acc[kTileRows][2];
+      for (int r = 0; r < kTileRows; ++r) acc[r][0] = init0, acc[r][1] = init1;
+      const float* wk = W + c0;
+      for (int k = 0; k < K; ++k, wk += N) {
+        const __m256 w0 = _mm256_loadu_ps(wk), w1 = _mm256_loadu_ps(wk + 8);
+        for (int r = 0; r < kTileRows; ++r) {
+          const __m256 x = _mm256_broadcast_ss(a[r] + k);
+          acc[r][0] = _mm256_fmadd_ps(x, w0, acc[r][0]);
+          acc[r][1] = _mm256_fmadd_ps(x, w1, acc[r][1]);
+        }
+      }
+      for (int r = 0; r < nr; ++r) {
+        if (kPool) {
+          // max(best, acc) as std::max(best, acc): best unless acc is greater.
+          best0 = _mm256_blendv_ps(best0, acc[r][0], _mm256_cmp_ps(best0, acc[r][0], _CMP_LT_OQ));
+          best1 = _mm256_blendv_ps(best1, acc[r][1], _mm256_cmp_ps(best1, acc[r][1], _CMP_LT_OQ));
+        } else {
+          for (int v = 0; v < 2; ++v) {
+            __m256 y = acc[r][v];
+            // std::max(y, slope y): y unless slope y is greater.
+            if (kLeaky) {
+              const __m256 sy = _mm256_mul_ps(y, s);
+              y = _mm256_blendv_ps(y, sy, _mm256_cmp_ps(y, sy, _CMP_LT_OQ));
+            }
+            _mm256_storeu_ps(out + (r0 + r) * N + c0 + 8 * v, y);
+          }
+        }
+      }
+    }
+    if (kPool) {
+      _mm256_storeu_ps(mx + c0, best0);
+      _mm256_storeu_ps(mx + c0 + 8, best1);
+    }
+  }
+}
+
+// layer1_portable in fp32: h1[r] = leaky(b1 + x[min(r, m - 1)] W1), 16 columns at a time.
+PNPBENCH_AVX2_TARGET void layer1_avx2(const float* x, int64_t m, int64_t rows, int in_dim, int width,
+                                      const float* w1, const float* b1, float slope, float* h1) {
+  const __m256 s = _mm256_set1_ps(slope);
+  for (int64_t r = 0; r < rows; ++r) {
+    const float* xr = x + std::min(r, m - 1) * in_dim;
+    for (int c = 0; c < width; c += 8) {
+      __m256 a = _mm256_loadu_ps(b1 + c);
+      for (int k = 0; k < in_dim; ++k)
+        a = _mm256_fmadd_ps(_mm256_broadcast_ss(xr + k), _mm256_loadu_ps(w1 + k * width + c), a);
+      const __m256 sa = _mm256_mul_ps(a, s);
+      _mm256_storeu_ps(h1 + r * width + c, _mm256_blendv_ps(a, sa, _mm256_cmp_ps(a, sa, _CMP_LT_OQ)));
+    }
+  }
+}
+
 #endif  // PNPBENCH_BF16_KERNEL
 
 bool cpu_has_avx512f() {
 #ifdef PNPBENCH_BF16_KERNEL
   static const bool has = __builtin_cpu_supports("avx512f");
+  return has;
+#else
+  return false;
+#endif
+}
+
+bool cpu_has_avx2() {
+#ifdef PNPBENCH_BF16_KERNEL
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   return has;
 #else
   return false;
@@ -270,6 +351,10 @@ void dense_rows(const float* in, int64_t rows, int K, const float* W, const floa
   if (N % 16 != 0) throw std::invalid_argument("dense_rows: N must be a multiple of 16");
 #ifdef PNPBENCH_BF16_KERNEL
   if (cpu_has_avx512f()) return dense_native(in, rows, K, W, b, N, slope, out);
+  if (cpu_has_avx2()) {
+    if (slope > 0) return gemm_avx2<false, true>(in, rows, K, W, N, b, slope, out, nullptr);
+    return gemm_avx2<false, false>(in, rows, K, W, N, b, slope, out, nullptr);
+  }
 #endif
   for (int64_t r = 0; r < rows; ++r)
     for (int c = 0; c < N; ++c) {
@@ -307,11 +392,19 @@ bool LocalMlp::native(Precision precision) {
 #ifdef PNPBENCH_BF16_KERNEL
   static const bool bf16 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
                            __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bf16");
-  return precision == Precision::kBf16 ? bf16 : cpu_has_avx512f();
+  return precision == Precision::kBf16 ? bf16 : cpu_has_avx512f() || cpu_has_avx2();
 #else
   (void)precision;
   return false;
 #endif
+}
+
+const char* LocalMlp::kernel_name(Precision precision) {
+  if (precision == Precision::kBf16)
+    return native(precision) ? "bf16, AVX-512 BF16 kernel" : "bf16, portable kernel: no AVX-512 BF16";
+  return cpu_has_avx512f() ? "fp32, AVX-512 kernel"
+         : cpu_has_avx2()  ? "fp32, AVX2 + FMA kernel (no AVX-512)"
+                           : "fp32, portable kernel";
 }
 
 void LocalMlp::pool(const float* x, int64_t groups, int64_t m, float* pooled) const {
@@ -339,6 +432,10 @@ void LocalMlp::pool(const float* x, int64_t groups, int64_t m, float* pooled) co
                          nullptr);
       gemm_native<true>(s.h2h.data(), rows, width_, pooled_, Bf16Tile{w3h_.data()}, nullptr, slope_,
                         static_cast<uint16_t*>(nullptr), out);
+    } else if (!portable_ && !cpu_has_avx512f()) {
+      layer1_avx2(xg, m, rows, in_dim_, width_, w1, b1, slope_, s.h1.data());
+      gemm_avx2<false, true>(s.h1.data(), rows, width_, w2_.data(), width_, b2, slope_, s.h2.data(), nullptr);
+      gemm_avx2<true, true>(s.h2.data(), rows, width_, w3_.data(), pooled_, nullptr, slope_, nullptr, out);
     } else if (!portable_) {
       layer1_native(xg, m, rows, in_dim_, width_, w1, b1, slope_, s.h1.data());
       gemm_native<false>(s.h1.data(), rows, width_, width_, Fp32Tile{w2_.data(), width_}, b2, slope_,

@@ -7,7 +7,7 @@
 // output and the weights of layers 2 and 3 are rounded to bfloat16 (to nearest even) with the two 128-deep
 // products accumulated in fp32. On a CPU with AVX-512 BF16 (vdpbf16ps) bf16 does twice the multiply-adds
 // per instruction of fp32. Without AVX-512, portable kernels compute the same fp32 bits (bf16: the same
-// roundings, summed in a slightly different order).
+// roundings, summed in a slightly different order); fp32 has AVX2 + FMA kernels with those bits too.
 #pragma once
 
 #include <cstdint>
@@ -31,8 +31,11 @@ class LocalMlp {
 
   int pooled_dim() const { return pooled_; }
   Precision precision() const { return precision_; }
-  // True when this CPU runs the AVX-512 kernel of `precision` (else pool() uses the portable one).
+  // True when this CPU runs a vector kernel of `precision` (fp32: AVX-512, else AVX2 + FMA; bf16: AVX-512
+  // BF16), else pool() uses the portable one.
   static bool native(Precision precision);
+  // The kernel pool() runs for `precision` on this CPU, in words (e.g. "fp32, AVX2 + FMA kernel").
+  static const char* kernel_name(Precision precision);
   // For tests: force the portable kernel.
   void set_portable(bool portable) { portable_ = portable || !native(precision_); }
 

@@ -177,13 +177,33 @@ namespace tk_native {
 #endif
 #endif
 
+#ifdef PNPBENCH_TK_HAVE_NATIVE
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma"))), apply_to = function)
+#else
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+#endif
+namespace tk_avx2 {
+#define PNPBENCH_TK_NATIVE 2
+#include "nets/train_kernels_impl.inc"
+#undef PNPBENCH_TK_NATIVE
+}  // namespace tk_avx2
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
+#pragma GCC pop_options
+#endif
+#endif
+
 namespace tk_portable {
 #define PNPBENCH_TK_NATIVE 0
 #include "nets/train_kernels_impl.inc"
 #undef PNPBENCH_TK_NATIVE
 }  // namespace tk_portable
 
-bool train_kernels_native() {
+namespace {
+bool has_avx512() {
 #ifdef PNPBENCH_TK_HAVE_NATIVE
   static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
                           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
@@ -193,6 +213,20 @@ bool train_kernels_native() {
   return false;
 #endif
 }
+
+bool has_avx2() {
+#ifdef PNPBENCH_TK_HAVE_NATIVE
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+#else
+  return false;
+#endif
+}
+}  // namespace
+
+bool train_kernels_native() { return has_avx512() || has_avx2(); }
+
+const char* train_kernels_isa() { return has_avx512() ? "avx512" : has_avx2() ? "avx2" : "portable"; }
 
 NetParams::NetParams(NetArch a, int n)
     : arch(a), num_keypoints(n), in_dim(net_input_dim(a)), pooled(net_pooled_dim(a)) {
@@ -236,8 +270,10 @@ double loss_and_gradients(const NetParams& params, const float* input, const flo
     throw std::invalid_argument("loss_and_gradients: gradients of another network");
   threads = std::max(threads, 1);
 #ifdef PNPBENCH_TK_HAVE_NATIVE
-  if (!portable && train_kernels_native())
+  if (!portable && has_avx512())
     return tk_native::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
+  if (!portable && has_avx2())
+    return tk_avx2::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
 #endif
   (void)portable;
   return tk_portable::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
@@ -253,7 +289,8 @@ AdamState make_adam_state(const NetParams& params) {
 void adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state, int threads) {
   threads = std::max(threads, 1);
 #ifdef PNPBENCH_TK_HAVE_NATIVE
-  if (train_kernels_native()) return tk_native::adam_impl(params, grads, lr, state, threads);
+  if (has_avx512()) return tk_native::adam_impl(params, grads, lr, state, threads);
+  if (has_avx2()) return tk_avx2::adam_impl(params, grads, lr, state, threads);
 #endif
   tk_portable::adam_impl(params, grads, lr, state, threads);
 }

@@ -65,7 +65,9 @@ struct AdamState {
 AdamState make_adam_state(const NetParams& params);
 void adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state, int threads);
 
-// True when this CPU runs the AVX-512 kernels.
+// True when this CPU runs vector kernels (AVX-512, else AVX2 + FMA), which give the portable kernels' bits.
 bool train_kernels_native();
+// The kernels this CPU runs: "avx512", "avx2" or "portable".
+const char* train_kernels_isa();
 
 }  // namespace pnpbench

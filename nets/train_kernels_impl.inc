@@ -1,6 +1,7 @@
-// The training step of nets/train_kernels.h, included twice by train_kernels.cc: once with
-// PNPBENCH_TK_NATIVE = 1 under an AVX-512 target, once with 0 (portable C++). Both compute the same bits:
-// every element is the same chain of fused multiply-adds in the same order.
+// The training step of nets/train_kernels.h, included three times by train_kernels.cc: with
+// PNPBENCH_TK_NATIVE = 1 under an AVX-512 target, with 2 under an AVX2 + FMA target, and with 0 (portable
+// C++). All compute the same bits: every element is the same chain of fused multiply-adds in the same order
+// (the tiles differ, the order of each element's terms does not).
 // Not a header: no include guard, no includes (train_kernels.cc includes what it needs first).
 
 constexpr int kTileR = 6;   // rows of a register tile
@@ -24,7 +25,7 @@ struct Gemm {
   float slope = 0;
 };
 
-#if PNPBENCH_TK_NATIVE
+#if PNPBENCH_TK_NATIVE == 1
 
 template <int V>
 void gemm_tile(const Gemm& g, int64_t i0, int64_t j0) {
@@ -109,6 +110,77 @@ void pool_argmax(const float* h, int64_t M, int K, const float* W, int C, float*
     for (int v = 0; v < 4; ++v) {
       _mm512_storeu_ps(best + j0 + 16 * v, bv[v]);
       _mm512_storeu_si512(arg + j0 + 16 * v, iv[v]);
+    }
+  }
+}
+
+#elif PNPBENCH_TK_NATIVE == 2
+
+// 6 rows x 16 columns (two vectors of 8) per register tile: 12 accumulators, 2 of B and 1 broadcast fit the
+// 16 registers of AVX2. The 6 x 64 tile of gemm() is four of them.
+void gemm_tile_any(const Gemm& g, int64_t i0, int64_t j0) {
+  const int nr = static_cast<int>(std::min<int64_t>(kTileR, g.M - i0));
+  const float* a[kTileR];
+  for (int r = 0; r < kTileR; ++r) a[r] = g.A + (i0 + std::min(r, nr - 1)) * g.a_i;
+  const int64_t j1 = std::min(g.N, j0 + kTileC);
+  const __m256 s = _mm256_set1_ps(g.slope);
+  for (int64_t j = j0; j < j1; j += 16) {
+    __m256 acc[kTileR][2];
+    const __m256 init0 = g.bias ? _mm256_loadu_ps(g.bias + j) : _mm256_setzero_ps();
+    const __m256 init1 = g.bias ? _mm256_loadu_ps(g.bias + j + 8) : _mm256_setzero_ps();
+    for (int r = 0; r < kTileR; ++r) acc[r][0] = init0, acc[r][1] = init1;
+    const float* b = g.B + j;
+    for (int64_t p = 0; p < g.K; ++p, b += g.ldb) {
+      const __m256 w0 = _mm256_loadu_ps(b), w1 = _mm256_loadu_ps(b + 8);
+      const int64_t off = p * g.a_p;
+      for (int r = 0; r < kTileR; ++r) {
+        const __m256 x = _mm256_broadcast_ss(a[r] + off);
+        acc[r][0] = _mm256_fmadd_ps(x, w0, acc[r][0]);
+        acc[r][1] = _mm256_fmadd_ps(x, w1, acc[r][1]);
+      }
+    }
+    for (int r = 0; r < nr; ++r)
+      for (int v = 0; v < 2; ++v) {
+        __m256 y = acc[r][v];
+        if (g.slope > 0) y = _mm256_max_ps(y, _mm256_mul_ps(y, s));
+        _mm256_storeu_ps(g.C + (i0 + r) * g.ldc + j + 8 * v, y);
+      }
+  }
+}
+
+// As the AVX-512 pool_argmax, 16 columns at a time; rows are scanned in order for every column.
+void pool_argmax(const float* h, int64_t M, int K, const float* W, int C, float* best, int32_t* arg) {
+  for (int j0 = 0; j0 < C; j0 += 16) {
+    __m256 bv[2] = {_mm256_set1_ps(-std::numeric_limits<float>::infinity()),
+                    _mm256_set1_ps(-std::numeric_limits<float>::infinity())};
+    __m256 iv[2] = {_mm256_setzero_ps(), _mm256_setzero_ps()};  // row indices, as int32 bits
+    for (int64_t i0 = 0; i0 < M; i0 += kTileR) {
+      const int nr = static_cast<int>(std::min<int64_t>(kTileR, M - i0));
+      const float* a[kTileR];
+      for (int r = 0; r < kTileR; ++r) a[r] = h + (i0 + std::min(r, nr - 1)) * K;
+      __m256 acc[kTileR][2];
+      for (int r = 0; r < kTileR; ++r) acc[r][0] = acc[r][1] = _mm256_setzero_ps();
+      const float* b = W + j0;
+      for (int p = 0; p < K; ++p, b += C) {
+        const __m256 w0 = _mm256_loadu_ps(b), w1 = _mm256_loadu_ps(b + 8);
+        for (int r = 0; r < kTileR; ++r) {
+          const __m256 x = _mm256_broadcast_ss(a[r] + p);
+          acc[r][0] = _mm256_fmadd_ps(x, w0, acc[r][0]);
+          acc[r][1] = _mm256_fmadd_ps(x, w1, acc[r][1]);
+        }
+      }
+      for (int r = 0; r < nr; ++r) {
+        const __m256 row = _mm256_castsi256_ps(_mm256_set1_epi32(static_cast<int32_t>(i0 + r)));
+        for (int v = 0; v < 2; ++v) {
+          const __m256 gt = _mm256_cmp_ps(acc[r][v], bv[v], _CMP_GT_OQ);
+          bv[v] = _mm256_blendv_ps(bv[v], acc[r][v], gt);
+          iv[v] = _mm256_blendv_ps(iv[v], row, gt);
+        }
+      }
+    }
+    for (int v = 0; v < 2; ++v) {
+      _mm256_storeu_ps(best + j0 + 8 * v, bv[v]);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(arg + j0 + 8 * v), _mm256_castps_si256(iv[v]));
     }
   }
 }

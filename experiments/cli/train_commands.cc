@@ -86,26 +86,26 @@ int run_bench(const BenchCli& cli) {
     const bool libtorch = path == TrainPath::kLibTorch;
     std::string report;
     const std::vector<double> train = bench_training(config, path, 3, cli.train_steps, cli.repeats, &report);
-    const char* kernel = libtorch                 ? "libtorch: autograd and torch::optim::Adam"
-                         : train_kernels_native() ? "kernels: pnpbench's own, AVX-512"
-                                                  : "kernels: pnpbench's own, portable (no AVX-512)";
+    const std::string isa = train_kernels_isa();
+    const std::string kernel = libtorch          ? "libtorch: autograd and torch::optim::Adam"
+                               : isa == "avx512" ? "kernels: pnpbench's own, AVX-512"
+                               : isa == "avx2"   ? "kernels: pnpbench's own, AVX2 + FMA (no AVX-512)"
+                                                 : "kernels: pnpbench's own, portable (no AVX2)";
     std::printf(
         "training (%s): median %.0f samples/s (batch 32, m = 200, 1600 correspondences; %d repeats of %d "
         "steps; min %.0f, max %.0f)\n  %s\n",
-        kernel, median(train), cli.repeats, cli.train_steps, *std::min_element(train.begin(), train.end()),
-        *std::max_element(train.begin(), train.end()), report.c_str());
+        kernel.c_str(), median(train), cli.repeats, cli.train_steps,
+        *std::min_element(train.begin(), train.end()), *std::max_element(train.begin(), train.end()),
+        report.c_str());
     if (!libtorch) kernels_median = median(train);
     if (libtorch)
       std::printf("training: kernels / libtorch = %.2f (medians of this run)\n",
                   kernels_median / median(train));
   }
   for (const Precision precision : {Precision::kFp32, Precision::kBf16}) {
-    const bool bf16 = precision == Precision::kBf16;
     const std::vector<double> inf =
         bench_inference(arch, CorrType::kPoint, cli.problems, cli.threads, cli.repeats, precision);
-    const char* kernel = LocalMlp::native(precision)
-                             ? (bf16 ? "bf16, AVX-512 BF16 kernel" : "fp32, AVX-512 kernel")
-                             : (bf16 ? "bf16, portable kernel: no AVX-512 BF16" : "fp32, portable kernel");
+    const char* kernel = LocalMlp::kernel_name(precision);
     std::printf(
         "inference (precision %s): median %.0f problems/s (1600 correspondences each, batches of 256, %d "
         "problems per repeat, %d repeats; min %.0f, max %.0f)\n",
