@@ -48,7 +48,7 @@ std::string config_with(const std::string& key, const std::string& replacement) 
   return text.replace(at, text.find('\n', at) - at, replacement);
 }
 
-using testing::expect_error;
+using pnpbench::testing::expect_error;
 
 // The learned solvers and the train commands exist only in a build with LibTorch (`list` says when not).
 bool built_with_torch() { return run("list").out.find("not in this build") == std::string::npos; }
@@ -87,13 +87,15 @@ TEST(Cli, UnknownSolverIsNamed) {
 
 TEST(Cli, WrongFlagsAreRejected) {
   write(tmp("ok.toml"), kConfig);
-  expect_error(run("sweep --config " + tmp("ok.toml") + " --frobnicate"), "frobnicate");
+  expect_error(run("sweep --config " + tmp("ok.toml") + " --frobnicate"),
+               "The following argument was not expected: --frobnicate");
   expect_error(run("sweep --config " + tmp("ok.toml") + " --shard 4/3"), "--shard must be K/N");
-  expect_error(run("sweep --config " + tmp("ok.toml") + " --samples -3"), "samples");
-  expect_error(run("sweep --config /no/such/file.toml"), "/no/such/file.toml");
+  expect_error(run("sweep --config " + tmp("ok.toml") + " --samples -3"),
+               "--samples: value -3 is out of range (allowed: 1 to 10000000)");
+  expect_error(run("sweep --config /no/such/file.toml"), "--config: File does not exist: /no/such/file.toml");
   expect_error(run("solve --solver ransac-epnp --option iterations=lots --in " + tmp("ok.toml") + " --out " +
                    tmp("e.csv")),
-               "iterations");
+               "solver 'ransac-epnp': solver option 'iterations' 'lots' is not an integer");
 }
 
 // Issue 12: --threads 100000 crashed `sweep` and `solve` (20000 hung once); above 256 it is an error that
@@ -519,7 +521,7 @@ TEST_F(ProblemFiles, IdenticalCorrespondencesAreADegenerateProblemAndRawKeepsThe
 
   expect_error(run("solve --solver ransac-epnp --pose-validity lax --in " + tmp("same.csv") + " --out " +
                    tmp("same_lax.csv")),
-               "--pose-validity");
+               "--pose-validity: lax not in {checked,raw}");
 }
 
 std::string without_timing(const std::string& csv) {
@@ -577,7 +579,8 @@ TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
   EXPECT_EQ(without_timing(read(tmp("pvm.csv"))), without_timing(csv));
   expect_error(run("merge --out " + tmp("pvx.csv") + " " + tmp("pv1.csv") + " " + tmp("pvc2.csv")),
                "part of a different sweep");
-  expect_error(run(cfg + " --pose-validity lax --out " + tmp("pvl.csv")), "--pose-validity");
+  expect_error(run(cfg + " --pose-validity lax --out " + tmp("pvl.csv")),
+               "--pose-validity: lax not in {checked,raw}");
   write(tmp("pv_bad.toml"), std::string("pose_validity = \"lax\"\n") + kConfig);
   expect_error(run("sweep --quiet --config " + tmp("pv_bad.toml") + " --out " + tmp("pvb.csv")),
                "pose_validity must be \"checked\" or \"raw\", got \"lax\"");

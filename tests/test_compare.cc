@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "tests/expect_error.h"
 #include "tests/run_cli.h"
 #include "tests/temp_path.h"
 
@@ -155,8 +156,10 @@ TEST(Compare, MalformedFilesAreNamed) {
 TEST(Compare, RejectsANegativeTolerance) {
   CompareOptions options;
   options.tolerance = -0.1;
-  EXPECT_FALSE(options.check().empty());
-  EXPECT_THROW(compare_summary_files(baseline(), baseline(), options), std::invalid_argument);
+  EXPECT_EQ(options.check(), "tolerance must be a finite number >= 0");
+  EXPECT_EQ(testing::error_of<std::invalid_argument>(
+                [&] { compare_summary_files(baseline(), baseline(), options); }),
+            "tolerance must be a finite number >= 0");
 }
 
 TEST(CompareCli, ExitStatusSaysWhetherAnythingGotWorse) {

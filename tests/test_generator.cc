@@ -5,6 +5,7 @@
 #include <tuple>
 
 #include "synth/generator.h"
+#include "tests/expect_error.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -183,18 +184,22 @@ TEST(Generator, SmallMasksAreRedrawnAndCounted) {
 TEST(Generator, RejectsBadOptions) {
   GeneratorOptions o;
   o.outlier_ratio = 1.5;
-  EXPECT_NE(o.check(), "");
-  EXPECT_THROW(generate_problem(o, 1, 0, 0), std::invalid_argument);
+  EXPECT_EQ(o.check(), "outlier_ratio must lie in [0, 1]");
+  EXPECT_EQ(testing::error_of<std::invalid_argument>([&] { generate_problem(o, 1, 0, 0); }),
+            "generator: outlier_ratio must lie in [0, 1]");
   o = GeneratorOptions{};
   o.noise_px = std::nan("");
-  EXPECT_NE(o.check(), "");
+  EXPECT_EQ(o.check(), "noise_px must be a finite value >= 0");
   o = GeneratorOptions{};
   o.cluster_size = 0;
-  EXPECT_NE(o.check(), "");
+  EXPECT_EQ(o.check(), "cluster_size (m) must be at least 1");
   o = GeneratorOptions{};
   o.cluster_size = 100000;  // no sphere pose covers that many stride-8 cells
   o.max_redraws = 50;
-  EXPECT_THROW(generate_problem(o, 1, 0, 0), std::runtime_error);
+  EXPECT_EQ(testing::error_of<std::runtime_error>([&] {
+              generate_problem(o, 1, 0, 0);
+            }).rfind("generator: no pose with at least 100000 mask cells", 0),
+            0u);
 }
 
 TEST(Problem, ValidateNamesTheDefect) {

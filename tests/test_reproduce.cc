@@ -14,6 +14,7 @@
 #include "experiments/reproduce.h"
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
+#include "tests/expect_error.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -176,8 +177,15 @@ TEST_F(Reproduce, QuickThinsLongSweepsAndDrawsWhereMatplotlibIs) {
 }
 
 TEST_F(Reproduce, AFolderWithoutConfigsIsAnError) {
-  EXPECT_THROW(reproduce(options_for(fresh_dir("empty"), fresh_dir("empty_out"))), std::runtime_error);
-  EXPECT_THROW(reproduce(options_for("/nonexistent/pnpbench", fresh_dir("none_out"))), std::runtime_error);
+  const std::string empty = fresh_dir("empty");
+  EXPECT_EQ(
+      testing::error_of<std::runtime_error>([&] { reproduce(options_for(empty, fresh_dir("empty_out"))); }),
+      empty + ": holds no *.toml sweep config");
+  EXPECT_EQ(
+      testing::error_of<std::runtime_error>(
+          [&] { reproduce(options_for("/nonexistent/pnpbench", fresh_dir("none_out"))); }),
+      "/nonexistent/pnpbench: no such directory of sweep configs (run from the repository root, or pass "
+      "--configs DIR)");
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include "experiments/score.h"
 #include "experiments/summary.h"
 #include "synth/generator.h"
+#include "tests/expect_error.h"
 #include "tests/run_cli.h"
 #include "tests/temp_path.h"
 
@@ -291,30 +292,14 @@ TEST(Score, RowsFollowTheLevelRecords) {
   bad[2].noise_px = 3;  // level 2 said noise 2 before
   std::vector<const ProblemRecord*> bad_ptrs;
   for (const ProblemRecord& r : bad) bad_ptrs.push_back(&r);
-  EXPECT_THROW(
-      {
-        try {
-          score_rows(bad_ptrs, {s}, FailurePolicy::kExclude, ScoreGroups::kByLevel, label);
-        } catch (const std::invalid_argument& e) {
-          EXPECT_NE(std::string(e.what()).find("problem 2: level 2 is (noise_px 3"), std::string::npos)
-              << e.what();
-          throw;
-        }
-      },
-      std::invalid_argument);
+  auto score_error = [&] {
+    return testing::error_of<std::invalid_argument>(
+        [&] { score_rows(bad_ptrs, {s}, FailurePolicy::kExclude, ScoreGroups::kByLevel, label); });
+  };
+  EXPECT_NE(score_error().find("problem 2: level 2 is (noise_px 3"), std::string::npos) << score_error();
   bad = problems;
   bad[1].problem.has_ground_truth = false;
-  EXPECT_THROW(
-      {
-        try {
-          score_rows(bad_ptrs, {s}, FailurePolicy::kExclude, ScoreGroups::kByLevel, label);
-        } catch (const std::invalid_argument& e) {
-          EXPECT_NE(std::string(e.what()).find("problem 1 has no ground-truth pose"), std::string::npos)
-              << e.what();
-          throw;
-        }
-      },
-      std::invalid_argument);
+  EXPECT_NE(score_error().find("problem 1 has no ground-truth pose"), std::string::npos) << score_error();
 }
 
 TEST(Score, LevelRecordsNameTheirSweepOrNothing) {
