@@ -1,6 +1,7 @@
 // The accuracy regression check shared by the solver tests: err3d_mean (over the diameter) of 200 problems
-// at fixed (sigma, outlier ratio), seed kTestSeed, indices 1000..1199, against a bound written beside the
-// value measured when it was set.
+// (or Regression::samples) at fixed (sigma, outlier ratio), seed kTestSeed, indices 1000..1199, against a
+// bound written beside the value measured when it was set. A solver that tunes per level (ransac-epnp-tuned)
+// is tuned first, as a sweep does, on kTuningSamples problems of the level drawn from another seed.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -20,19 +21,39 @@ struct Regression {
   const char* solver;
   double noise_px, outlier_ratio, bound, measured;
   CorrType corr_type = CorrType::kPoint;
+  int samples = 200;  // problems 1000 .. 1000 + samples - 1
 };
+
+// The bounds added for issue 15 (every solver at a few levels) use 40 problems, to keep each test near a
+// second.
+constexpr int kQuickSamples = 40;
 
 inline void PrintTo(const Regression& r, std::ostream* os) {
   *os << r.solver << " at sigma " << r.noise_px << " px, outlier ratio " << r.outlier_ratio;
+}
+
+constexpr int kTuningSamples = 2;
+constexpr uint64_t kTuningSeed = kTestSeed ^ 0x74756e696e67ULL;
+
+// Solver `name` with default options as a sweep solves `level` with it: tuned first if it tunes per level
+// (NAME+lm is not tuned, as in a sweep).
+inline std::unique_ptr<Solver> make_level_solver(const std::string& name, const GeneratorOptions& level) {
+  const SolverRegistry& registry = SolverRegistry::instance();
+  const SolverInfo& info = registry.info(name);
+  if (!info.tune || info.name != name) return registry.make(name);
+  SolverParams params;
+  params.values["tuning_samples"] = std::to_string(kTuningSamples);
+  const LevelTuning tuning = info.tune(params, level, kTuningSeed, 1);
+  return registry.make(tuning.solver, tuning.params);
 }
 
 inline void expect_err3d_mean_within_bound(const Regression& r) {
   register_all_solvers();
   if (!learned_solvers_built() && !SolverRegistry::instance().contains(r.solver))
     GTEST_SKIP() << r.solver << ": " << unregistered_solvers_note();
-  const auto solver = SolverRegistry::instance().make(r.solver);
+  const auto solver = make_level_solver(r.solver, problem_options(r.noise_px, r.outlier_ratio, r.corr_type));
   std::vector<SampleResult> results;
-  for (int i = 0; i < 200; ++i) {
+  for (int i = 0; i < r.samples; ++i) {
     const Problem p = make_problem(r.noise_px, r.outlier_ratio, 1000 + i, r.corr_type);
     results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
   }

@@ -12,6 +12,7 @@
 #include "solvers/registry.h"
 #include "synth/rng.h"
 #include "tests/accuracy_regression.h"
+#include "tests/expect_error.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -320,16 +321,22 @@ TEST(PvnetVoting, MinInlierRatioDropsAnAllOutlierClusterFromThePnP) {
 }
 
 TEST(PvnetOptions, RejectsBadValuesAndUnknownKeys) {
+  auto error_of = [](const std::string& name, const SolverParams& params) {
+    return testing::error_of<std::invalid_argument>([&] { make(name, params); });
+  };
   SolverParams p;
   p.values["hypotheses"] = "0";
-  EXPECT_THROW(make("pvnet-voting", p), std::invalid_argument);
+  EXPECT_EQ(error_of("pvnet-voting", p),
+            "solver 'pvnet-voting': solver option 'hypotheses' 0 is out of range (allowed: 1 to 100000)");
   p.values["hypotheses"] = "64";
   EXPECT_NO_THROW(make("pvnet-voting", p));
   p.values["cosine_threshold"] = "1.5";
-  EXPECT_THROW(make("pvnet-voting", p), std::invalid_argument);
+  EXPECT_EQ(error_of("pvnet-voting", p),
+            "solver 'pvnet-voting': solver option 'cosine_threshold' 1.5 is out of range (allowed: 0 to 1)");
   SolverParams u;
   u.values["min_variance_px2"] = "0";
-  EXPECT_THROW(make("pvnet-uncertainty", u), std::invalid_argument);
+  EXPECT_EQ(error_of("pvnet-uncertainty", u),
+            "solver 'pvnet-uncertainty': min_variance_px2 must be a finite value > 0");
   u.values["min_variance_px2"] = "0.5";
   u.values["ratio_window"] = "0.2";
   u.values["max_iterations"] = "20";
@@ -337,17 +344,22 @@ TEST(PvnetOptions, RejectsBadValuesAndUnknownKeys) {
   u.values["start"] = "p3p";
   EXPECT_NO_THROW(make("pvnet-uncertainty", u));
   u.values["start"] = "epnp";
-  EXPECT_THROW(make("pvnet-uncertainty", u), std::invalid_argument);
+  EXPECT_EQ(error_of("pvnet-uncertainty", u),
+            "solver 'pvnet-uncertainty': start must be 'p3p' or 'p3p+epnp', got 'epnp'");
   SolverParams typo;
   typo.values["hypothesis"] = "100";
-  EXPECT_THROW(make("pvnet-uncertainty", typo), std::invalid_argument);
+  EXPECT_EQ(error_of("pvnet-uncertainty", typo)
+                .rfind("solver 'pvnet-uncertainty' has no option 'hypothesis' (options: ", 0),
+            0u)
+      << error_of("pvnet-uncertainty", typo);
   PvnetVotingOptions o;
   o.min_inliers = 1;
   EXPECT_NE(o.check().find("min_inliers"), std::string::npos);
 }
 
-// Accuracy regression (tests/accuracy_regression.h): vector problems, each bound about 1.25x the value
-// measured when it was set, written beside it.
+// Accuracy regression (tests/accuracy_regression.h): vector problems, each bound at most 1.25x the value
+// measured, written beside it with its commit (at sigma 0, where the error is rounding, 1e-9); the levels of
+// issue 15, (0, 0) and (15 px, 30 %), on 40 problems.
 using testing::Regression;
 
 class PvnetAccuracy : public ::testing::TestWithParam<Regression> {};
@@ -356,12 +368,27 @@ TEST_P(PvnetAccuracy, Err3dMeanWithinBound) { testing::expect_err3d_mean_within_
 
 INSTANTIATE_TEST_SUITE_P(
     Levels, PvnetAccuracy,
-    ::testing::Values(Regression{"pvnet-voting", 5, 0.1, 0.029, 0.02304, CorrType::kVector},
-                      Regression{"pvnet-uncertainty", 5, 0.1, 0.027, 0.02184, CorrType::kVector},
-                      Regression{"pvnet-voting", 20, 0.1, 0.225, 0.18015, CorrType::kVector},
-                      Regression{"pvnet-uncertainty", 20, 0.1, 0.198, 0.15850, CorrType::kVector},
-                      Regression{"pvnet-voting", 5, 0.4, 0.042, 0.03362, CorrType::kVector},
-                      Regression{"pvnet-uncertainty", 5, 0.4, 0.038, 0.03045, CorrType::kVector}),
+    ::testing::Values(Regression{"pvnet-voting", 0, 0, 1e-9, 1.146e-14, CorrType::kVector,
+                                 testing::kQuickSamples},  // measured 1.146e-14 at 7d94af0
+                      Regression{"pvnet-uncertainty", 0, 0, 1e-9, 5.921e-15, CorrType::kVector,
+                                 testing::kQuickSamples},  // measured 5.921e-15 at 7d94af0
+                      Regression{"pvnet-voting", 5, 0.1, 0.0288, 0.02304,
+                                 CorrType::kVector},  // measured 0.02304 at 7d94af0
+                      Regression{"pvnet-uncertainty", 5, 0.1, 0.027, 0.02184,
+                                 CorrType::kVector},  // measured 0.02184 at 7d94af0
+                      Regression{"pvnet-voting", 20, 0.1, 0.225, 0.18015,
+                                 CorrType::kVector},  // measured 0.18015 at 7d94af0
+                      Regression{"pvnet-uncertainty", 20, 0.1, 0.198, 0.15850,
+                                 CorrType::kVector},  // measured 0.15850 at 7d94af0
+                      Regression{"pvnet-voting", 5, 0.4, 0.042, 0.03362,
+                                 CorrType::kVector},  // measured 0.03362 at 7d94af0
+                      Regression{"pvnet-uncertainty", 5, 0.4, 0.038, 0.03045,
+                                 CorrType::kVector},  // measured 0.03045 at 7d94af0
+                      Regression{"pvnet-voting", 15, 0.3, 0.164, 0.1312, CorrType::kVector,
+                                 testing::kQuickSamples},  // measured 0.1312 at 7d94af0
+                      Regression{"pvnet-uncertainty", 15, 0.3, 0.153, 0.1228, CorrType::kVector,
+                                 testing::kQuickSamples}  // measured 0.1228 at 7d94af0
+                      ),
     testing::regression_test_name);
 
 }  // namespace

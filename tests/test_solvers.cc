@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <new>
 #include <set>
@@ -12,6 +13,7 @@
 #include "solvers/lm_refine.h"
 #include "solvers/registry.h"
 #include "tests/accuracy_regression.h"
+#include "tests/expect_error.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -36,12 +38,16 @@ std::vector<std::string> registered_names() {
   return names;
 }
 
-SolverInfo info_of(std::string name) {
-  // A refined solver must be at least as exact as its base on noiseless data.
-  if (name.size() > 3 && name.compare(name.size() - 3, 3, "+lm") == 0) name.resize(name.size() - 3);
-  for (const SolverInfo& info : SolverRegistry::instance().list())
-    if (info.name == name) return info;
-  throw std::logic_error("no solver " + name);
+bool is_lm(const std::string& name) {
+  return name.size() > 3 && name.compare(name.size() - 3, 3, "+lm") == 0;
+}
+
+// The largest err3d a solver may show on noiseless inlier data: its entry's bound, and for a classical
+// NAME+lm the refinement's own, 1e-6 (a least-squares fit to exact inliers is exact; measured ~1e-10). A
+// learned base's +lm keeps the base's bound (its start may lie outside the refinement's basin).
+double noiseless_bound(const std::string& name) {
+  const SolverInfo& info = SolverRegistry::instance().info(name);
+  return is_lm(name) && !info.learned ? 1e-6 : info.noiseless_err3d_bound;
 }
 
 class SolverProperties : public ::testing::TestWithParam<std::string> {
@@ -62,7 +68,7 @@ TEST_P(SolverProperties, AcceptsSomeCorrespondenceTypeAndKnowsItsName) {
 }
 
 TEST_P(SolverProperties, RecoversThePoseOnNoiselessInlierData) {
-  const double bound = info_of(GetParam()).noiseless_err3d_bound;
+  const double bound = noiseless_bound(GetParam());
   for (CorrType type : types_) {
     for (uint64_t i = 0; i < 10; ++i) {
       const Problem p = make_problem(0.0, 0.0, i, type);
@@ -73,15 +79,20 @@ TEST_P(SolverProperties, RecoversThePoseOnNoiselessInlierData) {
   }
 }
 
+// At 8 px and 20 % outliers every solve that succeeds returns a rotation; most succeed (a solver that
+// always failed passed this test once).
 TEST_P(SolverProperties, ReturnsAProperRotation) {
   for (CorrType type : types_) {
+    int successes = 0;
     for (uint64_t i = 0; i < 10; ++i) {
       const Estimate e = timed_solve(*solver_, make_problem(8.0, 0.2, i, type));
       if (!e.success) continue;
+      ++successes;
       EXPECT_LT((e.R.transpose() * e.R - Eigen::Matrix3d::Identity()).norm(), 1e-6);
       EXPECT_NEAR(e.R.determinant(), 1.0, 1e-6);
       EXPECT_TRUE(e.t.allFinite());
     }
+    EXPECT_GE(successes, 9) << to_string(type) << ": of 10 problems at 8 px, 20 % outliers";
   }
 }
 
@@ -102,15 +113,21 @@ TEST_P(SolverProperties, ReportsFailureInsteadOfAMadeUpPose) {
     EXPECT_FALSE(e.success);
     EXPECT_NE(e.message.find("at least 4 keypoints"), std::string::npos) << e.message;
 
-    // The batched path gives the same guarantee.
+    // The batched path gives the same guarantee, for the same reasons.
     const std::vector<Estimate> batch = solver_->solve_batch({&p, &q}, 2);
     ASSERT_EQ(batch.size(), 2u);
     EXPECT_FALSE(batch[0].success);
+    EXPECT_NE(batch[0].message.find("NaN"), std::string::npos) << batch[0].message;
     EXPECT_FALSE(batch[1].success);
+    EXPECT_EQ(batch[1].message, e.message);
   }
 }
 
+// Two solves of one problem are equal, and equal to its solve in a batch: bit for bit for a geometric
+// solver; a batched network may round differently from a single pass (1e-5). Most of the problems are
+// solved, so that the comparison compares poses.
 TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
+  const bool learned = SolverRegistry::instance().info(GetParam()).learned;
   for (CorrType type : types_) {
     std::vector<Problem> problems;
     for (uint64_t i = 0; i < 6; ++i) problems.push_back(make_problem(6.0, 0.3, i, type));
@@ -118,17 +135,27 @@ TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
     for (const Problem& p : problems) ptrs.push_back(&p);
     const std::vector<Estimate> batch = solver_->solve_batch(ptrs, 2);
     ASSERT_EQ(batch.size(), problems.size());
+    int successes = 0;
     for (size_t i = 0; i < problems.size(); ++i) {
       const Estimate a = timed_solve(*solver_, problems[i]), b = timed_solve(*solver_, problems[i]);
       ASSERT_EQ(a.success, b.success);
       ASSERT_EQ(a.success, batch[i].success);
+      EXPECT_EQ(a.message, b.message);
+      EXPECT_EQ(a.message, batch[i].message);
       if (!a.success) continue;
+      ++successes;
       EXPECT_EQ(a.R, b.R);
       EXPECT_EQ(a.t, b.t);
-      // A batched network may round differently from a single pass; geometric solvers must be equal.
-      EXPECT_LT((a.R - batch[i].R).norm(), 1e-5);
-      EXPECT_LT((a.t - batch[i].t).norm(), 1e-5);
+      EXPECT_EQ(a.inliers, batch[i].inliers);
+      if (learned) {
+        EXPECT_LT((a.R - batch[i].R).norm(), 1e-5);
+        EXPECT_LT((a.t - batch[i].t).norm(), 1e-5);
+      } else {
+        EXPECT_EQ(a.R, batch[i].R) << "problem " << i;
+        EXPECT_EQ(a.t, batch[i].t) << "problem " << i;
+      }
     }
+    EXPECT_GE(successes, 5) << to_string(type) << ": of 6 problems at 6 px, 30 % outliers";
   }
 }
 
@@ -169,7 +196,12 @@ TEST_P(SolverProperties, ADegenerateProblemIsAFailure) {
     ASSERT_TRUE(alone.success) << alone.message;
     for (size_t i : {0, 2}) {
       ASSERT_TRUE(batch[i].success) << batch[i].message;
-      EXPECT_LT((batch[i].t - alone.t).norm(), 1e-5);
+      if (SolverRegistry::instance().info(GetParam()).learned) {
+        EXPECT_LT((batch[i].t - alone.t).norm(), 1e-5);
+      } else {
+        EXPECT_EQ(batch[i].R, alone.R);
+        EXPECT_EQ(batch[i].t, alone.t);
+      }
     }
   }
 }
@@ -188,14 +220,19 @@ TEST(Registry, RejectsUnknownSolversAndOptions) {
     EXPECT_NE(std::string(e.what()).find("unknown solver 'no-such-solver'"), std::string::npos);
     EXPECT_NE(std::string(e.what()).find("ransac-epnp"), std::string::npos) << "lists the known solvers";
   }
-  SolverParams typo;
-  typo.values["iteratons"] = "5";
-  EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", typo), std::invalid_argument);
-  SolverParams bad;
-  bad.values["iterations"] = "many";
-  EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
-  bad.values["iterations"] = "0";
-  EXPECT_THROW(SolverRegistry::instance().make("ransac-epnp", bad), std::invalid_argument);
+  auto make_error = [](const std::string& key, const std::string& value) {
+    SolverParams p;
+    p.values[key] = value;
+    return testing::error_of<std::invalid_argument>(
+        [&] { SolverRegistry::instance().make("ransac-epnp", p); });
+  };
+  EXPECT_EQ(
+      make_error("iteratons", "5"),
+      "solver 'ransac-epnp' has no option 'iteratons' (options: iterations, reprojection_px, confidence)");
+  EXPECT_EQ(make_error("iterations", "many"),
+            "solver 'ransac-epnp': solver option 'iterations' 'many' is not an integer");
+  EXPECT_EQ(make_error("iterations", "0"),
+            "solver 'ransac-epnp': solver option 'iterations' 0 is out of range (allowed: 1 to 1000000)");
 }
 
 // Issue 12: an option that would take absurd memory or time (pvnet-voting hypotheses = 2000000000 failed
@@ -267,28 +304,98 @@ TEST(TimedSolve, OutOfMemoryIsSaidInWords) {
   EXPECT_EQ(failure_message(std::runtime_error("why")), "why");
 }
 
-// Accuracy regression bounds for the paper's baselines and the strong classical solvers (see
-// tests/accuracy_regression.h); at sigma = 0 the bound is the foundation issue's 1e-4.
+// Accuracy regression bounds (tests/accuracy_regression.h), for every classical solver and its +lm at
+// (0, 0), (5 px, 10 %) and (15 px, 30 %) at least (epnp-all, not robust, without outliers): each bound at
+// most 1.25x the value measured, written beside it with its commit; values at rounding (+lm, epnp-all at
+// sigma 0, measured ~1e-15) are bounded at 1e-9. ransac-epnp-tuned is tuned per level first, as a sweep
+// does (on kTuningSamples problems); ransac-epnp-tuned+lm is not tuned, as in a sweep.
 using testing::Regression;
 
 class AccuracyRegression : public ::testing::TestWithParam<Regression> {};
 
 TEST_P(AccuracyRegression, Err3dMeanWithinBound) { testing::expect_err3d_mean_within_bound(GetParam()); }
 
-INSTANTIATE_TEST_SUITE_P(Baselines, AccuracyRegression,
-                         ::testing::Values(Regression{"ransac-epnp", 0, 0, 1e-4, 6.09e-8},
-                                           Regression{"ransac-p3p", 0, 0, 1e-4, 6.09e-8},
-                                           Regression{"ransac-epnp", 5, 0.1, 0.0142, 0.01133},
-                                           Regression{"ransac-p3p", 5, 0.1, 0.0204, 0.01635},
-                                           Regression{"ransac-epnp", 15, 0.1, 0.075, 0.05992},
-                                           Regression{"ransac-p3p", 15, 0.1, 0.103, 0.08242},
-                                           Regression{"ransac-epnp", 5, 0.3, 0.018, 0.01445},
-                                           Regression{"magsac", 5, 0.1, 0.0134, 0.01074},
-                                           Regression{"opengv-p3p", 5, 0.1, 0.0204, 0.01631},
-                                           Regression{"ransac-epnp+lm", 5, 0.1, 0.0026, 0.002079},
-                                           Regression{"ransac-epnp+lm", 15, 0.3, 0.00967, 0.00774},
-                                           Regression{"ransac-p3p", 5, 0.3, 0.0227, 0.01815}),
-                         testing::regression_test_name);
+// The paper's baselines and the strong classical solvers, 200 problems each.
+INSTANTIATE_TEST_SUITE_P(
+    Baselines, AccuracyRegression,
+    ::testing::Values(Regression{"ransac-epnp", 0, 0, 7.61e-08, 6.09e-08},  // measured 6.089e-08 at 7d94af0
+                      Regression{"ransac-p3p", 0, 0, 7.61e-08, 6.09e-08},   // measured 6.089e-08 at 7d94af0
+                      Regression{"ransac-epnp", 5, 0.1, 0.0141, 0.0113},    // measured 0.01133 at 7d94af0
+                      Regression{"ransac-p3p", 5, 0.1, 0.0204, 0.0163},     // measured 0.01635 at 7d94af0
+                      Regression{"ransac-epnp", 15, 0.1, 0.0748, 0.0599},   // measured 0.05992 at 7d94af0
+                      Regression{"ransac-p3p", 15, 0.1, 0.103, 0.0824},     // measured 0.08242 at 7d94af0
+                      Regression{"ransac-epnp", 5, 0.3, 0.018, 0.0144},     // measured 0.01445 at 7d94af0
+                      Regression{"magsac", 5, 0.1, 0.0134, 0.0107},         // measured 0.01074 at 7d94af0
+                      Regression{"opengv-p3p", 5, 0.1, 0.0203, 0.0163},     // measured 0.01631 at 7d94af0
+                      Regression{"ransac-epnp+lm", 5, 0.1, 0.00259, 0.00208},  // measured 0.002079 at 7d94af0
+                      Regression{"ransac-epnp+lm", 15, 0.3, 0.00967, 0.00774},  // measured 0.00774 at 7d94af0
+                      Regression{"ransac-p3p", 5, 0.3, 0.0226, 0.0181}          // measured 0.01815 at 7d94af0
+                      ),
+    testing::regression_test_name);
+
+// Issue 15: every solver at every level above, 40 problems each (about a second).
+INSTANTIATE_TEST_SUITE_P(
+    EverySolver, AccuracyRegression,
+    ::testing::Values(Regression{"ransac-epnp", 15, 0.3, 0.0871, 0.0698, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.06975 at 7d94af0
+                      Regression{"ransac-p3p", 15, 0.3, 0.129, 0.103, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.1033 at 7d94af0
+                      Regression{"magsac", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.171e-06 at 7d94af0
+                      Regression{"magsac", 15, 0.3, 0.0542, 0.0434, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.04337 at 7d94af0
+                      Regression{"opengv-p3p", 0, 0, 2.44e-08, 1.96e-08, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.959e-08 at 7d94af0
+                      Regression{"opengv-p3p", 15, 0.3, 0.0649, 0.052, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.05197 at 7d94af0
+                      Regression{"ransac-epnp-tuned", 0, 0, 6.81e-08, 5.45e-08, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.453e-08 at 7d94af0
+                      Regression{"ransac-epnp-tuned", 5, 0.1, 0.0044, 0.00352, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.003523 at 7d94af0
+                      Regression{"ransac-epnp-tuned", 15, 0.3, 0.0741, 0.0593, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.05933 at 7d94af0
+                      Regression{"ransac-epnp+lm", 0, 0, 1e-09, 1.06e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.063e-15 at 7d94af0
+                      Regression{"ransac-p3p+lm", 0, 0, 1e-09, 1.06e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.063e-15 at 7d94af0
+                      Regression{"ransac-p3p+lm", 5, 0.1, 0.00287, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002299 at 7d94af0
+                      Regression{"ransac-p3p+lm", 15, 0.3, 0.00958, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007672 at 7d94af0
+                      Regression{"magsac+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.326e-16 at 7d94af0
+                      Regression{"magsac+lm", 5, 0.1, 0.00288, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002304 at 7d94af0
+                      Regression{"magsac+lm", 15, 0.3, 0.00958, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007668 at 7d94af0
+                      Regression{"ransac-epnp-tuned+lm", 0, 0, 1e-09, 1.06e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.063e-15 at 7d94af0
+                      Regression{"ransac-epnp-tuned+lm", 5, 0.1, 0.00287, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002299 at 7d94af0
+                      Regression{"ransac-epnp-tuned+lm", 15, 0.3, 0.00959, 0.00768, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007677 at 7d94af0
+                      Regression{"opengv-p3p+lm", 0, 0, 1e-09, 1.09e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.085e-15 at 7d94af0
+                      Regression{"opengv-p3p+lm", 5, 0.1, 0.00287, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002303 at 7d94af0
+                      Regression{"opengv-p3p+lm", 15, 0.3, 0.00958, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.00767 at 7d94af0
+                      Regression{"epnp-all", 0, 0, 1e-09, 9.39e-14, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 9.387e-14 at 7d94af0
+                      Regression{"epnp-all", 5, 0, 0.00255, 0.00204, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002044 at 7d94af0
+                      Regression{"epnp-all", 15, 0, 0.00817, 0.00654, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.006541 at 7d94af0
+                      Regression{"epnp-all+lm", 0, 0, 1e-09, 6.44e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 6.443e-16 at 7d94af0
+                      Regression{"epnp-all+lm", 5, 0, 0.00274, 0.0022, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002199 at 7d94af0
+                      Regression{"epnp-all+lm", 15, 0, 0.00844, 0.00675, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.006755 at 7d94af0
+                      Regression{"epnp-all+lm", 5, 0.1, 0.00287, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples}  // measured 0.002302 at 7d94af0
+                      ),
+    testing::regression_test_name);
 
 // The shipped networks (results/models/*.pnw): a retrained or damaged weight file, or a change to the
 // inference path, that loses accuracy fails here.
