@@ -15,6 +15,8 @@
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
 #include "solvers/registry.h"
+#include "tests/accuracy_regression.h"
+#include "tests/expect_error.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -182,8 +184,16 @@ TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
   EXPECT_NE(full.find("ransac-epnp,point,paper,10,0.2,30,"), std::string::npos) << full;
 
   // A missing, doubled or foreign part is an error, not a silently partial curve.
-  EXPECT_THROW(merge_parts({parts[0], parts[1]}), std::runtime_error);
-  EXPECT_THROW(merge_parts({parts[0], parts[1], parts[1]}), std::runtime_error);
+  // parts[] holds shards 3, 2 and 1.
+  EXPECT_EQ(testing::error_of<std::runtime_error>([&] {
+              merge_parts({parts[0], parts[1]});
+            }),
+            "merge: missing shard(s) 1 of 3");
+  const std::string twice = testing::error_of<std::runtime_error>([&] {
+    merge_parts({parts[0], parts[1], parts[1]});
+  });
+  EXPECT_EQ(twice.rfind(parts[1] + ":", 0), 0u) << twice;
+  EXPECT_NE(twice.find(": shard 2/3 given twice"), std::string::npos) << twice;
   SweepConfig other = config_;
   other.seed = 100;
   SweepRunOptions shard = opts;
@@ -427,6 +437,119 @@ outlier_ratio = 0.1
   }
   EXPECT_EQ(merge_parts(parts).notes, r.notes);
 }
+
+}  // namespace
+}  // namespace pnpbench
+
+namespace pnpbench {
+namespace {
+
+// Every solver of this build that the sweep may run and whose answer is a function of the problem: the
+// registered solvers but the learned ones (a network's batch may round differently, and their weights are
+// not this suite's), and NAME+lm of each that takes point correspondences.
+std::vector<std::string> geometric_solvers() {
+  register_all_solvers();
+  std::vector<std::string> names;
+  for (const SolverInfo& info : SolverRegistry::instance().list()) {
+    if (info.learned) continue;
+    names.push_back(info.name);
+    if (SolverRegistry::instance().make(info.name)->accepts(CorrType::kPoint))
+      names.push_back(info.name + "+lm");
+  }
+  return names;
+}
+
+bool is_lm_name(const std::string& name) {
+  return name.size() > 3 && name.compare(name.size() - 3, 3, "+lm") == 0;
+}
+
+bool same_number(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+// The results of two runs of one sweep agree in every number but the timings.
+void expect_same_numbers(const SweepResults& a, const SweepResults& b, const std::string& what) {
+  SCOPED_TRACE(what);
+  EXPECT_EQ(a.notes, b.notes);
+  ASSERT_EQ(a.results.size(), b.results.size());
+  for (size_t s = 0; s < a.results.size(); ++s) {
+    ASSERT_EQ(a.results[s].size(), b.results[s].size());
+    for (size_t l = 0; l < a.results[s].size(); ++l) {
+      ASSERT_EQ(a.results[s][l].size(), b.results[s][l].size());
+      for (size_t i = 0; i < a.results[s][l].size(); ++i) {
+        const SampleResult &x = a.results[s][l][i], &y = b.results[s][l][i];
+        SCOPED_TRACE("level " + std::to_string(l) + ", problem " + std::to_string(x.index));
+        EXPECT_EQ(x.index, y.index);
+        EXPECT_EQ(x.success, y.success);
+        EXPECT_EQ(x.invalid, y.invalid);
+        EXPECT_EQ(x.inliers, y.inliers);
+        EXPECT_TRUE(same_number(x.errors.err3d, y.errors.err3d))
+            << x.errors.err3d << " vs " << y.errors.err3d;
+        EXPECT_TRUE(same_number(x.errors.err2d_px, y.errors.err2d_px));
+        EXPECT_TRUE(same_number(x.errors.rot_deg, y.errors.rot_deg));
+        EXPECT_TRUE(same_number(x.errors.trans_pct, y.errors.trans_pct));
+        EXPECT_TRUE(same_number(x.spread, y.spread)) << x.spread << " vs " << y.spread;
+      }
+    }
+  }
+}
+
+// Issue 15: a sweep's numbers (all but timings) depend neither on --threads, nor on the split into shards
+// (the merge of 3 shards is the unsharded run), nor on the batch (chunk) size, with repeats, for every
+// geometric solver (the three OpenCV ones were the only ones checked before).
+class EverySolverSweep : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(EverySolverSweep, NumbersDependOnNeitherThreadsNorShardsNorBatches) {
+  register_all_solvers();
+  const std::string name = GetParam();
+  const bool vector = !SolverRegistry::instance().make(name)->accepts(CorrType::kPoint);
+  // A tuned solver tunes each level in each of the five runs below (15 grid points, up to 1000 RANSAC
+  // iterations each): on one tuning problem of 80 correspondences and one level, to keep it near seconds.
+  const bool tunes = SolverRegistry::instance().info(name).tune && !is_lm_name(name);
+  std::string toml = "name = \"det\"\nseed = 17\nsamples = 7\nrepeats = 2\n";
+  toml += tunes ? "cluster_size = 10\n" : "cluster_size = 50\n";
+  if (vector) toml += "corr_type = \"vector\"\n";
+  toml += "solvers = [\"" + name + "\"]\n";
+  if (tunes) toml += "[solver_options.\"" + name + "\"]\ntuning_samples = 1\n";
+  toml += std::string("[sweep]\nvariable = \"noise_px\"\nvalues = ") + (tunes ? "[12]" : "[2, 12]") +
+          "\noutlier_ratio = 0.2\n";
+  const SweepConfig c = parse_sweep_config(toml, "det.toml");
+
+  SweepRunOptions one = quiet(), two = quiet();
+  one.threads = 1;  // one batch of 7 problems per level
+  two.threads = 2;
+  two.chunk = 3;  // batches of 3, 3 and 1
+  const SweepResults a = run_sweep(c, one);
+  int problems = 0, successes = 0, spreads = 0;
+  for (const auto& level : a.results[0])
+    for (const SampleResult& x : level) {
+      ++problems;
+      successes += x.success ? 1 : 0;
+      spreads += std::isnan(x.spread) ? 0 : 1;
+    }
+  EXPECT_GE(successes, 0.7 * problems) << "of " << problems << ": the comparison compares poses";
+  EXPECT_GE(spreads, 0.7 * problems) << "the repeats were solved and compared";
+  expect_same_numbers(a, run_sweep(c, two), "2 threads, batches of 3");
+
+  std::vector<std::string> parts;
+  for (int k = 1; k <= 3; ++k) {
+    SweepRunOptions shard = two;
+    shard.chunk = 2;
+    shard.shard_index = k;
+    shard.shard_count = 3;
+    parts.push_back(temp_path("every_" + testing::test_name(name) + "_part" + std::to_string(k) + ".csv"));
+    write_part_csv(run_sweep(c, shard), parts.back());
+  }
+  const SweepResults merged = merge_parts(parts);
+  expect_same_numbers(a, merged, "merge of 3 shards");
+  const std::string stem = temp_path("every_" + testing::test_name(name));
+  write_summary_csv(a, stem + "_one.csv");
+  write_summary_csv(merged, stem + "_merged.csv");
+  EXPECT_EQ(without_timing(read_file(stem + "_one.csv")), without_timing(read_file(stem + "_merged.csv")));
+}
+
+INSTANTIATE_TEST_SUITE_P(Geometric, EverySolverSweep, ::testing::ValuesIn(geometric_solvers()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           return testing::test_name(info.param);
+                         });
 
 }  // namespace
 }  // namespace pnpbench
