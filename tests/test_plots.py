@@ -11,6 +11,7 @@ alone without it, it exits 77, which CTest reports as skipped (SKIP_RETURN_CODE)
 
 import csv
 import io
+import errno
 import math
 import os
 import shutil
@@ -135,8 +136,10 @@ class SummaryCsvTest(unittest.TestCase):
                 summary_csv.read_summary(path)
             self.assertEqual(str(e.exception),
                              f"{path}: not a pnpbench summary CSV, missing column(s) err3d_median, err3d_q75")
-        with self.assertRaises(OSError):
-            summary_csv.read_summary(os.path.join(DATA, "no_such_file.csv"))
+        missing = os.path.join(DATA, "no_such_file.csv")
+        with self.assertRaises(FileNotFoundError) as e:
+            summary_csv.read_summary(missing)
+        self.assertEqual((e.exception.errno, e.exception.filename), (errno.ENOENT, missing))
 
 
 TABLE_NOISE = """\
