@@ -15,8 +15,11 @@ std::vector<std::string> split_csv_line(const std::string& line, bool* ok = null
 // A cell as written: quoted when it holds a comma, a quote or a line break, else as is.
 std::string csv_cell(const std::string& text);
 
+// The significant digits of the summary CSV's numbers (its levels among them: two levels must differ in
+// them, SweepConfig::check).
+constexpr int kSummaryDigits = 9;
 // "%.*g" with `digits` significant digits ("nan" for NaN): the summary's precision.
-std::string format_number(double v, int digits = 9);
+std::string format_number(double v, int digits = kSummaryDigits);
 // "%.17g": round-trips exactly, for the files that carry full precision (parts, problems, estimates).
 std::string format_exact(double v);
 

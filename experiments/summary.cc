@@ -27,7 +27,7 @@ Column text(const char* name, std::string SummaryRow::*field) {
           [field](const std::string& s, SummaryRow* r) { r->*field = s; }, SummaryColumnKind::kText};
 }
 
-Column number(const char* name, double SummaryRow::*field, int digits = 9) {
+Column number(const char* name, double SummaryRow::*field, int digits = kSummaryDigits) {
   const std::string label = std::string("column '") + name + "'";
   return {name, [field, digits](const SummaryRow& r) { return format_number(r.*field, digits); },
           [field, label](const std::string& s, SummaryRow* r) { r->*field = parse_real(s, label); },

@@ -138,6 +138,21 @@ std::string SweepConfig::check() const {
     const std::string err = level(l).check();
     if (!err.empty()) return "level " + std::to_string(l) + ": " + err;
   }
+  // The summary CSV keys its rows by the level as printed there; two levels that print equal (or read back
+  // equal: -0 and 0) make a file that `compare` refuses for its duplicate rows.
+  std::map<double, int> printed;
+  for (int l = 0; l < num_levels(); ++l) {
+    const double v = axis.values[l];
+    const std::string cell = format_number(v, kSummaryDigits);
+    const auto [it, fresh] = printed.emplace(parse_real(cell, "level"), l);
+    if (fresh) continue;
+    const double w = axis.values[it->second];
+    return "sweep.values " + format_exact(w) + " (level " + std::to_string(it->second) + ") and " +
+           format_exact(v) + " (level " + std::to_string(l) +
+           ") are one level in the summary CSV, which keeps " + std::to_string(kSummaryDigits) +
+           " significant digits (" + format_number(w, kSummaryDigits) + " and " + cell +
+           "): give levels that differ in those digits";
+  }
   std::set<std::string> seen;
   for (const std::string& s : solvers)
     if (!seen.insert(s).second) return "solver '" + s + "' is listed twice";

@@ -1,9 +1,11 @@
 // Fuzz target: sweep configs (parse_sweep_config). Documented failure: std::runtime_error. A config it
-// accepts must survive a part file (`sweep --shard`, which embeds it) and merge back to the same sweep.
+// accepts must survive a part file (`sweep --shard`, which embeds it) and merge back to the same sweep, and
+// its summary CSV must read back (as `compare` reads it) to one row per solver and level.
 #include <stdexcept>
 
 #include "experiments/config.h"
 #include "experiments/parts.h"
+#include "experiments/summary.h"
 #include "fuzz/fuzz_util.h"
 
 using namespace pnpbench;
@@ -46,6 +48,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       fuzz::finding("the part file of an accepted config merges to another sweep");
   } catch (const std::runtime_error& e) {
     fuzz::finding(std::string("the part file of an accepted config does not merge: ") + e.what());
+  }
+  const std::string summary = fuzz::write_temp("sweep_summary.csv", summary_csv_text(summary_rows(r)));
+  try {
+    if (read_summary_csv(summary).rows.size() != c.solvers.size() * c.num_levels())
+      fuzz::finding("the summary CSV of an accepted config reads back to another number of rows");
+  } catch (const std::runtime_error& e) {
+    fuzz::finding(std::string("the summary CSV of an accepted config does not read back: ") + e.what());
   }
   return 0;
 }

@@ -125,8 +125,12 @@ TEST(FileName, PlainNamesOnly) {
   EXPECT_EQ(file_name_error("a\\b"), "holds a path separator");
   EXPECT_EQ(file_name_error(".."), "is '.' or holds '..'");
   EXPECT_EQ(file_name_error("."), "is '.' or holds '..'");
-  EXPECT_EQ(file_name_error("a\nb"), "holds a control character");
-  EXPECT_EQ(file_name_error(std::string("a\x7f")), "holds a control character");
+  EXPECT_EQ(file_name_error("a\nb"),
+            "holds a control character ('\\n'): a name is one line of printable characters");
+  EXPECT_EQ(file_name_error("a\rb"),
+            "holds a control character ('\\r'): a name is one line of printable characters");
+  EXPECT_EQ(file_name_error(std::string("a\x7f")),
+            "holds a control character ('\\x7f'): a name is one line of printable characters");
 }
 
 }  // namespace

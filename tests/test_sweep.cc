@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include "experiments/compare.h"
 #include "experiments/config.h"
 #include "experiments/metrics.h"
 #include "experiments/parts.h"
@@ -279,6 +280,46 @@ TEST(SweepConfig, IntegersKeepTheirRangeAndNamesArePlain) {
   std::string many = with("values = [0, 10]", "values = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10]");
   many = many.replace(many.find("samples = 30"), 12, "samples = 10000000");
   expect_config_error(many, "results, more than 100000000");
+}
+
+// Found by fuzz (F2): a name holding a line break went into a part file's "# name" header line, where the
+// break ended the line and the rest read as another header. The config refuses it, naming the character.
+TEST(SweepConfig, NamesAreOneLineOfPrintableCharacters) {
+  std::string text = kSmallSweep;
+  const std::string from = "name = \"small\"";
+  for (const auto& [name, shown] :
+       std::vector<std::pair<std::string, std::string>>{{"\"tiny\\nshard 2/2\"", "'\\n'"},
+                                                        {"\"\"\"\ntiny\nx\"\"\"", "'\\n'"},
+                                                        {"\"a\\tb\"", "'\\t'"},
+                                                        {"\"a\\u007fb\"", "'\\x7f'"}})
+    expect_config_error(
+        std::string(text).replace(text.find(from), from.size(), "name = " + name),
+        "holds a control character (" + shown + "): a name is one line of printable characters");
+}
+
+// Found by fuzz (F3): levels that differ but print equal at the summary CSV's 9 significant digits gave a
+// summary CSV that `compare` refused as holding a second row of the same level. The config refuses them.
+TEST_F(SweepDeterminism, LevelsThatPrintEqualInTheSummaryAreRefusedAndDistinctOnesReadBack) {
+  auto with_values = [](const std::string& values) {
+    std::string text = kSmallSweep;
+    const std::string from = "values = [0, 10]";
+    return text.replace(text.find(from), from.size(), "values = " + values);
+  };
+  expect_config_error(
+      with_values("[0.1, 0.5, 0.10000000001]"),
+      "sweep.values 0.10000000000000001 (level 0) and 0.10000000001 (level 2) are one level in "
+      "the summary CSV, which keeps 9 significant digits (0.1 and 0.1)");
+  expect_config_error(with_values("[5, 5]"), "(level 0) and 5 (level 1) are one level");
+  expect_config_error(with_values("[0.0, -0.0]"), "keeps 9 significant digits (0 and -0)");
+  // Levels one unit apart in the 9th digit are two rows of a summary CSV that reads back and compares.
+  SweepConfig c = parse_sweep_config(with_values("[0.1, 0.100000001]"), "close.toml");
+  c.samples = 3;
+  c.solvers = {"epnp-all"};
+  write_summary_csv(run_sweep(c, quiet()), temp_path("close.csv"));
+  const SummaryTable table = read_summary_csv(temp_path("close.csv"));
+  ASSERT_EQ(table.rows.size(), 2u);
+  EXPECT_NE(table.rows[0].noise_px, table.rows[1].noise_px);
+  EXPECT_TRUE(compare_summary_files(temp_path("close.csv"), temp_path("close.csv"), CompareOptions{}).ok());
 }
 
 TEST_F(SweepDeterminism, SummarySaysWhichAxisWasSweptAndReadsFilesWithoutTheColumn) {
