@@ -10,6 +10,9 @@ packages=(
   libopenblas0-openmp python3-matplotlib
   slurm-wlm munge
   clang pybind11-dev python3-dev python3-numpy
+  # scripts/fuzz.sh: clang's libFuzzer and sanitizer runtimes (libclang_rt.fuzzer-x86_64.a), its OpenMP,
+  # and llvm-symbolizer for the sanitizers' stack traces (clang only recommends them: not installed here).
+  libclang-rt-dev libomp-dev llvm
 )
 
 missing=()
