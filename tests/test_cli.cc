@@ -48,7 +48,7 @@ std::string config_with(const std::string& key, const std::string& replacement) 
   return text.replace(at, text.find('\n', at) - at, replacement);
 }
 
-using testing::expect_error;
+using pnpbench::testing::expect_error;
 
 // The learned solvers and the train commands exist only in a build with LibTorch (`list` says when not).
 bool built_with_torch() { return run("list").out.find("not in this build") == std::string::npos; }
