@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Builds the unit suite without LibTorch under AddressSanitizer (leaks included) + UndefinedBehaviorSanitizer
+# into build-sanitize/ and runs it with ctest. Any sanitizer report fails it, also one from a child process
+# (test_cli and others run the pnpbench binary): reports go to build-sanitize/sanitizer-logs/, and a report
+# there fails the run even where the test that caused it passed.
+#   scripts/sanitize.sh
+#   PNPBENCH_SANITIZE_CXX=clang++        compiler (default g++: the faster build here, see .ci/run)
+#   PNPBENCH_SANITIZE_ALL=1              also the tests left out below
+# Configured with warnings as errors and every test of the configuration but those below, it stands in for
+# a plain build without LibTorch (.ci/run).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+cxx=${PNPBENCH_SANITIZE_CXX:-g++}
+# Left out (PNPBENCH_SANITIZE_ALL=1 runs them): tests that re-run code the rest of the suite already runs on
+# many more problems, for a statistic, and take minutes under ASan (every one runs in the plain builds):
+#   SolverRegression.*          the accuracy baselines: every solver on hundreds of problems per level; each
+#                               solver's code runs in test_solvers' own tests on a few problems
+#   GeneratorStats.*            generator statistics over thousands of problems; test_generator covers the
+#                               generator's code paths
+#   Repeatability.*             repeats of RANSAC solves; test_sweep's other tests run the same sweep code
+#   Slurm.*                     a sharded sweep under real Slurm daemons: the sweep and merge code is test_sweep's
+#                               and test_cli's, the daemons are not ours
+excluded='^(SolverRegression\.|GeneratorStats\.|Repeatability\.|Slurm\.)'
+ctest_args=(-E "$excluded")
+[ "${PNPBENCH_SANITIZE_ALL:-0}" = 1 ] && ctest_args=()
+
+t0=$(date +%s)
+# -O1 keeps the suite fast with usable stacks; assertions on (no NDEBUG): Eigen's checks are findings too.
+cmake -S . -B build-sanitize -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DPNPBENCH_SANITIZE="address;undefined" \
+  -DPNPBENCH_WITH_TORCH=OFF -DPNPBENCH_BUILD_BENCH=OFF -DPNPBENCH_WERROR=ON >/dev/null
+cmake --build build-sanitize -j "$(nproc)"
+t1=$(date +%s)
+echo "sanitize: built in $((t1 - t0)) s"
+
+logs=$PWD/build-sanitize/sanitizer-logs
+rm -rf "$logs"
+mkdir -p "$logs"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:log_path=$logs/asan"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1:log_path=$logs/ubsan"
+rc=0
+ctest --test-dir build-sanitize --output-on-failure -j "$(nproc)" "${ctest_args[@]}" || rc=$?
+echo "sanitize: ctest ran in $(($(date +%s) - t1)) s"
+if compgen -G "$logs/*" >/dev/null; then
+  echo "sanitize: sanitizer reports:" >&2
+  for f in "$logs"/*; do
+    echo "---- $f" >&2
+    head -60 "$f" >&2
+  done
+  exit 1
+fi
+exit "$rc"
