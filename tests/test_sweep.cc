@@ -288,7 +288,7 @@ TEST(SweepConfig, NamesAreOneLineOfPrintableCharacters) {
   std::string text = kSmallSweep;
   const std::string from = "name = \"small\"";
   for (const auto& [name, shown] :
-       std::vector<std::pair<std::string, std::string>>{{"\"tiny\\nshard 2/2\"", "'\\n'"},
+       std::vector<std::pair<std::string, std::string>>{{"\"tiny\\n# shard 2\"", "'\\n'"},
                                                         {"\"\"\"\ntiny\nx\"\"\"", "'\\n'"},
                                                         {"\"a\\tb\"", "'\\t'"},
                                                         {"\"a\\u007fb\"", "'\\x7f'"}})
@@ -307,7 +307,7 @@ TEST_F(SweepDeterminism, LevelsThatPrintEqualInTheSummaryAreRefusedAndDistinctOn
   };
   expect_config_error(
       with_values("[0.1, 0.5, 0.10000000001]"),
-      "sweep.values 0.10000000000000001 (level 0) and 0.10000000001 (level 2) are one level in "
+      "sweep.values 0.10000000000000001 (level 0) and 0.10000000001000001 (level 2) are one level in "
       "the summary CSV, which keeps 9 significant digits (0.1 and 0.1)");
   expect_config_error(with_values("[5, 5]"), "(level 0) and 5 (level 1) are one level");
   expect_config_error(with_values("[0.0, -0.0]"), "keeps 9 significant digits (0 and -0)");
