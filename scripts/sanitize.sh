@@ -12,16 +12,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 cxx=${PNPBENCH_SANITIZE_CXX:-g++}
-# Left out (PNPBENCH_SANITIZE_ALL=1 runs them): tests that re-run code the rest of the suite already runs on
-# many more problems, for a statistic, and take minutes under ASan (every one runs in the plain builds):
-#   SolverRegression.*          the accuracy baselines: every solver on hundreds of problems per level; each
-#                               solver's code runs in test_solvers' own tests on a few problems
-#   GeneratorStats.*            generator statistics over thousands of problems; test_generator covers the
-#                               generator's code paths
-#   Repeatability.*             repeats of RANSAC solves; test_sweep's other tests run the same sweep code
-#   Slurm.*                     a sharded sweep under real Slurm daemons: the sweep and merge code is test_sweep's
-#                               and test_cli's, the daemons are not ours
-excluded='^(SolverRegression\.|GeneratorStats\.|Repeatability\.|Slurm\.)'
+# Left out (PNPBENCH_SANITIZE_ALL=1 runs them): the accuracy bounds, AccuracyRegression.* (test_solvers) and
+# PvnetAccuracy.* (test_pvnet). Each runs one solver on 200 problems for a statistic, and under ASan they
+# are slow: ransac-epnp+lm at 5 px / 0.1 took 163 s here, at 15 px / 0.3 296 s (its timeout is 300 s); the
+# 29 of them took 585 of the suite's 1425 test-seconds. They add no code path: SolverProperties.* runs every
+# registered solver (the +lm ones included) through solve, failure and batch on a few problems, and
+# PvnetVoting.* / PvnetUncertainty.* / PvnetDegenerate.* run the PVNet solvers' paths. Every one of them
+# still runs in the plain build of scripts/test.sh.
+excluded='/(AccuracyRegression|PvnetAccuracy)\.'
 ctest_args=(-E "$excluded")
 [ "${PNPBENCH_SANITIZE_ALL:-0}" = 1 ] && ctest_args=()
 
