@@ -8,11 +8,13 @@
 #   scripts/fuzz.sh [TARGET...]          all targets by default
 #   PNPBENCH_FUZZ_SECONDS=N              seconds per target (default 60)
 #   PNPBENCH_FUZZ_JOBS=N                 targets run at once (default: the number of cores)
+#   PNPBENCH_FUZZ_SEED=N                 libFuzzer's random seed (default 0: a new one each run)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=${PNPBENCH_FUZZ_SECONDS:-60}
 jobs=${PNPBENCH_FUZZ_JOBS:-$(nproc)}
+seed=${PNPBENCH_FUZZ_SEED:-0}
 all=(fuzz_problems_csv fuzz_sweep_toml fuzz_train_toml fuzz_net_file fuzz_checkpoint fuzz_parts fuzz_summary_csv)
 targets=("$@")
 [ $# -gt 0 ] || targets=("${all[@]}")
@@ -37,7 +39,7 @@ run_one() {
   [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
   local start rc=0
   start=$EPOCHREALTIME
-  "build-fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  "build-fuzz/$t" -max_total_time="$seconds" -seed="$seed" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="build-fuzz/findings/$t-" "${dict[@]}" "build-fuzz/corpus/$t" "fuzz/corpus/$t" \
     >"build-fuzz/logs/$t.log" 2>&1 || rc=$?
   echo "$rc $(awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { print b - a }')" >"build-fuzz/logs/$t.status"
