@@ -70,6 +70,12 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   for (const toml::node& s : *solvers->as_array()) {
     auto name = s.value_exact<std::string>();
     if (!name) fail(source, "key 'solvers' must be an array of strings");
+    // A solver name is a cell of every summary row: a line break there would split the row.
+    for (unsigned char ch : *name)
+      if (ch < 0x20 || ch == 0x7f)
+        fail(source, "solver name " + quoted_excerpt(*name) + " holds a control character (" +
+                         quoted_excerpt(std::string(1, static_cast<char>(ch))) +
+                         "): a solver name is one line of printable characters");
     c.solvers.push_back(*name);
   }
 

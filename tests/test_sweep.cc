@@ -307,6 +307,17 @@ TEST(SweepConfig, NamesAreOneLineOfPrintableCharacters) {
         "holds a control character (" + shown + "): a name is one line of printable characters");
 }
 
+// Found by fuzz (seed 1 of .ci/run): a solver name with a line break was accepted, and the summary CSV of
+// that config did not read back (the name is a cell of every row). The config refuses it.
+TEST(SweepConfig, SolverNamesAreOneLineOfPrintableCharacters) {
+  const std::string text = kSmallSweep;
+  const size_t at = text.find("solvers = [\"");
+  ASSERT_NE(at, std::string::npos);
+  const std::string broken = std::string(text).insert(at + std::string("solvers = [\"").size(), "r\\n");
+  expect_config_error(broken,
+                      "holds a control character ('\\n'): a solver name is one line of printable characters");
+}
+
 // Found by fuzz (F3): levels that differ but print equal at the summary CSV's 9 significant digits gave a
 // summary CSV that `compare` refused as holding a second row of the same level. The config refuses them.
 TEST_F(SweepDeterminism, LevelsThatPrintEqualInTheSummaryAreRefusedAndDistinctOnesReadBack) {
