@@ -9,12 +9,15 @@
 #   PNPBENCH_FUZZ_SECONDS=N              seconds per target (default 60)
 #   PNPBENCH_FUZZ_JOBS=N                 targets run at once (default: the number of cores)
 #   PNPBENCH_FUZZ_SEED=N                 libFuzzer's random seed (default 0: a new one each run)
+#   PNPBENCH_FUZZ_RUNS=N                 stop each target after N inputs (default: no limit, time only); with a
+#                                        fixed seed the inputs tried are then the same on every machine
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 seconds=${PNPBENCH_FUZZ_SECONDS:-60}
 jobs=${PNPBENCH_FUZZ_JOBS:-$(nproc)}
 seed=${PNPBENCH_FUZZ_SEED:-0}
+runs=${PNPBENCH_FUZZ_RUNS:--1}
 all=(fuzz_problems_csv fuzz_sweep_toml fuzz_train_toml fuzz_net_file fuzz_checkpoint fuzz_parts fuzz_summary_csv)
 targets=("$@")
 [ $# -gt 0 ] || targets=("${all[@]}")
@@ -39,7 +42,7 @@ run_one() {
   [ -f "fuzz/dict/$t.dict" ] && dict=(-dict="fuzz/dict/$t.dict")
   local start rc=0
   start=$EPOCHREALTIME
-  "build-fuzz/$t" -max_total_time="$seconds" -seed="$seed" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  "build-fuzz/$t" -max_total_time="$seconds" -runs="$runs" -seed="$seed" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
     -artifact_prefix="build-fuzz/findings/$t-" "${dict[@]}" "build-fuzz/corpus/$t" "fuzz/corpus/$t" \
     >"build-fuzz/logs/$t.log" 2>&1 || rc=$?
   echo "$rc $(awk -v a="$start" -v b="$EPOCHREALTIME" 'BEGIN { print b - a }')" >"build-fuzz/logs/$t.status"
