@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "nets/cpu_features.h"
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #define PNPBENCH_BF16_KERNEL 1
@@ -116,8 +118,10 @@ void gemm_bf16_portable(const uint16_t* A, int64_t rows, int K, const uint16_t* 
 #ifdef PNPBENCH_BF16_KERNEL
 
 // GCC 12's _mm512_max_ps starts from _mm512_undefined_ps(), which -Wmaybe-uninitialized misreports.
+#if !defined(__clang__)  // clang has no such warning (and warns of the unknown name)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 PNPBENCH_BF16_TARGET inline void store16(__m512 v, float* dst) { _mm512_storeu_ps(dst, v); }
 PNPBENCH_BF16_TARGET inline void store16(__m512 v, uint16_t* dst) {
@@ -250,7 +254,9 @@ PNPBENCH_BF16_TARGET void dense_native(const float* in, int64_t rows, int K, con
   }
 }
 
+#if !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 // ---- AVX2 + FMA fp32 kernels, for CPUs without AVX-512: the same bits as the portable ones. ----
 #define PNPBENCH_AVX2_TARGET __attribute__((target("avx2,fma")))
@@ -326,32 +332,14 @@ PNPBENCH_AVX2_TARGET void layer1_avx2(const float* x, int64_t m, int64_t rows, i
 
 #endif  // PNPBENCH_BF16_KERNEL
 
-bool cpu_has_avx512f() {
-#ifdef PNPBENCH_BF16_KERNEL
-  static const bool has = __builtin_cpu_supports("avx512f");
-  return has;
-#else
-  return false;
-#endif
-}
-
-bool cpu_has_avx2() {
-#ifdef PNPBENCH_BF16_KERNEL
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-#else
-  return false;
-#endif
-}
-
 }  // namespace
 
 void dense_rows(const float* in, int64_t rows, int K, const float* W, const float* b, int N, float slope,
                 float* out) {
   if (N % 16 != 0) throw std::invalid_argument("dense_rows: N must be a multiple of 16");
 #ifdef PNPBENCH_BF16_KERNEL
-  if (cpu_has_avx512f()) return dense_native(in, rows, K, W, b, N, slope, out);
-  if (cpu_has_avx2()) {
+  if (cpu::avx512()) return dense_native(in, rows, K, W, b, N, slope, out);
+  if (cpu::avx2_fma()) {
     if (slope > 0) return gemm_avx2<false, true>(in, rows, K, W, N, b, slope, out, nullptr);
     return gemm_avx2<false, false>(in, rows, K, W, N, b, slope, out, nullptr);
   }
@@ -390,9 +378,8 @@ LocalMlp::LocalMlp(Precision precision, int in_dim, int width, int pooled, const
 
 bool LocalMlp::native(Precision precision) {
 #ifdef PNPBENCH_BF16_KERNEL
-  static const bool bf16 = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                           __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bf16");
-  return precision == Precision::kBf16 ? bf16 : cpu_has_avx512f() || cpu_has_avx2();
+  const bool bf16 = cpu::avx512_bf16();
+  return precision == Precision::kBf16 ? bf16 : cpu::avx512() || cpu::avx2_fma();
 #else
   (void)precision;
   return false;
@@ -402,8 +389,8 @@ bool LocalMlp::native(Precision precision) {
 const char* LocalMlp::kernel_name(Precision precision) {
   if (precision == Precision::kBf16)
     return native(precision) ? "bf16, AVX-512 BF16 kernel" : "bf16, portable kernel: no AVX-512 BF16";
-  return cpu_has_avx512f() ? "fp32, AVX-512 kernel"
-         : cpu_has_avx2()  ? "fp32, AVX2 + FMA kernel (no AVX-512)"
+  return cpu::avx512()     ? "fp32, AVX-512 kernel"
+         : cpu::avx2_fma() ? "fp32, AVX2 + FMA kernel (no AVX-512)"
                            : "fp32, portable kernel";
 }
 
@@ -432,7 +419,7 @@ void LocalMlp::pool(const float* x, int64_t groups, int64_t m, float* pooled) co
                          nullptr);
       gemm_native<true>(s.h2h.data(), rows, width_, pooled_, Bf16Tile{w3h_.data()}, nullptr, slope_,
                         static_cast<uint16_t*>(nullptr), out);
-    } else if (!portable_ && !cpu_has_avx512f()) {
+    } else if (!portable_ && !cpu::avx512()) {
       layer1_avx2(xg, m, rows, in_dim_, width_, w1, b1, slope_, s.h1.data());
       gemm_avx2<false, true>(s.h1.data(), rows, width_, w2_.data(), width_, b2, slope_, s.h2.data(), nullptr);
       gemm_avx2<true, true>(s.h2.data(), rows, width_, w3_.data(), pooled_, nullptr, slope_, nullptr, out);

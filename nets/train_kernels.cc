@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "nets/cpu_features.h"
+
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
 #define PNPBENCH_TK_HAVE_NATIVE 1
@@ -202,31 +204,9 @@ namespace tk_portable {
 #undef PNPBENCH_TK_NATIVE
 }  // namespace tk_portable
 
-namespace {
-bool has_avx512() {
-#ifdef PNPBENCH_TK_HAVE_NATIVE
-  static const bool has = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-                          __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
-                          __builtin_cpu_supports("fma");
-  return has;
-#else
-  return false;
-#endif
-}
+bool train_kernels_native() { return cpu::avx512() || cpu::avx2_fma(); }
 
-bool has_avx2() {
-#ifdef PNPBENCH_TK_HAVE_NATIVE
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-#else
-  return false;
-#endif
-}
-}  // namespace
-
-bool train_kernels_native() { return has_avx512() || has_avx2(); }
-
-const char* train_kernels_isa() { return has_avx512() ? "avx512" : has_avx2() ? "avx2" : "portable"; }
+const char* train_kernels_isa() { return cpu::avx512() ? "avx512" : cpu::avx2_fma() ? "avx2" : "portable"; }
 
 NetParams::NetParams(NetArch a, int n)
     : arch(a), num_keypoints(n), in_dim(net_input_dim(a)), pooled(net_pooled_dim(a)) {
@@ -270,9 +250,9 @@ double loss_and_gradients(const NetParams& params, const float* input, const flo
     throw std::invalid_argument("loss_and_gradients: gradients of another network");
   threads = std::max(threads, 1);
 #ifdef PNPBENCH_TK_HAVE_NATIVE
-  if (!portable && has_avx512())
+  if (!portable && cpu::avx512())
     return tk_native::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
-  if (!portable && has_avx2())
+  if (!portable && cpu::avx2_fma())
     return tk_avx2::step_impl(params, input, target, keypoints, shape, threads, grads, ws);
 #endif
   (void)portable;
@@ -289,8 +269,8 @@ AdamState make_adam_state(const NetParams& params) {
 void adam_step(NetParams* params, const NetParams& grads, double lr, AdamState* state, int threads) {
   threads = std::max(threads, 1);
 #ifdef PNPBENCH_TK_HAVE_NATIVE
-  if (has_avx512()) return tk_native::adam_impl(params, grads, lr, state, threads);
-  if (has_avx2()) return tk_avx2::adam_impl(params, grads, lr, state, threads);
+  if (cpu::avx512()) return tk_native::adam_impl(params, grads, lr, state, threads);
+  if (cpu::avx2_fma()) return tk_avx2::adam_impl(params, grads, lr, state, threads);
 #endif
   tk_portable::adam_impl(params, grads, lr, state, threads);
 }

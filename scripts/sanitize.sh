@@ -1,33 +1,29 @@
 #!/usr/bin/env bash
 # Builds the unit suite without LibTorch under AddressSanitizer (leaks included) + UndefinedBehaviorSanitizer
-# into build-sanitize/ and runs it with ctest. Any sanitizer report fails it, also one from a child process
-# (test_cli and others run the pnpbench binary): reports go to build-sanitize/sanitizer-logs/, and a report
-# there fails the run even where the test that caused it passed.
+# into build-sanitize/ (the build scripts/fuzz.sh shares: scripts/configure_sanitized.sh) and runs it with
+# ctest. Any sanitizer report fails it, also one from a child process (test_cli and others run the pnpbench
+# binary): reports go to build-sanitize/sanitizer-logs/, and a report there fails the run even where the test
+# that caused it passed.
 #   scripts/sanitize.sh
-#   PNPBENCH_SANITIZE_CXX=clang++        compiler (default g++: the faster build here, see .ci/run)
 #   PNPBENCH_SANITIZE_ALL=1              also the tests left out below
 # Configured with warnings as errors and every test of the configuration but those below, it stands in for
-# a plain build without LibTorch (.ci/run).
+# a plain build without LibTorch in .ci/run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-cxx=${PNPBENCH_SANITIZE_CXX:-g++}
-# Left out (PNPBENCH_SANITIZE_ALL=1 runs them): the accuracy bounds, AccuracyRegression.* (test_solvers) and
-# PvnetAccuracy.* (test_pvnet). Each runs one solver on 200 problems for a statistic, and under ASan they
+# Left out (PNPBENCH_SANITIZE_ALL=1 runs them): the accuracy bounds, the CTest groups */AccuracyRegression/*
+# (test_solvers) and Levels/PvnetAccuracy/* (test_pvnet). Each runs one solver on 200 problems for a statistic, and under ASan they
 # are slow: ransac-epnp+lm at 5 px / 0.1 took 163 s here, at 15 px / 0.3 296 s (its timeout is 300 s); the
 # 29 of them took 585 of the suite's 1425 test-seconds. They add no code path: SolverProperties.* runs every
 # registered solver (the +lm ones included) through solve, failure and batch on a few problems, and
 # PvnetVoting.* / PvnetUncertainty.* / PvnetDegenerate.* run the PVNet solvers' paths. Every one of them
 # still runs in the plain build of scripts/test.sh.
-excluded='/(AccuracyRegression|PvnetAccuracy)\.'
+excluded='/(AccuracyRegression|PvnetAccuracy)/'
 ctest_args=(-E "$excluded")
 [ "${PNPBENCH_SANITIZE_ALL:-0}" = 1 ] && ctest_args=()
 
 t0=$(date +%s)
-# -O1 keeps the suite fast with usable stacks; assertions on (no NDEBUG): Eigen's checks are findings too.
-cmake -S . -B build-sanitize -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DPNPBENCH_SANITIZE="address;undefined" \
-  -DPNPBENCH_WITH_TORCH=OFF -DPNPBENCH_BUILD_BENCH=OFF -DPNPBENCH_WERROR=ON >/dev/null
+scripts/configure_sanitized.sh
 cmake --build build-sanitize -j "$(nproc)"
 t1=$(date +%s)
 echo "sanitize: built in $((t1 - t0)) s"

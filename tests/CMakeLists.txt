@@ -1,6 +1,7 @@
-include(GoogleTest)
+include(PnpbenchTestGroups)
 
-# pnpbench_add_test(NAME SOURCES... [LIBS libs...]): one GoogleTest program per module, registered in CTest.
+# pnpbench_add_test(NAME SOURCES... [LIBS libs...]): one GoogleTest program per module, registered in CTest a
+# process per suite (cmake/PnpbenchTestGroups.cmake says why).
 function(pnpbench_add_test name)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
@@ -9,7 +10,7 @@ function(pnpbench_add_test name)
     PNPBENCH_EXE="$<TARGET_FILE:pnpbench_cli>"
     PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   pnpbench_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  pnpbench_add_test_groups(${name} 600)
 endfunction()
 
 pnpbench_add_test(test_parse test_parse.cc)
@@ -82,7 +83,8 @@ else()
   set(_consumer_python "")
   set(_consumer_site "")
 endif()
-# A sanitizer build's libraries need the sanitizer runtime linked into the consumer too.
+# A sanitizer build's libraries need the sanitizer runtime linked into the consumer too, and the consumer is
+# built by the same compiler (a downstream project builds with the compiler its dependencies were built by).
 set(_consumer_link_flags "")
 if(PNPBENCH_SANITIZE)
   string(REPLACE ";" "," _san "${PNPBENCH_SANITIZE}")
@@ -90,5 +92,5 @@ if(PNPBENCH_SANITIZE)
 endif()
 add_test(NAME Install.ConsumerFindsThePackage
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_consumer.sh ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR}
-          "${_consumer_python}" "${_consumer_site}" "${_consumer_link_flags}")
+          "${_consumer_python}" "${_consumer_site}" "${_consumer_link_flags}" ${CMAKE_CXX_COMPILER})
 set_tests_properties(Install.ConsumerFindsThePackage PROPERTIES TIMEOUT 600)

@@ -2,10 +2,11 @@
 # The installed package as a downstream project meets it: `cmake --install` of this build into a temporary
 # prefix, examples/consumer configured against it with find_package(pnpbench), built and run; the installed
 # headers, binary and (where built) Python module checked too.
-#   tests/test_consumer.sh CMAKE BUILD_DIR SOURCE_DIR PYTHON PYTHON_INSTALL_DIR [LINK_FLAGS]
-# (PYTHON and PYTHON_INSTALL_DIR empty: no module; LINK_FLAGS for the consumer, e.g. a sanitizer runtime.)
+#   tests/test_consumer.sh CMAKE BUILD_DIR SOURCE_DIR PYTHON PYTHON_INSTALL_DIR [LINK_FLAGS [CXX]]
+# (PYTHON and PYTHON_INSTALL_DIR empty: no module; LINK_FLAGS for the consumer, e.g. a sanitizer runtime; CXX
+# the compiler the package was built with.)
 set -euo pipefail
-cmake_bin=$1 build=$2 src=$3 python=$4 site=$5 link_flags=${6:-}
+cmake_bin=$1 build=$2 src=$3 python=$4 site=$5 link_flags=${6:-} cxx=${7:-}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 prefix=$tmp/prefix
@@ -19,7 +20,8 @@ done
 [ -e "$prefix/include/pnpbench/cli" ] && { echo "FAIL: the CLI's private headers were installed"; exit 1; }
 
 "$cmake_bin" -S "$src/examples/consumer" -B "$tmp/consumer" -DCMAKE_BUILD_TYPE=Release \
-  -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_EXE_LINKER_FLAGS="$link_flags" >"$tmp/configure.log" || { cat "$tmp/configure.log"; exit 1; }
+  -DCMAKE_PREFIX_PATH="$prefix" -DCMAKE_EXE_LINKER_FLAGS="$link_flags" ${cxx:+-DCMAKE_CXX_COMPILER="$cxx"} \
+  >"$tmp/configure.log" || { cat "$tmp/configure.log"; exit 1; }
 "$cmake_bin" --build "$tmp/consumer" -j 2 >"$tmp/build.log" || { cat "$tmp/build.log"; exit 1; }
 # The consumer must have found the installed package, not the build tree.
 grep -q "pnpbench_DIR:PATH=$prefix/lib/cmake/pnpbench" "$tmp/consumer/CMakeCache.txt" ||

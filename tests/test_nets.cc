@@ -388,7 +388,7 @@ TEST_F(Nets, ALateDecayContinuesAConstantRun) {
 }
 
 // A run whose validation levels are invalid stops before it touches its log.
-TEST(TrainConfig, BadValuesStopARunBeforeItWritesAnything) {
+TEST(TrainRun, BadValuesStopARunBeforeItWritesAnything) {
   TrainConfig c = tiny_config("bad_val", NetArch::kGrouped, 4);
   write(c.log, "an earlier log\n");
   c.val_noise_px = {-5};
