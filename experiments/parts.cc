@@ -180,6 +180,11 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     } else if (n != shard_count) {
       throw fail("shard " + header["shard"] + " does not match the other parts' shard count " +
                  std::to_string(shard_count));
+    } else if (config.name != merged.config.name) {
+      // The name is no part of the fingerprint (it changes no number), but it names the merged curve: parts
+      // of a config renamed between shards would carry the name of whichever part came first.
+      throw fail("part of the sweep named " + quoted_excerpt(config.name) + ", the first part's is " +
+                 quoted_excerpt(merged.config.name));
     }
     if (!shards_seen.insert(k).second) throw fail("shard " + header["shard"] + " given twice");
     for (const std::string& note : note_lines) {

@@ -207,6 +207,18 @@ TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("different sweep"), std::string::npos) << e.what();
   }
+  // The same sweep under another name (the name is no part of the fingerprint) is refused too: the merged
+  // curve would carry whichever name came first.
+  SweepConfig renamed = config_;
+  renamed.name = "renamed";
+  write_part_csv(run_sweep(renamed, shard), temp_path("renamed.csv"));
+  const std::string name_error = testing::error_of<std::runtime_error>([&] {
+    merge_parts({parts[0], temp_path("renamed.csv"), parts[2]});
+  });
+  EXPECT_EQ(name_error.rfind(temp_path("renamed.csv") + ":", 0), 0u) << name_error;
+  EXPECT_NE(name_error.find("part of the sweep named 'renamed', the first part's is '" + config_.name + "'"),
+            std::string::npos)
+      << name_error;
 }
 
 // The part's checksum line as the README gives it: FNV-1a 64 of every other line with its newline.
