@@ -20,6 +20,11 @@ install(TARGETS ${_pnpbench_libraries} EXPORT pnpbenchTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS pnpbench_cli EXPORT pnpbenchTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The shipped weights, where the installed binary looks for them first (nets/net_solvers.h, weights_dirs).
+if(PNPBENCH_WITH_TORCH)
+  file(GLOB _pnpbench_weights CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/results/models/*.pnw)
+  install(FILES ${_pnpbench_weights} DESTINATION ${CMAKE_INSTALL_DATADIR}/pnpbench/models)
+endif()
 
 set(PNPBENCH_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pnpbench)
 install(EXPORT pnpbenchTargets NAMESPACE pnpbench:: DESTINATION ${PNPBENCH_CMAKE_DIR})

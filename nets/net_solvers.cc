@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -132,10 +133,12 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
         missing += "\n  " + path + " (made by `" + default_weights_command(arch, type) + "`)";
       }
     }
-    if (nets.empty())
-      throw std::invalid_argument(solver_name(arch) +
-                                  ": no weights: option 'weights' is not set and no shipped " +
-                                  "weight file exists:" + missing);
+    if (nets.empty()) {
+      std::string dirs;
+      for (const std::string& dir : weights_dirs()) dirs += (dirs.empty() ? "" : ", ") + dir;
+      throw std::invalid_argument(solver_name(arch) + ": no weights: option 'weights' is not set and no " +
+                                  "shipped weight file exists (looked in " + dirs + "):" + missing);
+    }
   }
   return std::make_unique<NetSolver>(solver_name(arch), std::move(nets), batch, parse_precision(params));
 }
@@ -152,9 +155,27 @@ std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) 
 
 }  // namespace
 
+std::vector<std::string> weights_dirs() {
+  std::vector<std::string> dirs;
+  if (const char* env = std::getenv("PNPBENCH_MODELS_DIR"); env != nullptr && *env != '\0') return {env};
+  // An installed binary: PREFIX/bin/pnpbench reads PREFIX/share/pnpbench/models
+  // (cmake/PnpbenchInstall.cmake).
+  std::error_code ec;
+  const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const std::filesystem::path installed = exe.parent_path().parent_path() / "share/pnpbench/models";
+    if (std::filesystem::is_directory(installed, ec)) dirs.push_back(installed.string());
+  }
+  dirs.push_back(std::string(PNPBENCH_SOURCE_DIR) + "/results/models");
+  return dirs;
+}
+
 std::string default_weights_path(NetArch arch, CorrType type) {
-  return std::string(PNPBENCH_SOURCE_DIR) + "/results/models/" + solver_name(arch) + "-" + to_string(type) +
-         ".pnw";
+  const std::string file = solver_name(arch) + "-" + to_string(type) + ".pnw";
+  const std::vector<std::string> dirs = weights_dirs();
+  for (const std::string& dir : dirs)
+    if (std::filesystem::exists(dir + "/" + file)) return dir + "/" + file;
+  return dirs.back() + "/" + file;
 }
 
 std::string default_weights_command(NetArch arch, CorrType type) {

@@ -15,8 +15,12 @@ namespace pnpbench {
 
 void register_net_solvers(SolverRegistry& registry);
 
-// The shipped weights of an architecture and correspondence type: results/models/net-ARCH-TYPE.pnw in the
-// source tree, and the command that makes them.
+// Where the shipped weights are looked for, in order: $PNPBENCH_MODELS_DIR alone where it is set; else
+// PREFIX/share/pnpbench/models beside an installed binary (PREFIX/bin/..., `cmake --install`), then the
+// source tree's results/models/ (a path compiled in).
+std::vector<std::string> weights_dirs();
+// The shipped weights of an architecture and correspondence type, net-ARCH-TYPE.pnw in the first of those
+// directories that holds it (the last directory's path where none does), and the command that makes them.
 std::string default_weights_path(NetArch arch, CorrType type);
 std::string default_weights_command(NetArch arch, CorrType type);
 

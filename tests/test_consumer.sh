@@ -30,6 +30,26 @@ grep -q "pnpbench_DIR:PATH=$prefix/lib/cmake/pnpbench" "$tmp/consumer/CMakeCache
 
 "$prefix/bin/pnpbench" list | grep -q "^ransac-epnp$" || { echo "FAIL: the installed pnpbench does not list ransac-epnp"; exit 1; }
 
+# The learned solvers of an installed binary read the installed weights (PREFIX/share/pnpbench/models) before
+# the source tree's, and $PNPBENCH_MODELS_DIR alone where it is set.
+if "$prefix/bin/pnpbench" list | grep -q "^net-grouped$"; then
+  models=$prefix/share/pnpbench/models
+  [ -f "$models/net-grouped-point.pnw" ] || { echo "FAIL: $models/net-grouped-point.pnw not installed"; exit 1; }
+  "$prefix/bin/pnpbench" generate --config "$src/experiments/noise_sweep.toml" --samples 1 --out "$tmp/p.csv" \
+    2>"$tmp/generate.log"
+  "$prefix/bin/pnpbench" solve --solver net-grouped --in "$tmp/p.csv" --out "$tmp/e.csv" 2>"$tmp/solve.log" ||
+    { echo "FAIL: the installed net-grouped did not solve"; cat "$tmp/solve.log"; exit 1; }
+  mkdir "$tmp/no-models"
+  out=$(PNPBENCH_MODELS_DIR="$tmp/no-models" "$prefix/bin/pnpbench" solve --solver net-grouped --in "$tmp/p.csv" \
+    --out "$tmp/e2.csv" 2>&1) && { echo "FAIL: solved without weights"; exit 1; }
+  echo "$out" | grep -qF "looked in $tmp/no-models)" || { echo "FAIL: PNPBENCH_MODELS_DIR not used: $out"; exit 1; }
+  # A damaged installed file is the one read (not the source tree's): its error names it.
+  echo "not a weight file" >"$models/net-grouped-point.pnw"
+  out=$("$prefix/bin/pnpbench" solve --solver net-grouped --in "$tmp/p.csv" --out "$tmp/e3.csv" 2>&1) &&
+    { echo "FAIL: the damaged installed weights were not read"; exit 1; }
+  echo "$out" | grep -qF "$models/net-grouped-point.pnw" || { echo "FAIL: not the installed weights: $out"; exit 1; }
+fi
+
 if [ -n "$site" ]; then
   PYTHONPATH="$prefix/$site" "$python" -c "
 import os, sys, pnpbench
