@@ -76,6 +76,10 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
         fail(source, "solver name " + quoted_excerpt(*name) + " holds a control character (" +
                          quoted_excerpt(std::string(1, static_cast<char>(ch))) +
                          "): a solver name is one line of printable characters");
+    // ... and the first cell: a row that starts with '#' reads as a comment line of the CSV.
+    if (!name->empty() && name->front() == '#')
+      fail(source, "solver name " + quoted_excerpt(*name) +
+                       " starts with '#', which makes its summary rows comment lines of the CSV");
     c.solvers.push_back(*name);
   }
 

@@ -328,6 +328,10 @@ TEST(SweepConfig, SolverNamesAreOneLineOfPrintableCharacters) {
   const std::string broken = std::string(text).insert(at + std::string("solvers = [\"").size(), "r\\n");
   expect_config_error(broken,
                       "holds a control character ('\\n'): a solver name is one line of printable characters");
+  // Found by .ci/run's fuzz run, seed 1 (fuzz/corpus/fuzz_sweep_toml/solver_name_starting_with_hash.toml): a
+  // solver name starting with '#' made every row of that solver a comment line of the summary CSV.
+  const std::string hashed = std::string(text).insert(at + std::string("solvers = [\"").size(), "#");
+  expect_config_error(hashed, "starts with '#', which makes its summary rows comment lines of the CSV");
 }
 
 // Found by fuzz (F3): levels that differ but print equal at the summary CSV's 9 significant digits gave a
