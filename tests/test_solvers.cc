@@ -123,11 +123,10 @@ TEST_P(SolverProperties, ReportsFailureInsteadOfAMadeUpPose) {
   }
 }
 
-// Two solves of one problem are equal, and equal to its solve in a batch: bit for bit for a geometric
-// solver; a batched network may round differently from a single pass (1e-5). Most of the problems are
+// Two solves of one problem are equal, and equal to its solve in a batch, bit for bit, for every solver: a
+// network's pose does not depend on the batch it came in (nets/pose_net.h, infer). Most of the problems are
 // solved, so that the comparison compares poses.
 TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
-  const bool learned = SolverRegistry::instance().info(GetParam()).learned;
   for (CorrType type : types_) {
     std::vector<Problem> problems;
     for (uint64_t i = 0; i < 6; ++i) problems.push_back(make_problem(6.0, 0.3, i, type));
@@ -147,13 +146,8 @@ TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
       EXPECT_EQ(a.R, b.R);
       EXPECT_EQ(a.t, b.t);
       EXPECT_EQ(a.inliers, batch[i].inliers);
-      if (learned) {
-        EXPECT_LT((a.R - batch[i].R).norm(), 1e-5);
-        EXPECT_LT((a.t - batch[i].t).norm(), 1e-5);
-      } else {
-        EXPECT_EQ(a.R, batch[i].R) << "problem " << i;
-        EXPECT_EQ(a.t, batch[i].t) << "problem " << i;
-      }
+      EXPECT_EQ(a.R, batch[i].R) << "problem " << i;
+      EXPECT_EQ(a.t, batch[i].t) << "problem " << i;
     }
     EXPECT_GE(successes, 5) << to_string(type) << ": of 6 problems at 6 px, 30 % outliers";
   }

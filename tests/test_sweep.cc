@@ -512,14 +512,13 @@ outlier_ratio = 0.1
 namespace pnpbench {
 namespace {
 
-// Every solver of this build that the sweep may run and whose answer is a function of the problem: the
-// registered solvers but the learned ones (a network's batch may round differently, and their weights are
-// not this suite's), and NAME+lm of each that takes point correspondences.
-std::vector<std::string> geometric_solvers() {
+// Every solver of this build that the sweep may run, each a function of the problem: the registered solvers
+// (the learned ones too: a network's pose does not depend on its batch or the thread count), and NAME+lm of
+// each that takes point correspondences.
+std::vector<std::string> every_swept_solver() {
   register_all_solvers();
   std::vector<std::string> names;
   for (const SolverInfo& info : SolverRegistry::instance().list()) {
-    if (info.learned) continue;
     names.push_back(info.name);
     if (SolverRegistry::instance().make(info.name)->accepts(CorrType::kPoint))
       names.push_back(info.name + "+lm");
@@ -614,7 +613,7 @@ TEST_P(EverySolverSweep, NumbersDependOnNeitherThreadsNorShardsNorBatches) {
   EXPECT_EQ(without_timing(read_file(stem + "_one.csv")), without_timing(read_file(stem + "_merged.csv")));
 }
 
-INSTANTIATE_TEST_SUITE_P(Geometric, EverySolverSweep, ::testing::ValuesIn(geometric_solvers()),
+INSTANTIATE_TEST_SUITE_P(AllSolvers, EverySolverSweep, ::testing::ValuesIn(every_swept_solver()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
                            return testing::test_name(info.param);
                          });
