@@ -166,11 +166,7 @@ std::string file_name_error(const std::string& name) {
   if (name.find_first_of("/\\") != std::string::npos) return "holds a path separator";
   if (name == "." || name.find("..") != std::string::npos) return "is '.' or holds '..'";
   // The name is also one header line of a part file ("# name NAME"): a line break would end it there.
-  for (unsigned char c : name)
-    if (c < 0x20 || c == 0x7f)
-      return "holds a control character (" + quoted_excerpt(std::string(1, static_cast<char>(c))) +
-             "): a name is one line of printable characters";
-  return "";
+  return control_character_error(name, "a name");
 }
 
 std::string read_file_text(const std::string& path, const std::string& what) {

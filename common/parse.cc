@@ -1,5 +1,6 @@
 #include "common/parse.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -47,6 +48,27 @@ std::string escaped(const std::string& text) {
 std::string quoted_excerpt(const std::string& text) {
   if (text.size() <= kExcerpt) return "'" + escaped(text) + "'";
   return "'" + escaped(text.substr(0, kExcerpt)) + "...' (" + std::to_string(text.size()) + " characters)";
+}
+
+std::string control_character_error(const std::string& text, const std::string& what) {
+  for (unsigned char c : text)
+    if (c < 0x20 || c == 0x7f)
+      return "holds a control character (" + quoted_excerpt(std::string(1, static_cast<char>(c))) +
+             "): " + what + " is one line of printable characters";
+  return "";
+}
+
+std::string format_duration(double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0) return "?";
+  const long long s = std::llround(std::min(seconds, 1e15));
+  char buf[48];
+  if (s >= 3600)
+    std::snprintf(buf, sizeof buf, "%lldh%02lldm", s / 3600, (s / 60) % 60);
+  else if (s >= 60)
+    std::snprintf(buf, sizeof buf, "%lldm%02llds", s / 60, s % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%llds", s);
+  return buf;
 }
 
 std::string plain_number(double v) {

@@ -12,6 +12,15 @@ namespace pnpbench {
 // megabyte field is never echoed in full; control characters escaped (\n, \x01), so that it stays one line.
 std::string quoted_excerpt(const std::string& text);
 
+// Empty when `text` is one line of printable characters (no byte below 0x20, no DEL), else "holds a control
+// character ('\n'): WHAT is one line of printable characters", for a name that becomes a cell, a header line
+// or a file name.
+std::string control_character_error(const std::string& text, const std::string& what);
+
+// A duration as a progress line prints it: "42s", "3m07s", "2h05m"; "?" when unknown (negative or not
+// finite).
+std::string format_duration(double seconds);
+
 // A number as a message prints it: up to 10 significant digits ("1.797693135e+308", never 309 digits).
 std::string plain_number(double v);
 

@@ -71,11 +71,8 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
     auto name = s.value_exact<std::string>();
     if (!name) fail(source, "key 'solvers' must be an array of strings");
     // A solver name is a cell of every summary row: a line break there would split the row.
-    for (unsigned char ch : *name)
-      if (ch < 0x20 || ch == 0x7f)
-        fail(source, "solver name " + quoted_excerpt(*name) + " holds a control character (" +
-                         quoted_excerpt(std::string(1, static_cast<char>(ch))) +
-                         "): a solver name is one line of printable characters");
+    const std::string control = control_character_error(*name, "a solver name");
+    if (!control.empty()) fail(source, "solver name " + quoted_excerpt(*name) + " " + control);
     // ... and the first cell: a row that starts with '#' reads as a comment line of the CSV.
     if (!name->empty() && name->front() == '#')
       fail(source, "solver name " + quoted_excerpt(*name) +

@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
+#include <utility>
 
 #include "nets/hybrid_lm.h"
 #include "nets/pose_net.h"
@@ -148,8 +149,8 @@ std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) 
   if (params.has("weights")) return {params.get_string("weights", "")};
   std::vector<std::string> paths;
   for (CorrType type : {CorrType::kPoint, CorrType::kVector})
-    if (std::filesystem::exists(default_weights_path(arch, type)))
-      paths.push_back(default_weights_path(arch, type));
+    if (std::string path = default_weights_path(arch, type); std::filesystem::exists(path))
+      paths.push_back(std::move(path));
   return paths;
 }
 

@@ -302,14 +302,6 @@ void truncate_log(const std::string& path, const std::string& header, int64_t st
   write_file_atomically(path, text);
 }
 
-std::string format_duration(double s) {
-  const int64_t t = static_cast<int64_t>(s);
-  char buf[32];
-  std::snprintf(buf, sizeof(buf), "%02lld:%02lld:%02lld", static_cast<long long>(t / 3600),
-                static_cast<long long>(t / 60 % 60), static_cast<long long>(t % 60));
-  return buf;
-}
-
 }  // namespace
 
 TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {

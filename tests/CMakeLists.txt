@@ -1,11 +1,17 @@
 include(PnpbenchTestGroups)
 
-# pnpbench_add_test(NAME SOURCES... [LIBS libs...]): one GoogleTest program per module, registered in CTest a
-# process per suite (cmake/PnpbenchTestGroups.cmake says why).
+# pnpbench_add_test(NAME SOURCES... [ONLY libs...] [LIBS libs...]): one GoogleTest program per module,
+# registered in CTest a process per suite (cmake/PnpbenchTestGroups.cmake says why). It links the whole
+# pipeline (pnpbench::pnpbench, LibTorch included where built), or with ONLY just the libraries named, so
+# that a test of a stage below nets/ links and rebuilds without LibTorch.
 function(pnpbench_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "ONLY;LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
-  target_link_libraries(${name} PRIVATE pnpbench::pnpbench GTest::gtest_main ${ARG_LIBS})
+  if(ARG_ONLY)
+    target_link_libraries(${name} PRIVATE ${ARG_ONLY} GTest::gtest_main ${ARG_LIBS})
+  else()
+    target_link_libraries(${name} PRIVATE pnpbench::pnpbench GTest::gtest_main ${ARG_LIBS})
+  endif()
   target_compile_definitions(${name} PRIVATE
     PNPBENCH_EXE="$<TARGET_FILE:pnpbench_cli>"
     PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -13,17 +19,19 @@ function(pnpbench_add_test name)
   pnpbench_add_test_groups(${name} 600)
 endfunction()
 
-pnpbench_add_test(test_parse test_parse.cc)
-pnpbench_add_test(test_file_io test_file_io.cc)
-pnpbench_add_test(test_generator test_generator.cc)
-pnpbench_add_test(test_generator_stats test_generator_stats.cc)
+# The stages below the solvers link only themselves (Link.TorchFreeTests checks it).
+set(PNPBENCH_TORCH_FREE_TESTS test_parse test_file_io test_generator test_generator_stats test_compare)
+pnpbench_add_test(test_parse test_parse.cc ONLY pnpbench_parse)
+pnpbench_add_test(test_file_io test_file_io.cc ONLY pnpbench_file_io)
+pnpbench_add_test(test_generator test_generator.cc ONLY pnpbench_synth)
+pnpbench_add_test(test_generator_stats test_generator_stats.cc ONLY pnpbench_synth)
 pnpbench_add_test(test_solvers test_solvers.cc)
 pnpbench_add_test(test_validity test_validity.cc)
 pnpbench_add_test(test_sweep test_sweep.cc LIBS OpenMP::OpenMP_CXX)
 pnpbench_add_test(test_cli test_cli.cc)
 add_dependencies(test_cli pnpbench_cli)
 pnpbench_add_test(test_pvnet test_pvnet.cc)
-pnpbench_add_test(test_compare test_compare.cc)
+pnpbench_add_test(test_compare test_compare.cc ONLY pnpbench_experiments)
 add_dependencies(test_compare pnpbench_cli)
 pnpbench_add_test(test_reproduce test_reproduce.cc)
 pnpbench_add_test(test_score test_score.cc)
@@ -42,6 +50,16 @@ if(PNPBENCH_WITH_TORCH)
   pnpbench_add_test(test_nets test_nets.cc LIBS pnpbench_nets)
   pnpbench_add_test(test_lm_refine test_lm_refine.cc)
   pnpbench_add_test(test_hybrid test_hybrid.cc)
+endif()
+
+if(PNPBENCH_WITH_TORCH)
+  set(_torch_free_exes)
+  foreach(t ${PNPBENCH_TORCH_FREE_TESTS})
+    list(APPEND _torch_free_exes $<TARGET_FILE:${t}>)
+  endforeach()
+  add_test(NAME Link.TorchFreeTests
+    COMMAND sh -c "for exe; do if ldd \"$exe\" | grep -q 'libtorch\\|libc10'; then echo \"$exe links LibTorch\"; exit 1; fi; done; echo \"$# programs without LibTorch\""
+            sh ${_torch_free_exes})
 endif()
 
 # The Python scripts of plots/ (summary_csv, table, claims, plot_sweep), one CTest test per class of

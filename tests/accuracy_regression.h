@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cctype>
+#include <cstdio>
 #include <ostream>
 #include <string>
 
@@ -58,6 +59,9 @@ inline void expect_err3d_mean_within_bound(const Regression& r) {
     results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
   }
   const LevelSummary s = summarize(results, FailurePolicy::kExclude);
+  // The value a bound is set from (at most 1.25x it), printed so that a retraining can re-measure them all.
+  std::printf("measured err3d_mean %.5g: %s at sigma %g, r %g, %d problems (bound %g)\n", s.err3d_mean,
+              r.solver, r.noise_px, r.outlier_ratio, r.samples, r.bound);
   EXPECT_EQ(s.failures, 0);
   EXPECT_LT(s.err3d_mean, r.bound) << r.solver << " at sigma " << r.noise_px << ", r " << r.outlier_ratio
                                    << " (measured " << r.measured << " when the bound was set)";

@@ -25,12 +25,7 @@ std::string tmp(const std::string& name) { return pnpbench::testing::temp_path("
 
 void write(const std::string& path, const std::string& text) { pnpbench::testing::write_text(path, text); }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using pnpbench::testing::file_contents;
 
 const char* kConfig = R"(seed = 5
 samples = 12
@@ -140,7 +135,7 @@ class ProblemFiles : public ::testing::Test {
     const Result r =
         run("generate --config " + tmp("gen.toml") + " --samples 3 --out " + tmp("problems.csv"));
     ASSERT_EQ(r.rc, 0) << r.out;
-    problems_ = read(tmp("problems.csv"));
+    problems_ = file_contents(tmp("problems.csv"));
   }
   // The problems file with line `n` (0-based, counting every line) changed by `edit`.
   std::string edited(const std::string& marker, const std::string& replacement) {
@@ -161,7 +156,7 @@ class ProblemFiles : public ::testing::Test {
 TEST_F(ProblemFiles, RoundTripThroughSolveRecoversNoiselessPoses) {
   const Result r = run("solve --solver ransac-epnp --in " + tmp("problems.csv") + " --out " + tmp("est.csv"));
   ASSERT_EQ(r.rc, 0) << r.out;
-  std::istringstream in(read(tmp("est.csv")));
+  std::istringstream in(file_contents(tmp("est.csv")));
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line.rfind("problem,solver,success,inliers,ms,r00", 0), 0u);
@@ -253,13 +248,13 @@ TEST_F(ProblemFiles, AnOutputThatIsAnInputIsRefused) {
   const std::string other_spelling = std::filesystem::path(in).parent_path().string() + "/./" +
                                      std::filesystem::path(in).filename().string();
   expect_error(run("solve --solver ransac-epnp --in " + in + " --out " + other_spelling), "is the file --in");
-  EXPECT_EQ(read(in), problems_);
+  EXPECT_EQ(file_contents(in), problems_);
   write(tmp("g.toml"), kConfig);
   expect_error(run("generate --config " + tmp("g.toml") + " --samples 1 --out " + tmp("g.toml")),
                "is the file --config");
   expect_error(run("sweep --quiet --config " + tmp("g.toml") + " --out " + tmp("g.toml")),
                "is the file --config");
-  EXPECT_EQ(read(tmp("g.toml")), kConfig);
+  EXPECT_EQ(file_contents(tmp("g.toml")), kConfig);
 }
 
 bool is_char_device(const std::string& path) {
@@ -291,7 +286,7 @@ TEST(Cli, AFailedWriteIsAnErrorAndTheDeviceStays) {
   // Redirected to a file with stderr, /dev/stdout is that descriptor: neither stream writes over the other.
   const Result redirected = run("merge " + tmp("full.part.csv") + " --out /dev/stdout > " + tmp("both.txt"));
   EXPECT_EQ(redirected.rc, 0) << redirected.out;
-  const std::string both = read(tmp("both.txt"));
+  const std::string both = file_contents(tmp("both.txt"));
   EXPECT_EQ(both.rfind("solver,corr_type,preset", 0), 0u) << both;
   EXPECT_NE(both.find("\nwrote /dev/stdout from 1 parts\n"), std::string::npos) << both;
 }
@@ -301,13 +296,13 @@ TEST(Cli, AFileSizeLimitIsAnErrorAndTheOldFileStays) {
   write(tmp("limit.toml"), kConfig);
   const std::string out = tmp("limit.csv");
   ASSERT_EQ(run("generate --config " + tmp("limit.toml") + " --samples 1 --out " + out).rc, 0);
-  const std::string good = read(out);
+  const std::string good = file_contents(out);
   ASSERT_GT(good.size(), 150000u) << "bigger than the limit below";
   const Result r =
       run("generate --config " + tmp("limit.toml") + " --samples 2 --out " + out, "ulimit -f 100;");
   EXPECT_NE(r.rc, -1) << "no signal: " << r.out;
   expect_error(r, out + ": write failed: File too large");
-  EXPECT_EQ(read(out), good);
+  EXPECT_EQ(file_contents(out), good);
   for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(out).parent_path()))
     EXPECT_EQ(e.path().string().find(out + ".tmp"), std::string::npos) << "temporary left: " << e.path();
 }
@@ -340,11 +335,12 @@ TEST(Cli, AbsurdSizesAreRefusedUpFront) {
     expect_error(run("bench-nets --problems 2000000000"), "--problems: value 2000000000 is out of range");
     // A weight file, log or checkpoint path that is the training config would replace it.
     const std::string train_cfg = tmp("train.toml");
-    write(train_cfg, read(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/train_grouped_point.toml"));
-    const std::string before = read(train_cfg);
+    write(train_cfg,
+          file_contents(std::string(PNPBENCH_SOURCE_DIR) + "/experiments/train_grouped_point.toml"));
+    const std::string before = file_contents(train_cfg);
     for (const char* flag : {"--out", "--log", "--checkpoint"})
       expect_error(run("train --config " + train_cfg + " " + flag + " " + train_cfg), "is the file --config");
-    EXPECT_EQ(read(train_cfg), before);
+    EXPECT_EQ(file_contents(train_cfg), before);
     expect_error(run("train --config " + tmp("ok.toml") + " --samples 100000000000000000000000"),
                  "--samples: value 100000000000000000000000 is out of range");
   }
@@ -426,7 +422,7 @@ TEST(Cli, ReproduceWritesAndRemovesOnlyInsideItsOutDir) {
   expect_error(
       run("reproduce --no-plots --quiet --configs " + (root / "configs").string() + " --out-dir " + out_dir),
       "name '../victim' holds a path separator");
-  EXPECT_EQ(read((root / "victim.csv").string()), "precious\n");
+  EXPECT_EQ(file_contents((root / "victim.csv").string()), "precious\n");
   fs::remove(root / "configs" / "a.toml");
   write((root / "configs" / "a.toml").string(), "name = \"same\"\n" + std::string(kConfig));
   write((root / "configs" / "b.toml").string(), "name = \"same\"\n" + std::string(kConfig));
@@ -445,7 +441,7 @@ TEST(Cli, MergeRefusesAnEditedPartAndAVersion1One) {
     ASSERT_EQ(
         run(cfg + " --shard " + std::to_string(k) + "/2 --out " + tmp("e" + std::to_string(k) + ".csv")).rc,
         0);
-  const std::string part = read(tmp("e1.csv"));
+  const std::string part = file_contents(tmp("e1.csv"));
   ASSERT_EQ(part.rfind("# pnpbench sweep part v2\n# checksum fnv1a64 ", 0), 0u) << part.substr(0, 80);
   // One digit of one row changed.
   std::string edited = part;
@@ -457,7 +453,7 @@ TEST(Cli, MergeRefusesAnEditedPartAndAVersion1One) {
   write(tmp("merged.csv"), "keep\n");
   expect_error(run("merge --out " + tmp("merged.csv") + " " + tmp("edited.csv") + " " + tmp("e2.csv")),
                tmp("edited.csv") + ":2: the part's checksum does not match its contents");
-  EXPECT_EQ(read(tmp("merged.csv")), "keep\n");
+  EXPECT_EQ(file_contents(tmp("merged.csv")), "keep\n");
   std::string v1 = part;
   v1.replace(0, 24, "# pnpbench sweep part v1");
   write(tmp("v1.csv"), v1);
@@ -499,7 +495,7 @@ TEST_F(ProblemFiles, IdenticalCorrespondencesAreADegenerateProblemAndRawKeepsThe
       run("solve --solver ransac-epnp --in " + tmp("same.csv") + " --out " + tmp("same_est.csv"));
   ASSERT_EQ(checked.rc, 0) << checked.out;
   EXPECT_NE(checked.out.find("(1 failures, 0 invalid poses)"), std::string::npos) << checked.out;
-  const std::string est = read(tmp("same_est.csv"));
+  const std::string est = file_contents(tmp("same_est.csv"));
   const std::vector<std::string> row = estimate_row(est, "0");
   ASSERT_EQ(row.size(), 23u) << est;
   EXPECT_EQ(row[2], "0");
@@ -511,7 +507,7 @@ TEST_F(ProblemFiles, IdenticalCorrespondencesAreADegenerateProblemAndRawKeepsThe
                          " --out " + tmp("same_raw.csv"));
   ASSERT_EQ(raw.rc, 0) << raw.out;
   EXPECT_NE(raw.out.find("(0 failures, 1 invalid poses)"), std::string::npos) << raw.out;
-  const std::vector<std::string> kept = estimate_row(read(tmp("same_raw.csv")), "0");
+  const std::vector<std::string> kept = estimate_row(file_contents(tmp("same_raw.csv")), "0");
   ASSERT_EQ(kept.size(), 23u);
   EXPECT_EQ(kept[2], "1") << "raw keeps what the solver returned";
   EXPECT_EQ(kept[21], "1") << "and marks it invalid";
@@ -551,12 +547,12 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   }
   const Result m = run("merge --out " + tmp("merged.csv") + parts);
   ASSERT_EQ(m.rc, 0) << m.out;
-  const std::string t1 = read(tmp("t1.csv"));
+  const std::string t1 = file_contents(tmp("t1.csv"));
   EXPECT_EQ(
       t1.rfind("solver,corr_type,preset,noise_px,outlier_ratio,samples,failures,failure_rate,err3d_mean", 0),
       0u);
-  EXPECT_EQ(without_timing(t1), without_timing(read(tmp("t2.csv"))));
-  EXPECT_EQ(without_timing(t1), without_timing(read(tmp("merged.csv"))));
+  EXPECT_EQ(without_timing(t1), without_timing(file_contents(tmp("t2.csv"))));
+  EXPECT_EQ(without_timing(t1), without_timing(file_contents(tmp("merged.csv"))));
   expect_error(run("merge --out " + tmp("m2.csv") + " " + tmp("p1.csv") + " " + tmp("p2.csv")),
                "missing shard(s) 3");
   expect_error(run("merge --out " + tmp("m3.csv") + " " + tmp("t1.csv")), "not a pnpbench sweep part file");
@@ -567,7 +563,7 @@ TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
   const Result raw =
       run("sweep --quiet --pose-validity raw --config " + tmp("pv.toml") + " --out " + tmp("pv.csv"));
   ASSERT_EQ(raw.rc, 0) << raw.out;
-  const std::string csv = read(tmp("pv.csv"));
+  const std::string csv = file_contents(tmp("pv.csv"));
   EXPECT_NE(csv.find(",swept,invalid\n"), std::string::npos) << csv;
   EXPECT_NE(csv.find(",outlier_ratio,0\n"), std::string::npos) << "invalid = 0 at these levels: " << csv;
   // The flag travels in the part files: their merge is the raw sweep, and a checked part is foreign to it.
@@ -576,7 +572,7 @@ TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
   ASSERT_EQ(run(cfg + " --pose-validity raw --shard 2/2 --out " + tmp("pv2.csv")).rc, 0);
   ASSERT_EQ(run(cfg + " --shard 2/2 --out " + tmp("pvc2.csv")).rc, 0);
   ASSERT_EQ(run("merge --out " + tmp("pvm.csv") + " " + tmp("pv1.csv") + " " + tmp("pv2.csv")).rc, 0);
-  EXPECT_EQ(without_timing(read(tmp("pvm.csv"))), without_timing(csv));
+  EXPECT_EQ(without_timing(file_contents(tmp("pvm.csv"))), without_timing(csv));
   expect_error(run("merge --out " + tmp("pvx.csv") + " " + tmp("pv1.csv") + " " + tmp("pvc2.csv")),
                "part of a different sweep");
   expect_error(run(cfg + " --pose-validity lax --out " + tmp("pvl.csv")),

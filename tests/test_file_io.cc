@@ -26,12 +26,7 @@ std::string fresh_dir(const std::string& name) {
   return dir.string();
 }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using pnpbench::testing::file_contents;
 
 int entries(const std::string& dir) {
   int n = 0;
@@ -46,7 +41,7 @@ TEST(AtomicFile, ReplacesTheFileWholeAndLeavesNoTemporary) {
   const std::string path = dir + "/out.csv";
   write_file_atomically(path, "first\n");
   write_file_atomically(path, "second\n");
-  EXPECT_EQ(read(path), "second\n");
+  EXPECT_EQ(file_contents(path), "second\n");
   EXPECT_EQ(entries(dir), 1);
 }
 
@@ -59,7 +54,7 @@ TEST(AtomicFile, AFailureBeforeCommitLeavesTheOldFile) {
     file.write("half a fi");
     // Destroyed without commit(), as when an exception passes.
   }
-  EXPECT_EQ(read(path), "good\n");
+  EXPECT_EQ(file_contents(path), "good\n");
   EXPECT_EQ(entries(dir), 1) << "the temporary is removed";
 }
 
@@ -71,7 +66,7 @@ TEST(AtomicFile, KeepsPermissionsAndSymbolicLinks) {
   fs::create_symlink("target.csv", link);
   write_file_atomically(link, "new\n");
   EXPECT_TRUE(fs::is_symlink(link)) << "the link is kept";
-  EXPECT_EQ(read(target), "new\n");
+  EXPECT_EQ(file_contents(target), "new\n");
   struct stat st;
   ASSERT_EQ(stat(target.c_str(), &st), 0);
   EXPECT_EQ(st.st_mode & 0777, 0640u);

@@ -36,12 +36,7 @@ constexpr int kM = 16;
 // networks: the process id keeps their files apart.
 std::string tmp(const std::string& name) { return pnpbench::testing::temp_path("nets_" + name); }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using pnpbench::testing::file_contents;
 
 void write(const std::string& path, const std::string& bytes) {
   std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
@@ -256,7 +251,7 @@ TEST_F(Nets, WeightFilesRecordWhatTheyHold) {
 }
 
 TEST_F(Nets, BadWeightFilesAreClearErrors) {
-  const std::string bytes = read(grouped_->out);
+  const std::string bytes = file_contents(grouped_->out);
   const std::string truncated = tmp("truncated.pnw"), foreign = tmp("foreign.pnw"),
                     corrupt = tmp("corrupt.pnw");
   for (size_t cut : {size_t{5}, size_t{40}, bytes.size() / 2, bytes.size() - 1}) {
@@ -393,7 +388,7 @@ TEST(TrainRun, BadValuesStopARunBeforeItWritesAnything) {
   write(c.log, "an earlier log\n");
   c.val_noise_px = {-5};
   expect_error([&] { train(c, {false, 0, false}); }, "val_noise_px must hold finite numbers >= 0");
-  EXPECT_EQ(read(c.log), "an earlier log\n");
+  EXPECT_EQ(file_contents(c.log), "an earlier log\n");
 }
 
 TEST(NetSolvers, DefaultWeightsNameTheFileAndTheCommand) {

@@ -65,5 +65,24 @@ TEST(Parse, MessagesStayShort) {
   EXPECT_EQ(plain_number(0.25), "0.25");
 }
 
+TEST(Parse, ControlCharacterErrorNamesTheFirstOne) {
+  EXPECT_EQ(control_character_error("ransac-epnp", "a solver name"), "");
+  EXPECT_EQ(control_character_error("a\tb\n", "a solver name"),
+            "holds a control character ('\\t'): a solver name is one line of printable characters");
+  EXPECT_NE(control_character_error(std::string("x\x7f"), "a name"), "");
+  EXPECT_EQ(control_character_error("caf\xc3\xa9", "a name"), "");  // UTF-8 bytes are printable
+}
+
+TEST(Parse, DurationsAsProgressLinesPrintThem) {
+  EXPECT_EQ(format_duration(0), "0s");
+  EXPECT_EQ(format_duration(59.4), "59s");
+  EXPECT_EQ(format_duration(187), "3m07s");
+  EXPECT_EQ(format_duration(7500), "2h05m");
+  EXPECT_EQ(format_duration(-1), "?");
+  EXPECT_EQ(format_duration(std::numeric_limits<double>::infinity()), "?");
+  EXPECT_EQ(format_duration(std::numeric_limits<double>::quiet_NaN()), "?");
+  EXPECT_NE(format_duration(1e300), "?");  // huge but finite: no overflow
+}
+
 }  // namespace
 }  // namespace pnpbench

@@ -26,12 +26,7 @@ using testing::write_text;
 
 std::string tmp(const std::string& name) { return testing::temp_path("score_" + name); }
 
-std::string read(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using pnpbench::testing::file_contents;
 
 using testing::expect_error;
 
@@ -82,7 +77,7 @@ class ScoreFiles : public ::testing::Test {
   }
   // The estimates file of `solver` with line `n` (0: the header) replaced.
   static std::string edited(const std::string& solver, size_t n, const std::string& line) {
-    std::istringstream in(read(tmp(solver + ".csv")));
+    std::istringstream in(file_contents(tmp(solver + ".csv")));
     std::string out, l;
     for (size_t i = 0; std::getline(in, l); ++i) out += (i == n ? line : l) + "\n";
     return out;
@@ -101,8 +96,8 @@ TEST_F(ScoreFiles, SolveEstimatesReproduceTheSweepRows) {
     expect_rows_equal_but_timing(tmp("sweep.csv"), tmp("out.csv"), s);
   }
   // Several solvers in one file (the two files joined): a row per solver and level, in file order.
-  std::string both = read(tmp("epnp-all.csv"));
-  const std::string second = read(tmp("ransac-epnp.csv"));
+  std::string both = file_contents(tmp("epnp-all.csv"));
+  const std::string second = file_contents(tmp("ransac-epnp.csv"));
   both += second.substr(second.find('\n') + 1);
   write_text(tmp("both.csv"), both);
   ASSERT_EQ(score(tmp("both.csv")).rc, 0);
@@ -130,7 +125,7 @@ TEST_F(ScoreFiles, FailurePolicyIsTheSweeps) {
 }
 
 TEST_F(ScoreFiles, EveryProblemOnceAndOnlyKnownProblems) {
-  std::string text = read(tmp("epnp-all.csv"));
+  std::string text = file_contents(tmp("epnp-all.csv"));
   write_text(tmp("missing.csv"), text.substr(0, text.rfind('\n', text.size() - 2) + 1));  // last row dropped
   expect_error(score(tmp("missing.csv")), "solver 'epnp-all' has no estimate of problem 29 of");
   const std::string row =

@@ -43,12 +43,7 @@ SweepRunOptions quiet() {
   return o;
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using pnpbench::testing::file_contents;
 
 // The summary CSV without its timing column, which is the only one allowed to differ between runs.
 std::string without_timing(const std::string& csv) {
@@ -165,7 +160,8 @@ TEST_F(SweepDeterminism, ThreadCountDoesNotChangeAnyNumber) {
     }
   write_summary_csv(a, temp_path("t1.csv"));
   write_summary_csv(b, temp_path("t2.csv"));
-  EXPECT_EQ(without_timing(read_file(temp_path("t1.csv"))), without_timing(read_file(temp_path("t2.csv"))));
+  EXPECT_EQ(without_timing(file_contents(temp_path("t1.csv"))),
+            without_timing(file_contents(temp_path("t2.csv"))));
 }
 
 TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
@@ -180,8 +176,8 @@ TEST_F(SweepDeterminism, MergeOfThreeShardsEqualsTheUnshardedRun) {
     write_part_csv(run_sweep(config_, shard), parts.back());
   }
   write_summary_csv(merge_parts(parts), temp_path("merged.csv"));
-  const std::string full = read_file(temp_path("full.csv"));
-  EXPECT_EQ(without_timing(full), without_timing(read_file(temp_path("merged.csv"))));
+  const std::string full = file_contents(temp_path("full.csv"));
+  EXPECT_EQ(without_timing(full), without_timing(file_contents(temp_path("merged.csv"))));
   EXPECT_NE(full.find("ransac-epnp,point,paper,10,0.2,30,"), std::string::npos) << full;
 
   // A missing, doubled or foreign part is an error, not a silently partial curve.
@@ -247,7 +243,7 @@ TEST_F(SweepDeterminism, PartRowsAreRangeCheckedBehindTheirChecksum) {
   SweepConfig small = config_;
   small.samples = 3;
   write_part_csv(run_sweep(small, quiet()), temp_path("rows.csv"));
-  const std::string part = read_file(temp_path("rows.csv"));
+  const std::string part = file_contents(temp_path("rows.csv"));
   ASSERT_EQ(with_checksum(part), part) << "the checksum is the documented one";
   auto merge_error = [&](const std::string& from, const std::string& to) {
     std::string text = part;
@@ -610,7 +606,8 @@ TEST_P(EverySolverSweep, NumbersDependOnNeitherThreadsNorShardsNorBatches) {
   const std::string stem = temp_path("every_" + testing::test_name(name));
   write_summary_csv(a, stem + "_one.csv");
   write_summary_csv(merged, stem + "_merged.csv");
-  EXPECT_EQ(without_timing(read_file(stem + "_one.csv")), without_timing(read_file(stem + "_merged.csv")));
+  EXPECT_EQ(without_timing(file_contents(stem + "_one.csv")),
+            without_timing(file_contents(stem + "_merged.csv")));
 }
 
 INSTANTIATE_TEST_SUITE_P(AllSolvers, EverySolverSweep, ::testing::ValuesIn(every_swept_solver()),
