@@ -392,33 +392,33 @@ INSTANTIATE_TEST_SUITE_P(
     testing::regression_test_name);
 
 // The shipped networks (results/models/*.pnw): a retrained or damaged weight file, or a change to the
-// inference path, that loses accuracy fails here. Each bound is at most 1.25x its measured value
-// (net-grouped's and net-ungrouped-wide's at (5 px, 0.1), point and vector, tightened at 97f2c52, where they
-// measured again 0.092443, 0.145588 and 0.281316). A retraining re-measures them all (results/README.md,
-// "Training in progress").
-INSTANTIATE_TEST_SUITE_P(
-    ShippedNetworks, AccuracyRegression,
-    ::testing::Values(
-        Regression{"net-grouped", 5, 0.1, 0.115, 0.09244}, Regression{"net-grouped", 20, 0.1, 0.132, 0.10583},
-        Regression{"net-grouped", 5, 0.1, 0.181, 0.14559, CorrType::kVector},
-        Regression{"net-ungrouped", 5, 0.1, 0.204, 0.16325},
-        Regression{"net-ungrouped-wide", 5, 0.1, 0.351, 0.28132},
-        Regression{"net-grouped+lm", 5, 0.1, 0.0026, 0.002081},
-        // hybrid-lm, measured at commit "hybrid-lm"
-        Regression{"hybrid-lm", 0, 0.1, 3.2e-7, 2.560e-7}, Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.002082},
-        Regression{"hybrid-lm", 15, 0.3, 0.00967, 0.007742},
-        Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.01049}, Regression{"hybrid-lm", 5, 0.5, 0.00396, 0.003174},
-        // Issue 15: every learned solver and its +lm at a second level, measured at 97f2c52 (networks of
-        // 79d8074).
-        Regression{"net-grouped", 0, 0, 0.105, 0.08402}, Regression{"net-grouped", 15, 0.3, 0.156, 0.12520},
-        Regression{"net-ungrouped", 15, 0.3, 0.275, 0.22076},
-        Regression{"net-ungrouped-wide", 15, 0.3, 0.479, 0.38326},
-        Regression{"net-grouped+lm", 15, 0.3, 0.00966, 0.007735},
-        Regression{"net-ungrouped+lm", 5, 0.1, 0.00259, 0.002074},
-        // LM from the wide network's poorer start ends in a worse minimum on some problems.
-        Regression{"net-ungrouped-wide+lm", 5, 0.1, 0.0120, 0.009654},
-        Regression{"hybrid-lm+lm", 5, 0.1, 0.00259, 0.002078}),
-    testing::regression_test_name);
+// inference path, that loses accuracy fails here. Each bound is at most 1.25x the value measured with the
+// weights it guards (the test prints it: "measured err3d_mean ..."): the point networks of the 6 000 000 /
+// 1 280 000-sample runs (issue 11), measured at the commit that shipped them; the vector network's row is
+// still the 480 000-sample one (measured 0.14559 at 97f2c52) until its 6 000 000-sample run ships.
+INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
+                         ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.0726, 0.058111},
+                                           Regression{"net-grouped", 20, 0.1, 0.0950, 0.076037},
+                                           Regression{"net-grouped", 5, 0.1, 0.181, 0.14559,
+                                                      CorrType::kVector},
+                                           Regression{"net-ungrouped", 5, 0.1, 0.141, 0.11326},
+                                           Regression{"net-ungrouped-wide", 5, 0.1, 0.136, 0.10927},
+                                           Regression{"net-grouped+lm", 5, 0.1, 0.00259, 0.0020799},
+                                           Regression{"hybrid-lm", 0, 0.1, 3.19e-7, 2.5599e-7},
+                                           Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.0020808},
+                                           Regression{"hybrid-lm", 15, 0.3, 0.00968, 0.0077503},
+                                           Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.010491},
+                                           Regression{"hybrid-lm", 5, 0.5, 0.00396, 0.0031751},
+                                           // Issue 15: every learned solver and its +lm at a second level.
+                                           Regression{"net-grouped", 0, 0, 0.0656, 0.052507},
+                                           Regression{"net-grouped", 15, 0.3, 0.0953, 0.07626},
+                                           Regression{"net-ungrouped", 15, 0.3, 0.207, 0.16633},
+                                           Regression{"net-ungrouped-wide", 15, 0.3, 0.174, 0.13947},
+                                           Regression{"net-grouped+lm", 15, 0.3, 0.00968, 0.0077443},
+                                           Regression{"net-ungrouped+lm", 5, 0.1, 0.0026, 0.0020801},
+                                           Regression{"net-ungrouped-wide+lm", 5, 0.1, 0.00259, 0.0020784},
+                                           Regression{"hybrid-lm+lm", 5, 0.1, 0.00259, 0.0020787}),
+                         testing::regression_test_name);
 
 }  // namespace
 }  // namespace pnpbench
