@@ -393,13 +393,13 @@ INSTANTIATE_TEST_SUITE_P(
 
 // The shipped networks (results/models/*.pnw): a retrained or damaged weight file, or a change to the
 // inference path, that loses accuracy fails here. Each bound is at most 1.25x the value measured with the
-// weights it guards (the test prints it: "measured err3d_mean ..."): the point networks of the 6 000 000 /
-// 1 280 000-sample runs (issue 11), measured at the commit that shipped them; the vector network's row is
-// still the 480 000-sample one (measured 0.14559 at 97f2c52) until its 6 000 000-sample run ships.
+// weights it guards (the test prints it: "measured err3d_mean ..."): the networks of issue 11 (net-grouped at
+// 6 000 000 samples, point and vector; the two ablations at 1 280 000 each), measured at the commits that
+// shipped them.
 INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
                          ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.0726, 0.058111},
                                            Regression{"net-grouped", 20, 0.1, 0.0950, 0.076037},
-                                           Regression{"net-grouped", 5, 0.1, 0.181, 0.14559,
+                                           Regression{"net-grouped", 5, 0.1, 0.119, 0.095362,
                                                       CorrType::kVector},
                                            Regression{"net-ungrouped", 5, 0.1, 0.141, 0.11326},
                                            Regression{"net-ungrouped-wide", 5, 0.1, 0.136, 0.10927},
