@@ -110,8 +110,11 @@ class SummaryCsvTest(unittest.TestCase):
         self.assertEqual(summary_csv.swept_variable(out), "outlier_ratio")
         self.assertEqual([r["outlier_ratio"] for r in summary_csv.by_solver(out, "outlier_ratio")["ransac-p3p"]],
                          ["0", "0.25", "0.5"])
-        # One level only: nothing varies, noise_px is the default.
-        self.assertEqual(summary_csv.swept_variable(out[:1]), "noise_px")
+        # One level only: the swept column names the axis; in a file from before that column nothing varies and
+        # noise_px is the default.
+        self.assertEqual(summary_csv.swept_variable(out[:1]), "outlier_ratio")
+        legacy = [{k: v for k, v in r.items() if k != "swept"} for r in out[:1]]
+        self.assertEqual(summary_csv.swept_variable(legacy), "noise_px")
 
     def test_number_reads_nan_and_text_as_nan(self):
         self.assertEqual(summary_csv.number("1e-3"), 0.001)
