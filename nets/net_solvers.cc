@@ -19,6 +19,12 @@ namespace pnpbench {
 namespace {
 
 constexpr int kInferenceBatch = 256;
+
+// The (preset, correspondence type) pairs a learned solver looks for shipped weights of, in this order.
+constexpr std::pair<Preset, CorrType> kShippedContracts[] = {{Preset::kPaper, CorrType::kPoint},
+                                                             {Preset::kPaper, CorrType::kVector},
+                                                             {Preset::kReference, CorrType::kPoint},
+                                                             {Preset::kReference, CorrType::kVector}};
 constexpr int kMaxInferenceBatch = 4096;
 
 class NetSolver : public Solver {
@@ -37,38 +43,37 @@ class NetSolver : public Solver {
   }
 
  protected:
-  // The network's poses as decoded; solve_batch judges them (a non-finite one is a failure there).
+  // The network's poses as decoded; solve_batch judges them (a non-finite one is a failure there). Each
+  // problem goes to the first network whose contract it fits (its correspondence type and its preset's
+  // keypoints); a problem that fits none fails with the reason.
   std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
                                        PoseValidity) const override {
     set_torch_threads(threads > 0 ? threads : 1);
     std::vector<Estimate> out(problems.size());
+    std::vector<std::vector<size_t>> todo(nets_.size());
+    for (size_t i = 0; i < problems.size(); ++i) {
+      std::string defect = problems[i]->validate();
+      if (defect.empty()) {
+        const int which = pick(*problems[i], &defect);
+        if (which >= 0) todo[which].push_back(i);
+      }
+      if (!defect.empty()) out[i].message = name_ + ": " + defect;
+    }
+    std::vector<float> raw;
+    std::vector<const Problem*> chunk;
     for (size_t which = 0; which < nets_.size(); ++which) {
       const LoadedNet& net = nets_[which];
-      // The problems this network can take; the others fail with the reason.
-      std::vector<size_t> todo;
-      for (size_t i = 0; i < problems.size(); ++i) {
-        if (problems[i]->corr_type != net.contract.corr_type) continue;
-        std::string defect = problems[i]->validate();
-        if (defect.empty()) defect = net.contract.check(*problems[i]);
-        if (defect.empty()) {
-          todo.push_back(i);
-        } else {
-          out[i].message = name_ + ": " + defect;
-        }
-      }
-      std::vector<float> raw;
-      std::vector<const Problem*> chunk;
-      for (size_t b = 0; b < todo.size(); b += batch_) {
+      for (size_t b = 0; b < todo[which].size(); b += batch_) {
         const auto t0 = std::chrono::steady_clock::now();
-        const size_t count = std::min<size_t>(batch_, todo.size() - b);
+        const size_t count = std::min<size_t>(batch_, todo[which].size() - b);
         chunk.clear();
-        for (size_t i = 0; i < count; ++i) chunk.push_back(problems[todo[b + i]]);
+        for (size_t i = 0; i < count; ++i) chunk.push_back(problems[todo[which][b + i]]);
         raw.resize(count * kNetOutputs);
         infer(net.net, net.contract, chunk.data(), static_cast<int>(count), raw.data(), mlps_[which]);
         const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / count;
         for (size_t i = 0; i < count; ++i) {
-          Estimate& e = out[todo[b + i]];
+          Estimate& e = out[todo[which][b + i]];
           const Pose pose = decode_pose(raw.data() + i * kNetOutputs);
           e.success = true;
           e.R = pose.R;
@@ -77,9 +82,6 @@ class NetSolver : public Solver {
         }
       }
     }
-    for (size_t i = 0; i < problems.size(); ++i)
-      if (!find(problems[i]->corr_type))
-        out[i].message = name_ + ": no weights for " + to_string(problems[i]->corr_type) + " correspondences";
     return out;
   }
 
@@ -88,6 +90,23 @@ class NetSolver : public Solver {
     for (const LoadedNet& n : nets_)
       if (n.contract.corr_type == type) return &n;
     return nullptr;
+  }
+
+  // The index of the first network whose contract `problem` fits, or -1 with the reason in *why: the
+  // defect found by the first network of its correspondence type, or that there is none.
+  int pick(const Problem& problem, std::string* why) const {
+    why->clear();
+    for (size_t k = 0; k < nets_.size(); ++k) {
+      if (nets_[k].contract.corr_type != problem.corr_type) continue;
+      std::string defect = nets_[k].contract.check(problem);
+      if (defect.empty()) {
+        why->clear();
+        return static_cast<int>(k);
+      }
+      if (why->empty()) *why = std::move(defect);
+    }
+    if (why->empty()) *why = "no weights for " + to_string(problem.corr_type) + " correspondences";
+    return -1;
   }
 
   std::string name_;
@@ -126,12 +145,12 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
     nets.push_back(load_for(arch, params.get_string("weights", "")));
   } else {
     std::string missing;
-    for (CorrType type : {CorrType::kPoint, CorrType::kVector}) {
-      const std::string path = default_weights_path(arch, type);
+    for (const auto& [preset, type] : kShippedContracts) {
+      const std::string path = default_weights_path(arch, type, preset);
       if (std::filesystem::exists(path)) {
         nets.push_back(load_for(arch, path));
       } else {
-        missing += "\n  " + path + " (made by `" + default_weights_command(arch, type) + "`)";
+        missing += "\n  " + path + " (made by `" + default_weights_command(arch, type, preset) + "`)";
       }
     }
     if (nets.empty()) {
@@ -148,8 +167,8 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
 std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) {
   if (params.has("weights")) return {params.get_string("weights", "")};
   std::vector<std::string> paths;
-  for (CorrType type : {CorrType::kPoint, CorrType::kVector})
-    if (std::string path = default_weights_path(arch, type); std::filesystem::exists(path))
+  for (const auto& [preset, type] : kShippedContracts)
+    if (std::string path = default_weights_path(arch, type, preset); std::filesystem::exists(path))
       paths.push_back(std::move(path));
   return paths;
 }
@@ -171,16 +190,23 @@ std::vector<std::string> weights_dirs() {
   return dirs;
 }
 
-std::string default_weights_path(NetArch arch, CorrType type) {
-  const std::string file = solver_name(arch) + "-" + to_string(type) + ".pnw";
+// The stem of the shipped files and configs: net-ARCH-TYPE on the paper preset, net-ARCH-reference-TYPE on
+// the reference one.
+std::string preset_infix(Preset preset) { return preset == Preset::kPaper ? "" : to_string(preset) + "-"; }
+
+std::string default_weights_path(NetArch arch, CorrType type, Preset preset) {
+  const std::string file = solver_name(arch) + "-" + preset_infix(preset) + to_string(type) + ".pnw";
   const std::vector<std::string> dirs = weights_dirs();
   for (const std::string& dir : dirs)
     if (std::filesystem::exists(dir + "/" + file)) return dir + "/" + file;
   return dirs.back() + "/" + file;
 }
 
-std::string default_weights_command(NetArch arch, CorrType type) {
-  return "pnpbench train --config experiments/train_" + config_stem(arch) + "_" + to_string(type) + ".toml";
+std::string default_weights_command(NetArch arch, CorrType type, Preset preset) {
+  std::string infix = preset_infix(preset);
+  std::replace(infix.begin(), infix.end(), '-', '_');
+  return "pnpbench train --config experiments/train_" + config_stem(arch) + "_" + infix + to_string(type) +
+         ".toml";
 }
 
 void register_net_solvers(SolverRegistry& registry) {
@@ -197,7 +223,8 @@ void register_net_solvers(SolverRegistry& registry) {
     const NetArch arch = archs[i];
     registry.add({solver_name(arch),
                   std::string(what[i]) + "; option weights=FILE (default results/models/" +
-                      solver_name(arch) + "-TYPE.pnw), precision=fp32|bf16",
+                      solver_name(arch) + "-TYPE.pnw and, for the reference preset, " + solver_name(arch) +
+                      "-reference-TYPE.pnw), precision=fp32|bf16",
                   {"weights", "batch", "precision"},
                   [arch](const SolverParams& p) { return make_net_solver(arch, p); },
                   bound[i],

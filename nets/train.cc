@@ -72,25 +72,13 @@ class Trainer {
   // must not switch paths midway).
   void use_libtorch() { libtorch_ = true; }
 
-  // Sample g of the run: sigma and r drawn from their own stream, the problem from synth/.
-  Problem training_problem(int64_t g) const {
-    Rng rng(derive_seed(c_.seed, 0x6e6f697365ULL, static_cast<uint64_t>(g)));
-    GeneratorOptions opts;
-    opts.preset = c_.preset;
-    opts.corr_type = c_.corr_type;
-    opts.cluster_size = c_.cluster_size;
-    opts.noise_px = rng.uniform(0.0, c_.noise_max_px);
-    opts.outlier_ratio = rng.uniform(0.0, c_.outlier_max);
-    return generate_problem(opts, c_.seed, 0, static_cast<uint64_t>(g));
-  }
-
   void make_batch(int64_t step, Batch* batch) const {
     const int B = c_.batch_size, m = c_.cluster_size;
     const size_t per = static_cast<size_t>(n_) * m * dim_;
     batch->input.resize(per * B);
     batch->target.resize(static_cast<size_t>(n_) * 3 * B);
     for (int i = 0; i < B; ++i) {
-      const Problem p = training_problem(step * B + i);
+      const Problem p = training_sample(c_, step * B + i);
       encode_problem(p, c_.arch, m, batch->input.data() + per * i);
       encode_target(p, batch->target.data() + static_cast<size_t>(n_) * 3 * i);
     }
@@ -155,14 +143,8 @@ class Trainer {
   std::vector<std::vector<Problem>> validation_sets() const {
     std::vector<std::vector<Problem>> sets;
     for (size_t l = 0; l < c_.val_noise_px.size(); ++l) {
-      GeneratorOptions opts;
-      opts.preset = c_.preset;
-      opts.corr_type = c_.corr_type;
-      opts.cluster_size = c_.cluster_size;
-      opts.noise_px = c_.val_noise_px[l];
-      opts.outlier_ratio = c_.val_outlier_ratio;
       std::vector<Problem> set;
-      for (int i = 0; i < c_.val_samples; ++i) set.push_back(generate_problem(opts, c_.val_seed, l, i));
+      for (int i = 0; i < c_.val_samples; ++i) set.push_back(validation_problem(c_, static_cast<int>(l), i));
       sets.push_back(std::move(set));
     }
     return sets;

@@ -57,6 +57,13 @@ int64_t first_lr_difference(const TrainConfig& a, const TrainConfig& b, int64_t 
 // integer): the config records of weight files and checkpoints.
 std::string toml_double(double v);
 
+// Sample g of a run of `config` (sigma ~ U[0, noise_max_px] and r ~ U[0, outlier_max] drawn from their own
+// stream, the problem from synth/'s training stream at level 0, index g) and problem i of its validation
+// level l (val_noise_px[l], val_outlier_ratio, from the validation stream of val_seed). Neither stream is one
+// a sweep can draw (synth/rng.h). Without LibTorch (nets/train_config.cc), for the tests of that.
+Problem training_sample(const TrainConfig& config, int64_t g);
+Problem validation_problem(const TrainConfig& config, int level, int64_t i);
+
 struct TrainRunOptions {
   bool resume = false;     // continue from config.checkpoint
   int64_t stop_after = 0;  // stop (with a checkpoint) after this many steps of this invocation; 0: run out

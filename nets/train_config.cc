@@ -14,10 +14,32 @@
 #include "common/file_io.h"
 #include "common/toml_config.h"
 #include "synth/generator.h"
+#include "synth/rng.h"
 
 namespace pnpbench {
 
 using toml_config::fail;
+
+Problem training_sample(const TrainConfig& config, int64_t g) {
+  Rng rng(derive_seed(config.seed, 0x6e6f697365ULL, static_cast<uint64_t>(g)));
+  GeneratorOptions opts;
+  opts.preset = config.preset;
+  opts.corr_type = config.corr_type;
+  opts.cluster_size = config.cluster_size;
+  opts.noise_px = rng.uniform(0.0, config.noise_max_px);
+  opts.outlier_ratio = rng.uniform(0.0, config.outlier_max);
+  return generate_problem(opts, config.seed, 0, static_cast<uint64_t>(g), Stream::kTraining);
+}
+
+Problem validation_problem(const TrainConfig& config, int level, int64_t i) {
+  GeneratorOptions opts;
+  opts.preset = config.preset;
+  opts.corr_type = config.corr_type;
+  opts.cluster_size = config.cluster_size;
+  opts.noise_px = config.val_noise_px.at(level);
+  opts.outlier_ratio = config.val_outlier_ratio;
+  return generate_problem(opts, config.val_seed, level, static_cast<uint64_t>(i), Stream::kValidation);
+}
 
 std::string toml_double(double v) {
   std::ostringstream os;

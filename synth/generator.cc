@@ -79,11 +79,18 @@ std::vector<Eigen::Vector3d> preset_keypoints(Preset preset) {
 
 double preset_diameter(Preset preset) { return preset == Preset::kPaper ? 2.0 : std::sqrt(3.0); }
 
-Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_t level, uint64_t index) {
+uint64_t problem_seed(uint64_t seed, Stream stream, uint64_t level, uint64_t index) {
+  if (level >= kMaxLevels)
+    throw std::invalid_argument("generator: level " + std::to_string(level) + " out of range");
+  return derive_seed(seed, level | (static_cast<uint64_t>(stream) << 62), index);
+}
+
+Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_t level, uint64_t index,
+                         Stream stream) {
   const std::string err = options.check();
   if (!err.empty()) throw std::invalid_argument("generator: " + err);
-  const uint64_t problem_seed = derive_seed(seed, level, index);
-  Rng rng(problem_seed);
+  const uint64_t problem_seed = pnpbench::problem_seed(seed, stream, level, index);
+  Rng rng(problem_seed, stream);
 
   Problem p;
   p.corr_type = options.corr_type;

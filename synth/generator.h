@@ -7,6 +7,7 @@
 #include <string>
 
 #include "synth/problem.h"
+#include "synth/rng.h"
 
 namespace pnpbench {
 
@@ -27,8 +28,17 @@ struct GeneratorOptions {
 std::vector<Eigen::Vector3d> preset_keypoints(Preset preset);
 double preset_diameter(Preset preset);
 
-// Problem `index` of sweep level `level`: a pure function of its arguments.
-Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_t level, uint64_t index);
+// The 64-bit part of the generator seed of problem `index` of level `level` in `stream` (synth/rng.h):
+// derive_seed(seed, level, index) for kEvaluation (as ever: every committed sweep is drawn so); for the
+// other streams the stream is mixed in as well, through the top bits of the level, which no sweep level
+// reaches (a sweep has at most kMaxLevels levels), so that with a shared config seed even the 64-bit parts
+// of the streams differ.
+uint64_t problem_seed(uint64_t seed, Stream stream, uint64_t level, uint64_t index);
+constexpr uint64_t kMaxLevels = uint64_t{1} << 32;
+
+// Problem `index` of level `level` in `stream`: a pure function of its arguments.
+Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_t level, uint64_t index,
+                         Stream stream = Stream::kEvaluation);
 
 // The same problem with its correspondences in another order, for repeatability: the candidates of each
 // cluster shuffled (the cluster order kept), a shuffled flat_order, and a new solver seed.

@@ -20,7 +20,8 @@ function(pnpbench_add_test name)
 endfunction()
 
 # The stages below the solvers link only themselves (Link.TorchFreeTests checks it).
-set(PNPBENCH_TORCH_FREE_TESTS test_parse test_file_io test_generator test_generator_stats test_compare)
+set(PNPBENCH_TORCH_FREE_TESTS test_parse test_file_io test_generator test_generator_stats test_compare
+  test_streams)
 pnpbench_add_test(test_parse test_parse.cc ONLY pnpbench_parse)
 pnpbench_add_test(test_file_io test_file_io.cc ONLY pnpbench_file_io)
 pnpbench_add_test(test_generator test_generator.cc ONLY pnpbench_synth)
@@ -39,6 +40,7 @@ add_dependencies(test_score pnpbench_cli)
 # nets/ without LibTorch: the kernels, the training config and checkpoint readers (every configuration);
 # test_train_kernels compares with LibTorch where it is built.
 pnpbench_add_test(test_nets_core test_nets_core.cc LIBS pnpbench_nets_core)
+pnpbench_add_test(test_streams test_streams.cc ONLY pnpbench_experiments pnpbench_nets_core)
 if(PNPBENCH_WITH_TORCH)
   pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets)
   target_compile_definitions(test_train_kernels PRIVATE PNPBENCH_WITH_TORCH=1)

@@ -2,11 +2,14 @@
 // cluster-order semantics, a short training run lowering the loss, save/load, bad weight files, resume.
 // Budgets are tiny (m = 16, batch 8) so that the whole file runs in seconds.
 #include <gtest/gtest.h>
+
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -215,13 +218,9 @@ TEST_F(Nets, SavedWeightsReproduceTheTrainedNetwork) {
   const auto rows = read_csv(grouped_->log);
   const double logged = std::stod(rows.back()[4]);
   const auto net = solver("net-grouped", grouped_->out);
-  GeneratorOptions o;
-  o.cluster_size = kM;
-  o.noise_px = 5.0;
-  o.outlier_ratio = grouped_->val_outlier_ratio;
+  // The validation problems of the log's first level, drawn as the trainer draws them.
   std::vector<Problem> val;
-  for (int i = 0; i < grouped_->val_samples; ++i)
-    val.push_back(generate_problem(o, grouped_->val_seed, 0, i));
+  for (int i = 0; i < grouped_->val_samples; ++i) val.push_back(validation_problem(*grouped_, 0, i));
   std::vector<const Problem*> ptrs;
   for (const Problem& p : val) ptrs.push_back(&p);
   const std::vector<Estimate> est = net->solve_batch(ptrs, 1);
@@ -391,7 +390,53 @@ TEST(TrainRun, BadValuesStopARunBeforeItWritesAnything) {
   EXPECT_EQ(file_contents(c.log), "an earlier log\n");
 }
 
+// Without a `weights` option a learned solver loads every shipped file of its architecture and serves each
+// problem with the network of its preset: the same poses as that file alone gives, and a problem of a
+// preset with no network fails with the reason.
+TEST_F(Nets, ShippedNetworksServeTheProblemsOfTheirPreset) {
+  TrainConfig reference = tiny_config("grouped_reference", NetArch::kGrouped, 20);
+  reference.preset = Preset::kReference;
+  train(reference, {false, 0, false});
+  const std::string dir = tmp("models");
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(grouped_->out, dir + "/net-grouped-point.pnw",
+                             std::filesystem::copy_options::overwrite_existing);
+  const Problem paper = small_problem(3.0, 1);
+  const Problem cube = make_problem(3.0, 0.1, 1, CorrType::kPoint, Preset::kReference, kM);
+  const auto set_models_dir = [](const std::string& d) {
+    ASSERT_EQ(setenv("PNPBENCH_MODELS_DIR", d.c_str(), 1), 0);
+  };
+  set_models_dir(dir);
+  {
+    // The paper network alone: the cube's problem is refused, and says why.
+    const auto only_paper = SolverRegistry::instance().make("net-grouped", SolverParams{});
+    const Estimate e = only_paper->solve(cube);
+    EXPECT_FALSE(e.success);
+    EXPECT_NE(e.message.find("not those of the 'paper' preset"), std::string::npos) << e.message;
+  }
+  std::filesystem::copy_file(reference.out, dir + "/net-grouped-reference-point.pnw",
+                             std::filesystem::copy_options::overwrite_existing);
+  const auto both = SolverRegistry::instance().make("net-grouped", SolverParams{});
+  unsetenv("PNPBENCH_MODELS_DIR");
+  const auto paper_alone = solver("net-grouped", grouped_->out);
+  const auto cube_alone = solver("net-grouped", reference.out);
+  const std::vector<Estimate> served = both->solve_batch({&paper, &cube}, 1);
+  const Estimate a = paper_alone->solve(paper), b = cube_alone->solve(cube);
+  ASSERT_TRUE(served[0].success && served[1].success && a.success && b.success) << served[1].message;
+  EXPECT_EQ(served[0].R, a.R);
+  EXPECT_EQ(served[0].t, a.t);
+  EXPECT_EQ(served[1].R, b.R);
+  EXPECT_EQ(served[1].t, b.t);
+  // The paper network's pose of the cube's problem would be another one.
+  EXPECT_NE(paper_alone->solve(cube).t, b.t);
+}
+
 TEST(NetSolvers, DefaultWeightsNameTheFileAndTheCommand) {
+  EXPECT_NE(default_weights_path(NetArch::kGrouped, CorrType::kPoint, Preset::kReference)
+                .find("results/models/net-grouped-reference-point.pnw"),
+            std::string::npos);
+  EXPECT_EQ(default_weights_command(NetArch::kGrouped, CorrType::kPoint, Preset::kReference),
+            "pnpbench train --config experiments/train_grouped_reference_point.toml");
   EXPECT_NE(default_weights_path(NetArch::kGrouped, CorrType::kVector)
                 .find("results/models/net-grouped-vector.pnw"),
             std::string::npos);
