@@ -100,13 +100,15 @@ std::string draw(const ReproduceOptions& options, const std::vector<std::string>
   return "";
 }
 
-// The rows of a summary CSV whose columns are today's; false when it is missing, unreadable or has other
-// columns (a cache entry from a build that wrote other columns).
-bool read_rows(const std::string& path, std::vector<SummaryRow>* rows) {
-  if (!fs::exists(path)) return false;
+// The rows of a summary CSV whose columns are today's, and the errors CSV cached beside it; false when
+// either is missing or unreadable, or the rows have other columns (a cache entry of a build that wrote other
+// columns or no errors).
+bool read_cached(const std::string& path, std::vector<SummaryRow>* rows, std::string* errors) {
+  if (!fs::exists(path) || !fs::exists(path + ".errors")) return false;
   SummaryTable table;
   try {
     table = read_summary_csv(path);
+    *errors = read_file_text(path + ".errors", "cached errors CSV");
   } catch (const std::runtime_error&) {
     return false;
   }
@@ -217,7 +219,7 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
     fig.solvers = kept;
     if (kept.empty()) {
       // Nothing to draw; stale files of an earlier run would say otherwise.
-      for (const char* ext : {".csv", ".png", ".svg"})
+      for (const char* ext : {".csv", ".errors.csv", ".png", ".svg"})
         fs::remove(fs::path(report.out_dir) / (config.name + ext));
       fig.csv_path.clear();
       std::cerr << "reproduce: " << config.name << ": skipped, none of its solvers can run\n";
@@ -226,6 +228,7 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
       // is the same for all), so the joined CSV is the CSV of one sweep of all of them, and a cached
       // solver need not run again.
       std::vector<SummaryRow> figure_rows;
+      std::vector<std::string> errors_columns;  // each solver's errors CSV
       for (const std::string& name : kept) {
         SweepConfig one = config;
         one.solvers = {name};
@@ -247,22 +250,29 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
                 ? (fs::path(options.cache_dir) / (config.name + "." + name + "." + key + ".csv")).string()
                 : "";
         std::vector<SummaryRow> rows;
-        if (!cached.empty() && read_rows(cached, &rows)) {
+        std::string errors;
+        if (!cached.empty() && read_cached(cached, &rows, &errors)) {
           fig.cached.push_back(name);
           std::cerr << "reproduce: " << config.name << ": " << name << " from the cache " << cached << '\n';
         } else {
           SweepRunOptions run;
           run.threads = options.threads;
           run.progress = options.progress;
-          rows = summary_rows(run_sweep(one, run));
+          const SweepResults results = run_sweep(one, run);
+          rows = summary_rows(results);
+          errors = errors_csv_text(results);
           if (!cached.empty()) {
             fs::create_directories(options.cache_dir);
             write_summary_csv(rows, cached);
+            write_file_atomically(cached + ".errors", errors);
           }
         }
         figure_rows.insert(figure_rows.end(), rows.begin(), rows.end());
+        errors_columns.push_back(std::move(errors));
       }
       write_summary_csv(figure_rows, fig.csv_path);
+      write_file_atomically((fs::path(report.out_dir) / (config.name + ".errors.csv")).string(),
+                            join_errors_csv(errors_columns));
       csvs.push_back(fig.csv_path);
       std::cerr << "reproduce: wrote " << fig.csv_path << '\n';
     }

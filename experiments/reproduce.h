@@ -1,5 +1,6 @@
 // `pnpbench reproduce`: every synthetic figure of Hu et al. (CVPR 2020) from one command. Runs each sweep
-// config of experiments/paper/ (sorted by file name), writes OUT_DIR/NAME.csv, and draws each CSV with
+// config of experiments/paper/ (sorted by file name), writes OUT_DIR/NAME.csv and its per-problem errors
+// OUT_DIR/NAME.errors.csv (experiments/summary.h, errors_csv_text), and draws each CSV with
 // plots/plot_sweep.py where Debian's python3 has matplotlib. A solver that cannot be made here (a learned
 // solver whose weights are not shipped, a solver not registered, or one that cannot take the config's
 // problems) is left out of that figure and named, never replaced.
@@ -27,10 +28,10 @@ struct ReproduceOptions {
   bool plots = true;
   std::string python = "/usr/bin/python3";  // Debian's, with python3-matplotlib
   std::string plot_script = "plots/plot_sweep.py";
-  // Where each (figure, solver) sweep's rows are kept, named by the sweep's fingerprint (levels, samples,
-  // seed, protocol, solver options), and reused instead of run again. Empty: no cache, everything runs.
-  // A learned solver's rows are keyed by its weights' digest as well (SolverInfo::weights_digest). The cache
-  // trusts its files: clear it after changing a solver's code.
+  // Where each (figure, solver) sweep's rows and per-problem errors are kept, named by the sweep's
+  // fingerprint (levels, samples, seed, protocol, solver options), and reused instead of run again. Empty:
+  // no cache, everything runs. A learned solver's rows are keyed by its weights' digest as well
+  // (SolverInfo::weights_digest). The cache trusts its files: clear it after changing a solver's code.
   std::string cache_dir;
   // Solvers to leave out of every figure (named in the summary like those that cannot be made), e.g. the
   // networks where their inference would not fit the time at hand.

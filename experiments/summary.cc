@@ -4,9 +4,11 @@
 #include <functional>
 #include <limits>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <tuple>
 
+#include "common/file_io.h"
 #include "common/parse.h"
 #include "experiments/csv.h"
 #include "experiments/metrics.h"
@@ -187,6 +189,58 @@ void write_summary_csv(const std::vector<SummaryRow>& rows, const std::string& p
 
 void write_summary_csv(const SweepResults& results, const std::string& path) {
   write_summary_csv(summary_rows(results), path);
+}
+
+std::string errors_csv_text(const SweepResults& r) {
+  const SweepConfig& c = r.config;
+  if (r.shard_count != 1)
+    throw std::invalid_argument("errors CSV: a shard holds only some problems: merge first");
+  std::string out = "# pnpbench errors v1\n# name " + c.name + "\n# swept " + to_string(c.axis.variable) +
+                    "\n# failure_policy " + to_string(c.failure_policy) + "\nlevel,index";
+  for (const std::string& solver : c.solvers) out += "," + csv_cell(solver);
+  out += '\n';
+  const bool noise = c.axis.variable == SweepVariable::kNoise;
+  for (size_t l = 0; l < r.levels.size(); ++l) {
+    const std::string x = format_number(noise ? r.levels[l].noise_px : r.levels[l].outlier_ratio);
+    for (int64_t i = 0; i < c.samples; ++i) {
+      out += x + "," + std::to_string(i);
+      for (const auto& per_level : r.results) {
+        const SampleResult& e = per_level.at(l).at(static_cast<size_t>(i));
+        if (e.index != i) throw std::logic_error("errors CSV: problem " + std::to_string(i) + " is missing");
+        out += ',';
+        if (e.success || c.failure_policy != FailurePolicy::kExclude) out += format_number(e.errors.err3d);
+      }
+      out += '\n';
+    }
+  }
+  return out;
+}
+
+std::string join_errors_csv(const std::vector<std::string>& texts) {
+  if (texts.empty()) throw std::invalid_argument("errors CSV: nothing to join");
+  std::vector<std::istringstream> in;
+  for (const std::string& t : texts) in.emplace_back(t);
+  std::string out, first, line;
+  for (int64_t line_no = 1;; ++line_no) {
+    if (!std::getline(in[0], first)) {
+      for (size_t k = 1; k < in.size(); ++k)
+        if (std::getline(in[k], line))
+          throw std::invalid_argument("errors CSV: the files have different problems");
+      return out;
+    }
+    // The '#' lines must be the same; a row's first two fields (the header's "level,index") too.
+    const bool comment = !first.empty() && first[0] == '#';
+    const size_t key_end = comment ? first.size() : first.find(',', first.find(',') + 1);
+    out += first;
+    for (size_t k = 1; k < in.size(); ++k) {
+      if (!std::getline(in[k], line) || line.compare(0, key_end, first, 0, key_end) != 0 ||
+          (!comment && (line.size() < key_end || (line.size() > key_end && line[key_end] != ','))))
+        throw std::invalid_argument("errors CSV: line " + std::to_string(line_no) +
+                                    " differs between the files: not the same sweep");
+      if (!comment) out += line.substr(key_end);
+    }
+    out += '\n';
+  }
 }
 
 SummaryTable read_summary_csv(const std::string& path) {

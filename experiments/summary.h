@@ -48,6 +48,16 @@ std::vector<SummaryRow> summary_rows(const SweepResults& results);
 
 // The header line and one line per row; the file is written by write_file_atomically (experiments/csv.h).
 std::string summary_csv_text(const std::vector<SummaryRow>& rows);
+
+// The per-problem errors CSV (README, "Per-problem errors"), for paired comparisons (plots/paired.py): '#'
+// lines (the version, name, swept variable and failure policy), then `level,index,SOLVER...`: the swept
+// variable's value, the problem's index in its level, and per solver its pose's err3d over the diameter on
+// that problem (format_number), empty where the failure policy leaves the solve out of the summary's means.
+// Of a whole (unsharded) run; throws std::invalid_argument for a shard's.
+std::string errors_csv_text(const SweepResults& results);
+// The columns of errors CSVs of one config's problems (runs of some of its solvers each) side by side;
+// throws std::invalid_argument when their '#' lines or problems differ.
+std::string join_errors_csv(const std::vector<std::string>& texts);
 void write_summary_csv(const std::vector<SummaryRow>& rows, const std::string& path);
 void write_summary_csv(const SweepResults& results, const std::string& path);
 

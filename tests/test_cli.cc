@@ -558,6 +558,33 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   expect_error(run("merge --out " + tmp("m3.csv") + " " + tmp("t1.csv")), "not a pnpbench sweep part file");
 }
 
+// The per-problem errors CSV: the same from one run, from another thread count and from merged shards; a
+// shard alone cannot write it, and it never replaces the run's other files.
+TEST(Cli, PerProblemErrorsAreTheSameWhateverTheSplit) {
+  write(tmp("err.toml"), kConfig);
+  const std::string cfg = "sweep --quiet --config " + tmp("err.toml");
+  ASSERT_EQ(run(cfg + " --threads 1 --out " + tmp("e1.csv") + " --errors " + tmp("e1.errors.csv")).rc, 0);
+  ASSERT_EQ(run(cfg + " --threads 2 --out " + tmp("e2.csv") + " --errors " + tmp("e2.errors.csv")).rc, 0);
+  std::string parts;
+  for (int k = 1; k <= 3; ++k) {
+    const std::string part = tmp("ep" + std::to_string(k) + ".csv");
+    ASSERT_EQ(run(cfg + " --shard " + std::to_string(k) + "/3 --out " + part).rc, 0);
+    parts += " " + part;
+  }
+  ASSERT_EQ(run("merge --out " + tmp("em.csv") + " --errors " + tmp("em.errors.csv") + parts).rc, 0);
+  const std::string errors = file_contents(tmp("e1.errors.csv"));
+  EXPECT_EQ(errors.rfind("# pnpbench errors v1\n# name ", 0), 0u) << errors.substr(0, 200);
+  EXPECT_NE(errors.find("\nlevel,index,"), std::string::npos);
+  EXPECT_EQ(errors, file_contents(tmp("e2.errors.csv")));
+  EXPECT_EQ(errors, file_contents(tmp("em.errors.csv")));
+  expect_error(run(cfg + " --shard 1/3 --out " + tmp("ep.csv") + " --errors " + tmp("ep.errors.csv")),
+               "--errors needs every problem");
+  expect_error(run("merge --out " + tmp("em2.csv") + " --errors " + tmp("ep1.csv") + parts),
+               "would destroy the input");
+  expect_error(run(cfg + " --out " + tmp("e3.csv") + " --errors " + tmp("err.toml")),
+               "would destroy the input");
+}
+
 TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
   write(tmp("pv.toml"), kConfig);
   const Result raw =

@@ -1,17 +1,19 @@
 #!/usr/bin/python3
-"""Tests of the Python scripts under plots/: summary_csv.py, table.py, claims.py and plot_sweep.py.
+"""Tests of the Python scripts under plots/: summary_csv.py, table.py, claims.py, plot_sweep.py and paired.py.
 
-    /usr/bin/python3 tests/test_plots.py [SummaryCsvTest|TableTest|ClaimsTest|PlotSweepTest] [-v]
+    /usr/bin/python3 tests/test_plots.py [SummaryCsvTest|TableTest|ClaimsTest|PlotSweepTest|PairedTest ...] [-v]
 
 Each test runs a script (with this interpreter) on the small summary CSVs of tests/data/plots/ (hand-written,
 in the exact column format pnpbench writes: see tests/data/README.md) and compares what it prints with the
-expected text. CTest runs one class per test (tests/CMakeLists.txt). PlotSweepTest needs matplotlib: run
-alone without it, it exits 77, which CTest reports as skipped (SKIP_RETURN_CODE).
+expected text; PairedTest writes its errors files itself, where the answers are known. CTest runs one class per
+test (tests/CMakeLists.txt). PlotSweepTest needs matplotlib and PairedTest numpy: run alone without it, each
+exits 77, which CTest reports as skipped (SKIP_RETURN_CODE); ClaimsTest skips its tests with errors files.
 """
 
 import csv
 import io
 import errno
+import lzma
 import math
 import os
 import shutil
@@ -36,6 +38,15 @@ try:
     HAVE_MATPLOTLIB = True
 except ImportError:
     HAVE_MATPLOTLIB = False
+
+try:
+    import numpy as np
+
+    import paired
+
+    HAVE_NUMPY = True
+except ImportError:
+    HAVE_NUMPY = False
 
 SKIP = 77  # CTest's SKIP_RETURN_CODE for these tests
 
@@ -69,7 +80,8 @@ with open(os.path.join(ROOT, "results", "paper", "ransac_noise.csv")) as _f:
 
 class SummaryCsvTest(unittest.TestCase):
     def test_every_fixture_has_the_header_pnpbench_writes(self):
-        fixtures = [os.path.join(d, f) for d, _, fs in os.walk(DATA) for f in fs if f.endswith(".csv")]
+        fixtures = [os.path.join(d, f) for d, _, fs in os.walk(DATA) for f in fs
+                    if f.endswith(".csv") and not f.endswith(".errors.csv")]
         self.assertGreaterEqual(len(fixtures), 20)
         for path in fixtures:
             if "malformed" in path:
@@ -205,61 +217,98 @@ class TableTest(unittest.TestCase):
 
 CLAIM_HEADER = ["| # | The paper's claim | What pnpbench measured | Verdict |", "|---|---|---|---|"]
 
-# The verdict column of claims.py on each fixture set, claim 1 to 5. claims_hold: every claim holds,
-# claims_fail: none does, claims_partly: each claim's middle verdict. The numbers follow from the fixtures:
-# claim 1: P3P/EPnP median-error ratios 1.02, 1.06, 1.08 (noise, sigma > 0) and 1, 1.04, 1.2 (outliers),
-# median of the two sweeps' medians 1.05 <= 1.10; EPnP fails once at r = 0.5. Claim 2: net-grouped below the
-# better RANSAC from 10 px, RANSAC 3x the network at 30 px. Claim 3: ungrouped 2x, wide 1.5x the grouped error
+NOT_PAIRED = "intervals not measured"
+NO_RANSAC_ERRORS = "intervals not measured: ransac_noise.errors.csv missing"
+NO_PVNET_ERRORS = "intervals not measured: pvnet_noise.errors.csv missing"
+FASTEST = ("**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the network is "
+           "the fastest, as in the paper")
+
+
+def verdict(mean, median=None, paired_txt=NOT_PAIRED, disagree=False):
+    """A verdict cell of claims 1 to 4: the mean's verdict, the median's (the mean's text when None), whether
+    they disagree, and the paired comparisons."""
+    note = " (**the mean and the median disagree**)" if disagree else ""
+    return f"{mean}<br>in the median: {median or mean}{note}<br>{paired_txt}"
+
+
+# The verdict column of claims.py on each fixture set: claims 1, 2 (paper preset), 2 (reference preset: not in
+# these sets), 3, 4, 5. claims_hold: every claim holds, claims_fail: none does, claims_partly: each claim's middle
+# verdict in the median (the sets were made when the median decided). The numbers follow from the fixtures (mean
+# and median alike where one number is given): claim 1: P3P/EPnP error ratios 1.02, 1.06, 1.08 (noise,
+# sigma > 0) and 1, 1.04, 1.2 (outliers), median of the two sweeps' medians 1.05 <= 1.10; EPnP fails once at
+# r = 0.5. Claim 2: net-grouped's mean (0.012) below the better RANSAC's (0.06) at 30 px only, 5x there; its
+# median from 10 px, 3x at 30 px. In claims_partly the mean's 0.03 against 0.06 at 30 px (2x >= 1.5) holds,
+# the median from 10 px by 1.2x is "partly": the two disagree. Claim 3: ungrouped 2x, wide 1.5x the grouped error
 # everywhere. Claim 4: best voting 0.06 and 0.1 against the network's 0.05 and 0.06 at 10 and 30 px. Claim 5:
 # the network 0.5 ms against voting 3 ms and RANSAC-EPnP 30 ms (50 ms in claims_fail).
 VERDICTS = {
     "claims_hold": [
-        "**holds**: P3P/EPnP error ratio 1.05 (median over sweeps); EPnP fails more often at high outlier ratios",
-        "**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 10 px, ×3 at σ = 30 px",
-        "**holds**: grouped lower at every level against both ablations (median ratio ≥ ×1.5)",
-        "**holds**: voting better at σ ≤ 1 px, the network from σ = 10 px",
-        "**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the network "
-        "is the fastest, as in the paper",
+        verdict("**holds**: P3P/EPnP error ratio 1.05 (median over sweeps); EPnP fails more often at high outlier "
+                "ratios"),
+        verdict("**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 30 px, ×5 at σ = 30 px",
+                "**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 10 px, ×3 at σ = 30 px",
+                NO_RANSAC_ERRORS),
+        "not measured",
+        verdict("**holds**: grouped lower at every level against both ablations (ratio ≥ ×1.5 at the median level)"),
+        verdict("**holds**: voting better at σ ≤ 1 px, the network from σ = 10 px", paired_txt=NO_PVNET_ERRORS),
+        FASTEST,
     ],
     "claims_partly": [
-        "**roughly**: the same shape and order of magnitude, but EPnP's median error is lower at 6 of 6 levels "
-        "(P3P/EPnP ×1.3)",
-        "**partly**: the network wins from σ = 10 px (×1.2 at σ = 30 px)",
-        "**holds** at 9 of 10 levels (sweeps × ablations); median ratios ×1.5 or more",
-        "**partly**: the network wins from σ = 1 px, but voting is not better at σ ≤ 1 px",
-        "**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the network "
-        "is the fastest, as in the paper",
+        verdict("**roughly**: the same shape and order of magnitude, but EPnP's mean error is lower at 6 of 6 levels "
+                "(P3P/EPnP ×1.3)",
+                "**roughly**: the same shape and order of magnitude, but EPnP's median error is lower at 6 of 6 "
+                "levels (P3P/EPnP ×1.3)"),
+        verdict("**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 30 px, ×2 at σ = 30 px",
+                "**partly**: the network wins from σ = 10 px (×1.2 at σ = 30 px)", NO_RANSAC_ERRORS, disagree=True),
+        "not measured",
+        verdict("**holds** at 9 of 10 levels (sweeps × ablations); ratios ×1.5 or more at the median level"),
+        verdict("**partly**: the network wins from σ = 1 px (×1.67 at σ = 30 px), but voting is not better at "
+                "σ ≤ 1 px", paired_txt=NO_PVNET_ERRORS),
+        FASTEST,
     ],
     "claims_fail": [
-        "**does not hold**: P3P/EPnP error ratio ×2",
-        "**does not hold**: the network does not overtake RANSAC by σ = 30 px",
-        "**does not hold**: grouped lower at only 0 of 10 levels",
-        "**does not hold**: the network does not overtake voting by σ = 30 px",
+        verdict("**does not hold**: P3P/EPnP error ratio ×2"),
+        verdict("**does not hold**: the network does not overtake RANSAC by σ = 30 px", paired_txt=NO_RANSAC_ERRORS),
+        "not measured",
+        verdict("**does not hold**: grouped lower at only 0 of 10 levels"),
+        verdict("**does not hold**: the network does not overtake voting by σ = 30 px", paired_txt=NO_PVNET_ERRORS),
         "**not tested as stated** (the paper times a GPU image pipeline); on pnpbench's CPU solves the ordering "
         "differs from the paper's",
     ],
 }
 
-# The measured column of claims_hold, claim by claim.
+# The measured column of claims_hold, row by row.
 MEASURED_HOLD = [
-    "ransac_noise: P3P/EPnP median-error ratio 1.06 (median over the levels; range 1.02–1.08); most failures "
-    "EPnP 0.0 %, P3P 0.0 %<br>ransac_outliers: P3P/EPnP median-error ratio 1.04 (median over the levels; range "
-    "1–1.2); most failures EPnP 10.0 %, P3P 0.0 %",
-    "ransac_noise (median error): σ = 0 px: best of ransac-epnp/ransac-p3p 1e-07 vs net-grouped 0.05; σ = 1 px: "
-    "best of ransac-epnp/ransac-p3p 0.001 vs net-grouped 0.05; net-grouped lower from σ = 10 px on (on the mean: "
-    "σ = 30 px); at σ = 30 px the best other is ×3 the network's<br>ransac_outliers (median error): r = 0: best "
-    "of ransac-epnp/ransac-p3p 0.01 vs net-grouped 0.06; net-grouped lower from r = 0.25 on (on the mean: r = "
-    "0.25); at r = 0.5 the best other is ×2.5 the network's",
-    "clustering_noise: net-ungrouped/grouped median error ratio 2 (range 2–2); grouped lower at 3 of 3 levels<br>"
-    "clustering_noise: net-ungrouped-wide/grouped median error ratio 1.5 (range 1.5–1.5); grouped lower at 3 of 3 "
-    "levels<br>clustering_outliers: net-ungrouped/grouped median error ratio 2 (range 2–2); grouped lower at 2 of "
-    "2 levels<br>clustering_outliers: net-ungrouped-wide/grouped median error ratio 1.5 (range 1.5–1.5); grouped "
-    "lower at 2 of 2 levels",
-    "pvnet_noise (median error): σ = 0 px: best of pvnet-voting/pvnet-uncertainty 0.0005 vs net-grouped 0.1; "
-    "σ = 1 px: best of pvnet-voting/pvnet-uncertainty 0.002 vs net-grouped 0.1; net-grouped lower from σ = 10 px "
-    "on (on the mean: σ = 10 px); at σ = 30 px the best other is ×1.67 the network's<br>pvnet_outliers (median "
-    "error): r = 0: best of pvnet-voting/pvnet-uncertainty 0.01 vs net-grouped 0.1; net-grouped lower from none "
-    "on (on the mean: none); at r = 0.5 the best other is ×0.6 the network's",
+    "ransac_noise: P3P/EPnP mean-error ratio 1.06 (range 1.02–1.08), median-error ratio 1.06 (range 1.02–1.08) "
+    "(medians over the levels); most failures EPnP 0.0 %, P3P 0.0 %; intervals not measured: ransac_noise.errors.csv "
+    "missing<br>ransac_outliers: P3P/EPnP mean-error ratio 1.04 (range 1–1.2), median-error ratio 1.04 (range "
+    "1–1.2) (medians over the levels); most failures EPnP 10.0 %, P3P 0.0 %; intervals not measured: "
+    "ransac_outliers.errors.csv missing",
+    "ransac_noise (mean error, the median in brackets): σ = 0 px: best of ransac-epnp/ransac-p3p 2e-07 (1e-07) vs "
+    "net-grouped 0.06 (0.05); σ = 1 px: best of ransac-epnp/ransac-p3p 0.002 (0.001) vs net-grouped 0.06 (0.05); "
+    "net-grouped lower from σ = 30 px on (σ = 10 px); at σ = 30 px the best other is ×5 (×3) the network's; "
+    "intervals not measured: ransac_noise.errors.csv missing<br>ransac_outliers (mean error, the median in "
+    "brackets): r = 0: best of ransac-epnp/ransac-p3p 0.02 (0.01) vs net-grouped 0.06 (0.06); net-grouped lower "
+    "from r = 0.25 on (r = 0.25); at r = 0.5 the best other is ×5 (×2.5) the network's; intervals not measured: "
+    "ransac_outliers.errors.csv missing",
+    "not measured: ransac_reference_noise.csv missing",
+    "clustering_noise: net-ungrouped/grouped mean error ratio 2 (range 2–2), grouped lower at 3 of 3 levels; "
+    "median error ratio 2 (range 2–2), grouped lower at 3 of 3 levels; intervals not measured: "
+    "clustering_noise.errors.csv missing<br>clustering_noise: net-ungrouped-wide/grouped mean error ratio 1.5 "
+    "(range 1.5–1.5), grouped lower at 3 of 3 levels; median error ratio 1.5 (range 1.5–1.5), grouped lower at 3 "
+    "of 3 levels; intervals not measured: clustering_noise.errors.csv missing<br>clustering_outliers: "
+    "net-ungrouped/grouped mean error ratio 2 (range 2–2), grouped lower at 2 of 2 levels; median error ratio 2 "
+    "(range 2–2), grouped lower at 2 of 2 levels; intervals not measured: clustering_outliers.errors.csv "
+    "missing<br>clustering_outliers: net-ungrouped-wide/grouped mean error ratio 1.5 (range 1.5–1.5), grouped lower "
+    "at 2 of 2 levels; median error ratio 1.5 (range 1.5–1.5), grouped lower at 2 of 2 levels; intervals not "
+    "measured: clustering_outliers.errors.csv missing",
+    "pvnet_noise (mean error, the median in brackets): σ = 0 px: best of pvnet-voting/pvnet-uncertainty 0.0005 "
+    "(0.0005) vs net-grouped 0.1 (0.1); σ = 1 px: best of pvnet-voting/pvnet-uncertainty 0.002 (0.002) vs "
+    "net-grouped 0.1 (0.1); net-grouped lower from σ = 10 px on (σ = 10 px); at σ = 30 px the best other is ×1.67 "
+    "(×1.67) the network's; intervals not measured: pvnet_noise.errors.csv missing<br>pvnet_outliers (mean error, "
+    "the median in brackets): r = 0: best of pvnet-voting/pvnet-uncertainty 0.01 (0.01) vs net-grouped 0.1 (0.1); "
+    "net-grouped lower from none on (none); at r = 0.5 the best other is ×0.6 (×0.6) the network's; intervals not "
+    "measured: pvnet_outliers.errors.csv missing",
     "ms_per_solve averaged over the noise sweep's levels (CPU, 2 cores, as the runs that made the rows measured "
     "it, cached rows included; batched inference for the network; no image pipeline, no GPU): net-grouped 0.5 ms; "
     "pvnet-voting 3 ms; ransac-epnp 30 ms; ransac-p3p 12 ms",
@@ -284,7 +333,7 @@ class ClaimsTest(unittest.TestCase):
         r = run("claims.py", directory)
         self.assertEqual((r.returncode, r.stderr), (0, ""))
         rows = claims_table(r.stdout)
-        self.assertEqual([n for n, _, _, _ in rows], ["1", "2", "3", "4", "5"])
+        self.assertEqual([n for n, _, _, _ in rows], ["1", "2", "2", "3", "4", "5"])
         return rows
 
     def test_verdicts_where_every_claim_holds_partly_holds_and_fails(self):
@@ -295,25 +344,29 @@ class ClaimsTest(unittest.TestCase):
     def test_each_verdict_flips_between_the_holding_and_the_failing_fixtures(self):
         hold = [v for _, _, _, v in self.claims(data("claims_hold"))]
         fail = [v for _, _, _, v in self.claims(data("claims_fail"))]
-        for i in range(4):
-            self.assertTrue(hold[i].startswith("**holds**:"), hold[i])
-            self.assertTrue(fail[i].startswith("**does not hold**:"), fail[i])
-        self.assertTrue(hold[4].endswith("the network is the fastest, as in the paper"), hold[4])
-        self.assertTrue(fail[4].endswith("the ordering differs from the paper's"), fail[4])
+        for i in (0, 1, 3, 4):  # claims 1 to 4; row 2 is claim 2 on the reference preset, not in these sets
+            for verdicts, start in ((hold, "**holds**:"), (fail, "**does not hold**:")):
+                mean, median, _ = verdicts[i].split("<br>")
+                self.assertTrue(mean.startswith(start) and median.startswith("in the median: " + start), verdicts[i])
+        self.assertTrue(hold[5].endswith("the network is the fastest, as in the paper"), hold[5])
+        self.assertTrue(fail[5].endswith("the ordering differs from the paper's"), fail[5])
 
     def test_measured_column(self):
         rows = self.claims(data("claims_hold"))
         self.assertEqual([m for _, _, m, _ in rows], MEASURED_HOLD)
         self.assertTrue(rows[0][1].startswith("RANSAC-EPnP and RANSAC-P3P perform about the same."))
+        self.assertTrue(rows[1][1].startswith("Both are more accurate than the learned network"))
+        self.assertEqual(rows[2][1], rows[1][1].replace("(paper preset)", "(reference preset)"))
 
     def test_missing_figures_and_solvers_are_not_measured(self):
         with tempfile.TemporaryDirectory() as tmp:
             rows = self.claims(tmp)
             self.assertEqual([v for _, _, _, v in rows],
-                             ["not measured"] * 4 +
+                             ["not measured"] * 5 +
                              ["not measured (the network's time is missing); not a like-for-like test in any case"])
             self.assertEqual(rows[1][2], "not measured: ransac_noise.csv missing")
-            self.assertEqual(rows[2][2], "not measured: clustering_noise.csv missing<br>"
+            self.assertEqual(rows[2][2], "not measured: ransac_reference_noise.csv missing")
+            self.assertEqual(rows[3][2], "not measured: clustering_noise.csv missing<br>"
                                          "not measured: clustering_outliers.csv missing")
             # The holding set without net-grouped in the RANSAC noise sweep: claim 2 is not measured (nothing
             # assumed in its place), claim 1 does not depend on the network, claim 5 has no network time.
@@ -326,8 +379,8 @@ class ClaimsTest(unittest.TestCase):
             self.assertEqual(rows[0][3], VERDICTS["claims_hold"][0])
             self.assertEqual(rows[1][2:], ("not measured: net-grouped not in ransac_noise.csv (could not be made; "
                                            "see the note above)", "not measured"))
-            self.assertEqual(rows[2][3], VERDICTS["claims_hold"][2])
-            self.assertEqual(rows[4][3], "not measured (the network's time is missing); not a like-for-like test "
+            self.assertEqual(rows[3][3], VERDICTS["claims_hold"][3])
+            self.assertEqual(rows[5][3], "not measured (the network's time is missing); not a like-for-like test "
                                          "in any case")
 
     def test_the_results_readme_table_is_what_claims_prints_on_results_paper(self):
@@ -338,7 +391,7 @@ class ClaimsTest(unittest.TestCase):
         committed = [line for line in section.splitlines() if line.startswith("|")]
         r = run("claims.py", os.path.join(ROOT, "results", "paper"))
         self.assertEqual((r.returncode, r.stderr), (0, ""))
-        self.assertEqual(len(committed), 7)
+        self.assertEqual(len(committed), 8)
         self.assertEqual(r.stdout.splitlines(), committed)
 
     def test_errors(self):
@@ -383,8 +436,111 @@ class ClaimsTest(unittest.TestCase):
                     r["noise_px"] = "20"
             write_csv(os.path.join(tmp, "ransac_noise.csv"), header, rows)
             verdict = self.claims(tmp)[1][3]
-            self.assertTrue(verdict.endswith(" at σ = 20 px"), verdict)
+            self.assertTrue(verdict.split("<br>")[0].endswith(" at σ = 20 px"), verdict)
             self.assertNotIn("30 px", verdict)
+
+    # claims_paired: the paper preset's noise sweep with its errors file (ransac_noise.errors.csv), the outlier
+    # sweep without one, the reference preset's noise sweep without net-grouped and with an xz errors file; no
+    # clustering or PVNet sweeps. Ten problems per level. The network's error is 0.1 on every problem; EPnP's is
+    # 1e-7 at 0 px, 0.001 at 1 px, and at 10 and 30 px 0.03 and 0.05 on nine problems and 1.0 and 2.0 on the
+    # tenth (means 0.127 and 0.245, medians 0.03 and 0.05); P3P's is 1.25 times EPnP's on every problem and fails
+    # on one problem at 30 px (mean 0.333). So on the mean the network is lower from 10 px on and 2.45 times
+    # better at 30 px (holds), on the median never (does not hold). Paired with EPnP at 10 and 30 px, the network
+    # is better on one problem of ten; a resample without that problem (probability 0.9^10 = 0.35) has the mean
+    # ratio 0.1 / 0.03 = 3.33 (0.1 / 0.05 = 2), one with it 0.787 (0.408): the interval contains 1, "level". At 0
+    # and 1 px the ratios are 1e6 and 100 on every problem: degenerate intervals, "higher".
+    PAIRED_CLAIM2 = verdict(
+        "**holds**: RANSAC better at σ ≤ 1 px, the network from σ = 10 px, ×2.45 at σ = 30 px",
+        "**does not hold**: the network does not overtake RANSAC by σ = 30 px",
+        "paired, net-grouped over the best other (mean ratio): higher at σ = 0 px, higher at σ = 1 px, level at "
+        "σ = 10 px, level at σ = 30 px", disagree=True)
+
+    @unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
+    def test_the_mean_decides_the_median_is_beside_it_with_paired_intervals(self):
+        rows = self.claims(data("claims_paired"))
+        self.assertEqual(rows[1][3], self.PAIRED_CLAIM2)
+        noise, noise_paired, outliers = rows[1][2].split("<br>")
+        self.assertEqual(noise, "ransac_noise (mean error, the median in brackets): σ = 0 px: best of "
+                                "ransac-epnp/ransac-p3p 1e-07 (1e-07) vs net-grouped 0.1 (0.1); σ = 1 px: best of "
+                                "ransac-epnp/ransac-p3p 0.001 (0.001) vs net-grouped 0.1 (0.1); net-grouped lower "
+                                "from σ = 10 px on (none; the mean and the median disagree); at σ = 30 px the best "
+                                "other is ×2.45 (×0.5) the network's")
+        # Each level the verdict speaks of, against the solver with the lowest mean there, as paired.py has it.
+        errors = paired.read_errors(data("claims_paired", "ransac_noise.errors.csv"))
+        expected = "; ".join(f"σ = {x:g} px, against ransac-epnp: "
+                             + paired.describe(paired.compare(errors, "net-grouped", "ransac-epnp", x), "net-grouped")
+                             for x in (0.0, 1.0, 10.0, 30.0))
+        self.assertEqual(noise_paired, "ransac_noise paired, net-grouped over the best other: " + expected)
+        self.assertIn("σ = 30 px, against ransac-epnp: n = 10, net-grouped better on 10 %, mean ratio 0.408 [",
+                      noise_paired)
+        self.assertIn("(level), median ratio 2 [2, 2] (higher)", noise_paired)
+        self.assertIn("σ = 0 px, against ransac-epnp: n = 10, net-grouped better on 0 %, mean ratio 1e+06 "
+                      "[1e+06, 1e+06] (higher)", noise_paired)
+        self.assertTrue(outliers.endswith("; intervals not measured: ransac_outliers.errors.csv missing"), outliers)
+
+    @unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
+    def test_claim_2_has_a_row_per_preset_and_claim_1_reads_the_xz_errors_file(self):
+        rows = self.claims(data("claims_paired"))
+        self.assertEqual(rows[2][2:], ("not measured: net-grouped not in ransac_reference_noise.csv (could not be "
+                                       "made; see the note above)", "not measured"))
+        # Claim 1: EPnP/P3P is 0.8 on every problem (at 1, 10 and 30 px; 0 px is left out), a degenerate "lower",
+        # in ransac_noise.errors.csv and in ransac_reference_noise.errors.csv.xz (P3P 1.5 times EPnP there); the
+        # outlier sweep has no errors file.
+        measured = rows[0][2].split("<br>")
+        self.assertEqual([m.rsplit("; ", 1)[1] for m in measured],
+                         ["paired: EPnP lower at 3, level at 0, P3P lower at 0 of 3 levels",
+                          "intervals not measured: ransac_outliers.errors.csv missing",
+                          "paired: EPnP lower at 3, level at 0, P3P lower at 0 of 3 levels"])
+        self.assertTrue(rows[0][3].endswith("<br>paired (the sweeps with an errors file): EPnP lower at 6, level at "
+                                            "0, P3P lower at 0 of 6 levels"), rows[0][3])
+
+    @unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
+    def test_plain_and_xz_errors_files_give_the_same_table(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for f in os.listdir(data("claims_paired")):
+                shutil.copy(data("claims_paired", f), tmp)
+            with open(os.path.join(tmp, "ransac_noise.errors.csv"), "rb") as f, \
+                    lzma.open(os.path.join(tmp, "ransac_noise.errors.csv.xz"), "wb") as xz:
+                xz.write(f.read())
+            os.remove(os.path.join(tmp, "ransac_noise.errors.csv"))
+            self.assertEqual(self.claims(tmp), self.claims(data("claims_paired")))
+
+    def test_without_errors_files_the_intervals_are_not_measured(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for f in os.listdir(data("claims_paired")):
+                if ".errors." not in f:
+                    shutil.copy(data("claims_paired", f), tmp)
+            rows = self.claims(tmp)
+            mean, median, _ = self.PAIRED_CLAIM2.split("<br>")
+            self.assertEqual(rows[1][3], f"{mean}<br>{median}<br>{NO_RANSAC_ERRORS}")
+            self.assertTrue(rows[1][2].split("<br>")[0].endswith("; " + NO_RANSAC_ERRORS), rows[1][2])
+            self.assertTrue(rows[0][3].endswith("<br>intervals not measured"), rows[0][3])
+            self.assertNotIn("[", "".join(m + v for _, _, m, v in rows))  # no interval anywhere
+
+    @unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
+    def test_an_errors_file_not_of_the_csvs_run_or_malformed_is_an_error(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            for f in os.listdir(data("claims_paired")):
+                shutil.copy(data("claims_paired", f), tmp)
+            path, errors_path = os.path.join(tmp, "ransac_noise.csv"), os.path.join(tmp, "ransac_noise.errors.csv")
+            header, rows = read_csv(path)
+            for r in rows:
+                if r["solver"] == "ransac-epnp" and r["noise_px"] == "30":
+                    r["err3d_mean"] = "0.25"
+            write_csv(path, header, rows)
+            r = run("claims.py", tmp)
+            self.assertEqual((r.returncode, r.stdout, r.stderr),
+                             (1, "", f"claims: error: {errors_path}: ransac-epnp at σ = 30 px: err3d_mean 0.245 over "
+                                     f"its cells but 0.25 in {path} (not the run of that CSV)\n"))
+            shutil.copy(data("claims_paired", "ransac_noise.csv"), path)
+            with open(errors_path) as f:
+                lines = f.read().splitlines()
+            lines[7] += ",0.1"
+            with open(errors_path, "w") as f:
+                f.write("\n".join(lines) + "\n")
+            r = run("claims.py", tmp)
+            self.assertEqual((r.returncode, r.stdout, r.stderr),
+                             (1, "", f"claims: error: {errors_path}:8: 6 fields, the header has 5\n"))
 
 
 def png_size(path):
@@ -442,9 +598,243 @@ class PlotSweepTest(unittest.TestCase):
             self.assertEqual(sorted(os.listdir(tmp)), ["table_outliers.png", "table_outliers.svg"])
 
 
+HEAD = ["# pnpbench errors v1", "# name test_noise", "# swept noise_px", "# failure_policy exclude"]
+
+
+def write_errors(path, solvers, rows, head=HEAD):
+    """An errors file (xz-compressed where path ends in .xz): the '#' lines, the header, one line per row
+    (level, index, cell...; None is an empty cell)."""
+    lines = head + ["level,index," + ",".join(solvers)]
+    lines += [",".join("" if c is None else str(c) for c in row) for row in rows]
+    with (lzma.open if path.endswith(".xz") else open)(path, "wt") as f:
+        f.write("\n".join(lines) + "\n")
+    return path
+
+
+def halves():
+    """Two levels of ten problems: a's errors (i + 1) / 8 and (i + 1) / 4, b's exactly twice a's (binary
+    fractions: the file's text reads back to exactly these floats)."""
+    return [(x, i, (i + 1) / d, 2 * (i + 1) / d) for x, d in ((0, 8), (5, 4)) for i in range(10)]
+
+
+@unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
+class PairedTest(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.TemporaryDirectory()
+        self.addCleanup(self.tmp.cleanup)
+
+    def path(self, name):
+        return os.path.join(self.tmp.name, name)
+
+    def test_reads_the_file_pnpbench_writes(self):
+        path = write_errors(self.path("e.errors.csv"), ["ransac-epnp", "net-grouped"],
+                            [(0, 0, "1.23456789e-07", "0.0345678912"), (0, 1, "3.1e-07", None),
+                             (0.5, 0, None, "0.0412")])
+        e = paired.read_errors(path)
+        self.assertEqual((e["path"], e["solvers"], list(e["levels"])), (path, ["ransac-epnp", "net-grouped"], [0, 0.5]))
+        self.assertEqual(e["meta"], {"name": "test_noise", "swept": "noise_px", "failure_policy": "exclude"})
+        np.testing.assert_array_equal(paired.cells(e, "ransac-epnp", 0.0), [1.23456789e-07, 3.1e-07])
+        np.testing.assert_array_equal(paired.cells(e, "net-grouped", 0.0), [0.0345678912, np.nan])
+        np.testing.assert_array_equal(paired.cells(e, "ransac-epnp", 0.5), [np.nan])
+        with self.assertRaises(ValueError) as c:
+            paired.cells(e, "p3p", 0.0)
+        self.assertEqual(str(c.exception), f"{path}: no solver 'p3p' (it has ransac-epnp, net-grouped)")
+        with self.assertRaises(ValueError) as c:
+            paired.cells(e, "net-grouped", 7.0)
+        self.assertEqual(str(c.exception), f"{path}: no level 7 of noise_px")
+
+    def test_twice_the_error_is_half_with_a_degenerate_interval(self):
+        e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"], halves()))
+        for x in (0.0, 5.0):
+            r = paired.compare(e, "a", "b", x)
+            self.assertEqual(r, {"level": x, "n": 10, "dropped": 0, "better": 1.0, "mean_ratio": 0.5,
+                                 "mean_interval": (0.5, 0.5), "median_ratio": 0.5, "median_interval": (0.5, 0.5)})
+            self.assertEqual(paired.verdict(r["mean_interval"]), "lower")
+            r = paired.compare(e, "b", "a", x)
+            self.assertEqual((r["better"], r["mean_ratio"], r["mean_interval"]), (0.0, 2.0, (2.0, 2.0)))
+            self.assertEqual(paired.verdict(r["median_interval"]), "higher")
+
+    def test_identical_columns_are_level(self):
+        e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"],
+                                            [(x, i, a, a) for x, i, a, _ in halves()]))
+        r = paired.compare(e, "a", "b", 0.0)
+        self.assertEqual((r["better"], r["mean_ratio"], r["mean_interval"], r["median_interval"]),
+                         (0.0, 1.0, (1.0, 1.0), (1.0, 1.0)))
+        self.assertEqual(paired.verdict(r["mean_interval"]), "level")
+
+    def test_problems_with_an_empty_cell_are_dropped_and_counted(self):
+        rows = [list(r) for r in halves()]
+        rows[2][2] = rows[5][2] = rows[5][3] = rows[7][3] = None  # level 0: problems 2, 5 and 7 lose a cell
+        e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"], rows))
+        r = paired.compare(e, "a", "b", 0.0)
+        self.assertEqual((r["n"], r["dropped"], r["better"], r["mean_ratio"], r["mean_interval"]),
+                         (7, 3, 1.0, 0.5, (0.5, 0.5)))
+        self.assertEqual((paired.compare(e, "a", "b", 5.0)["n"], paired.compare(e, "a", "b", 5.0)["dropped"]), (10, 0))
+        # Where no problem has both cells there is nothing to compare.
+        e = paired.read_errors(write_errors(self.path("f.errors.csv"), ["a", "b"], [(0, 0, 1, None), (0, 1, None, 1)]))
+        r = paired.compare(e, "a", "b", 0.0)
+        self.assertEqual((r["n"], r["dropped"], paired.verdict(r["mean_interval"])), (0, 2, "n/a"))
+        self.assertTrue(math.isnan(r["mean_ratio"]) and math.isnan(r["better"]))
+
+    def test_the_interval_is_the_paired_percentile_bootstrap_of_the_fixed_seed(self):
+        # Errors where the ratio varies from problem to problem: a reference bootstrap written out here (one
+        # resample of the problem indices for both solvers, numpy.random.default_rng(2020)) gives the same bounds.
+        a = [0.01 * (i + 1) for i in range(10)]
+        b = [0.05, 0.01, 0.2, 0.02, 0.08, 0.03, 0.09, 0.1, 0.04, 0.3]
+        e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"],
+                                            [(1, i, a[i], b[i]) for i in range(10)]))
+        a, b = paired.cells(e, "a", 1.0), paired.cells(e, "b", 1.0)
+        self.assertEqual((paired.SEED, paired.RESAMPLES), (2020, 10_000))
+        for resamples in (paired.RESAMPLES, 500):
+            idx = np.random.default_rng(2020).integers(0, 10, size=(resamples, 10))
+            r = paired.compare(e, "a", "b", 1.0, resamples=resamples)
+            self.assertEqual(r["mean_interval"], tuple(np.percentile(a[idx].mean(1) / b[idx].mean(1), [2.5, 97.5])))
+            self.assertEqual(r["median_interval"],
+                             tuple(np.percentile(np.median(a[idx], 1) / np.median(b[idx], 1), [2.5, 97.5])))
+            self.assertEqual((r["better"], r["mean_ratio"]), (0.6, a.mean() / b.mean()))
+            self.assertLess(r["mean_interval"][0], r["mean_ratio"])
+            self.assertLess(r["mean_ratio"], r["mean_interval"][1])
+        self.assertEqual(paired.compare(e, "a", "b", 1.0), paired.compare(e, "a", "b", 1.0))
+        self.assertNotEqual(paired.compare(e, "a", "b", 1.0)["mean_interval"],
+                            paired.compare(e, "a", "b", 1.0, seed=7)["mean_interval"])
+        # medians=False (claims.py's level counts) gives the same mean interval, and no median interval.
+        without = paired.compare(e, "a", "b", 1.0, medians=False)
+        self.assertEqual(without["mean_interval"], paired.compare(e, "a", "b", 1.0)["mean_interval"])
+        self.assertTrue(all(math.isnan(v) for v in without["median_interval"]))
+
+    def test_unpaired_resamples_each_file_on_its_own(self):
+        a = [0.01 * (i + 1) for i in range(10)]
+        b = [0.03, 0.01, 0.2, 0.02, 0.08, 0.05]
+        ea = paired.read_errors(write_errors(self.path("a.errors.csv"), ["net"], [(5, i, v) for i, v in enumerate(a)]
+                                             + [(5, 10, None)]))
+        eb = paired.read_errors(write_errors(self.path("b.errors.csv"), ["net"], [(5, i, v) for i, v in enumerate(b)]))
+        r = paired.unpaired(ea, eb, "net", 5.0)
+        rng = np.random.default_rng(2020)
+        ia, ib = rng.integers(0, 10, size=(10_000, 10)), rng.integers(0, 6, size=(10_000, 6))
+        a, b = np.array(a), np.array(b)
+        self.assertEqual(r, {"level": 5.0, "n_a": 10, "n_b": 6, "dropped_a": 1, "dropped_b": 0,
+                             "mean_ratio": a.mean() / b.mean(), "median_ratio": np.median(a) / np.median(b),
+                             "mean_interval": tuple(np.percentile(a[ia].mean(1) / b[ib].mean(1), [2.5, 97.5])),
+                             "median_interval": tuple(np.percentile(np.median(a[ia], 1) / np.median(b[ib], 1),
+                                                                    [2.5, 97.5]))})
+        # Constant errors, twice as large in b: the ratio is 0.5 in every resample.
+        ec = paired.read_errors(write_errors(self.path("c.errors.csv"), ["net"], [(5, i, 0.25) for i in range(4)]))
+        ed = paired.read_errors(write_errors(self.path("d.errors.csv"), ["net"], [(5, i, 0.5) for i in range(9)]))
+        r = paired.unpaired(ec, ed, "net", 5.0)
+        self.assertEqual((r["mean_ratio"], r["mean_interval"], r["median_interval"]), (0.5, (0.5, 0.5), (0.5, 0.5)))
+
+    def test_verdict_words(self):
+        cases = {(0.5, 0.9): "lower", (1.1, 2.0): "higher", (0.9, 1.1): "level", (1.0, 1.0): "level",
+                 (0.5, 1.0): "level", (1.0, 1.5): "level", (math.nan, math.nan): "n/a"}
+        self.assertEqual({i: paired.verdict(i) for i in cases}, cases)
+
+    def test_malformed_files_are_errors_naming_the_file_and_line(self):
+        # (the '#' lines, the rows, the header line in place of 'level,index,a,b' where not None, the line named)
+        good = [(0, 0, 0.1, 0.2), (0, 1, 0.1, 0.2)]
+        cases = [
+            (HEAD, [], None, 5, "no rows after the header"),
+            (["level,index,a,b"], good, None, 1,
+             "not a pnpbench errors file (expected '# pnpbench errors v1' on its first line)"),
+            (["# pnpbench errors v2"] + HEAD[1:], good, None, 1,
+             "unknown version line '# pnpbench errors v2' (this reader knows '# pnpbench errors v1')"),
+            (HEAD, good, "level,a,b", 5, "missing header (expected 'level,index,SOLVER...' after the '#' lines)"),
+            (HEAD, good, "level,index", 5, "missing header (expected 'level,index,SOLVER...' after the '#' lines)"),
+            (HEAD, good, "level,index,a,a", 5, "bad or repeated solver name 'a' in the header"),
+            (HEAD, good, "level,index,a,b c", 5, "bad or repeated solver name 'b c' in the header"),
+            (HEAD, good + [(0, 2, 0.1)], None, 8, "3 fields, the header has 4"),
+            (HEAD, good + [(0, 2, 0.1, 0.2, 0.3)], None, 8, "5 fields, the header has 4"),
+            (HEAD, good + [(0, 2, "x", 0.2)], None, 8, "a: 'x' is not an error (a number >= 0, or empty)"),
+            (HEAD, good + [(0, 2, 0.1, "nan")], None, 8, "b: 'nan' is not an error (a number >= 0, or empty)"),
+            (HEAD, good + [(0, 2, -0.1, 0.2)], None, 8, "a: '-0.1' is not an error (a number >= 0, or empty)"),
+            (HEAD, good + [("x", 2, 0.1, 0.2)], None, 8, "level 'x' or index '2' is not a number"),
+            (HEAD, good + [(0, 1.5, 0.1, 0.2)], None, 8, "level '0' or index '1.5' is not a number"),
+            (HEAD, good + [("0.0", 1, 0.1, 0.2)], None, 8, "problem (level 0.0, index 1) appears twice"),
+        ]
+        for head, rows, header, line, message in cases:
+            with self.subTest(message):
+                path = write_errors(self.path("bad.errors.csv"), ["a", "b"], rows, head)
+                if header is not None:
+                    with open(path) as f:
+                        text = f.read()
+                    with open(path, "w") as f:
+                        f.write(text.replace("level,index,a,b\n", header + "\n"))
+                with self.assertRaises(ValueError) as c:
+                    paired.read_errors(path)
+                self.assertEqual(str(c.exception), f"{path}:{line}: {message}")
+        empty = self.path("empty.errors.csv")
+        open(empty, "w").close()
+        with self.assertRaises(ValueError) as c:
+            paired.read_errors(empty)
+        self.assertEqual(str(c.exception), f"{empty}:1: not a pnpbench errors file (expected '# pnpbench errors "
+                                           "v1' on its first line)")
+        path = self.path("bad.errors.csv.xz")
+        with open(path, "wb") as f:
+            f.write(b"not xz data")
+        with self.assertRaises(ValueError) as c:
+            paired.read_errors(path)
+        self.assertTrue(str(c.exception).startswith(f"{path}: cannot be read ("), str(c.exception))
+
+    def test_xz_reads_as_plain(self):
+        rows = [list(r) for r in halves()]
+        rows[3][3] = None
+        plain = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"], rows))
+        xz = paired.read_errors(write_errors(self.path("e.errors.csv.xz"), ["a", "b"], rows))
+        self.assertEqual((xz["path"], xz["meta"], xz["solvers"]), (self.path("e.errors.csv.xz"), plain["meta"],
+                                                                   plain["solvers"]))
+        self.assertEqual(list(xz["levels"]), list(plain["levels"]))
+        for x in plain["levels"]:
+            for s in ("a", "b"):
+                np.testing.assert_array_equal(paired.cells(xz, s, x), paired.cells(plain, s, x))
+        self.assertEqual(paired.compare(xz, "a", "b", 0.0), paired.compare(plain, "a", "b", 0.0))
+
+    def test_cli(self):
+        path = write_errors(self.path("e.errors.csv"), ["a", "b"], halves())
+        half = "mean ratio 0.5 [0.5, 0.5] (lower), median ratio 0.5 [0.5, 0.5] (lower)"
+        r = run("paired.py", "compare", path, "a", "b")
+        self.assertEqual((r.returncode, r.stdout, r.stderr),
+                         (0, f"noise_px = 0: n = 10, a better on 100 %, {half}\n"
+                             f"noise_px = 5: n = 10, a better on 100 %, {half}\n", ""))
+        r = run("paired.py", "compare", path, "b", "a", "--level", "5")
+        self.assertEqual((r.returncode, r.stdout), (0, "noise_px = 5: n = 10, b better on 0 %, mean ratio 2 [2, 2] "
+                                                       "(higher), median ratio 2 [2, 2] (higher)\n"))
+        other = write_errors(self.path("f.errors.csv"), ["a", "b"], [(5, i, 0.5, None) for i in range(4)])
+        r = run("paired.py", "unpaired", other, path, "b", "--level", "5")
+        self.assertEqual((r.returncode, r.stdout), (0, "noise_px = 5: n = 0 against 10 (empty cells 4 and 0), "
+                                                       "mean ratio nan [nan, nan] (n/a), median ratio nan [nan, nan] "
+                                                       "(n/a)\n"))
+        r = run("paired.py", "unpaired", other, path, "a")
+        self.assertEqual(r.returncode, 0)
+        self.assertTrue(r.stdout.startswith("noise_px = 5: n = 4 against 10 (empty cells 0 and 0), mean ratio 0.364 ["),
+                        r.stdout)
+
+    def test_cli_errors_are_one_line_and_exit_2(self):
+        path = write_errors(self.path("e.errors.csv"), ["a", "b"], halves())
+        bad = write_errors(self.path("bad.errors.csv"), ["a", "b"], [(0, 0, 0.1)])
+        cases = [
+            ((), None),
+            (("compare", path, "a"), None),
+            (("compare", path, "a", "b", "--level", "x"), None),
+            (("frobnicate",), None),
+            (("compare", path, "a", "c"), f"{path}: no solver 'c' (it has a, b)"),
+            (("compare", path, "a", "b", "--level", "7"), f"{path}: no level 7 of noise_px"),
+            (("compare", bad, "a", "b"), f"{bad}:6: 3 fields, the header has 4"),
+            (("unpaired", path, self.path("missing.errors.csv"), "a"), None),
+        ]
+        for args, message in cases:
+            with self.subTest(args):
+                r = run("paired.py", *args)
+                self.assertEqual((r.returncode, r.stdout, len(r.stderr.splitlines())), (2, "", 1), r.stderr)
+                self.assertTrue(r.stderr.startswith("paired: error: "), r.stderr)
+                if message:
+                    self.assertEqual(r.stderr, f"paired: error: {message}\n")
+
+
 if __name__ == "__main__":
     if sys.argv[1:2] == ["PlotSweepTest"] and not HAVE_MATPLOTLIB:
         print(f"SKIPPED: matplotlib is not importable by {sys.executable} (Debian: apt-get install "
               "python3-matplotlib)")
+        sys.exit(SKIP)
+    if sys.argv[1:2] == ["PairedTest"] and not HAVE_NUMPY:
+        print(f"SKIPPED: numpy is not importable by {sys.executable} (Debian: apt-get install python3-numpy)")
         sys.exit(SKIP)
     unittest.main()

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "experiments/compare.h"
@@ -118,6 +119,25 @@ TEST_F(Reproduce, TheCacheGivesTheSameCsvAndFollowsTheConfig) {
   ReproduceReport second = reproduce(options);
   EXPECT_EQ(second.figures[0].cached, (std::vector<std::string>{"ransac-epnp", "ransac-p3p"}));
   expect_same_numbers(first.figures[0].csv_path, second.figures[0].csv_path);
+  // The per-problem errors beside each CSV, a column per solver, the same from the cache; a level's mean of
+  // a column is the summary's err3d_mean.
+  using pnpbench::testing::file_contents;
+  const std::string errors = file_contents(options.out_dir + "/c.errors.csv");
+  EXPECT_EQ(errors, file_contents(first.out_dir + "/c.errors.csv"));
+  EXPECT_NE(errors.find("\nlevel,index,ransac-epnp,ransac-p3p\n"), std::string::npos)
+      << errors.substr(0, 300);
+  std::istringstream lines(errors);
+  std::string line;
+  double sum = 0;
+  int count = 0;
+  while (std::getline(lines, line))
+    if (line.rfind("0,", 0) == 0 && line.find(",,") == std::string::npos && line.back() != ',') {
+      sum += std::stod(line.substr(line.find(',', 2) + 1));  // ransac-epnp at level 0
+      ++count;
+    }
+  const SummaryTable summary = read_summary_csv(second.figures[0].csv_path);
+  ASSERT_EQ(count, summary.rows[0].samples - summary.rows[0].failures);
+  EXPECT_NEAR(sum / count, summary.rows[0].err3d_mean, 1e-8 * summary.rows[0].err3d_mean);
   // Another sample count is another sweep: nothing reused.
   options.samples = 5;
   options.out_dir = fresh_dir("cache_out3");

@@ -19,7 +19,7 @@ namespace pnpbench {
 namespace {
 
 struct SweepCli {
-  std::string config, out, shard;
+  std::string config, out, shard, errors;
   int64_t samples = 0;  // 0: the config's
   uint64_t seed = 0;
   bool seed_given = false;
@@ -63,6 +63,12 @@ void set_sweep_options_from_cli(const SweepCli& cli, SweepRunOptions* options) {
   if (!cli.shard.empty()) parse_shard(cli.shard, &options->shard_index, &options->shard_count);
 }
 
+void write_errors_if_asked(const SweepResults& results, const std::string& path) {
+  if (path.empty()) return;
+  write_file_atomically(path, errors_csv_text(results));
+  std::cerr << "wrote " << path << '\n';
+}
+
 int run_sweep_command(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
   SweepRunOptions options;
@@ -70,6 +76,12 @@ int run_sweep_command(const SweepCli& cli) {
   const std::string out =
       cli.out.empty() ? config.name + (cli.shard.empty() ? ".csv" : ".part.csv") : cli.out;
   refuse_output_over_input(out, "--out", cli.config, "--config");
+  if (!cli.errors.empty()) {
+    if (!cli.shard.empty())
+      throw std::invalid_argument("--errors needs every problem: with --shard, give it to `merge` instead");
+    refuse_output_over_input(cli.errors, "--errors", cli.config, "--config");
+    refuse_output_over_input(cli.errors, "--errors", out, "--out");
+  }
   const SweepResults results = run_sweep(config, options);
   if (cli.shard.empty()) {
     write_summary_csv(results, out);
@@ -77,13 +89,20 @@ int run_sweep_command(const SweepCli& cli) {
     write_part_csv(results, out);
   }
   std::cerr << "wrote " << out << '\n';
+  write_errors_if_asked(results, cli.errors);
   return 0;
 }
 
-int run_merge(const std::string& out, const std::vector<std::string>& parts) {
-  for (const std::string& part : parts) refuse_output_over_input(out, "--out", part, "part");
-  write_summary_csv(merge_parts(parts), out);
+int run_merge(const std::string& out, const std::string& errors, const std::vector<std::string>& parts) {
+  for (const std::string& part : parts) {
+    refuse_output_over_input(out, "--out", part, "part");
+    if (!errors.empty()) refuse_output_over_input(errors, "--errors", part, "part");
+  }
+  if (!errors.empty()) refuse_output_over_input(errors, "--errors", out, "--out");
+  const SweepResults results = merge_parts(parts);
+  write_summary_csv(results, out);
   std::cerr << "wrote " << out << " from " << parts.size() << " parts\n";
+  write_errors_if_asked(results, errors);
   return 0;
 }
 
@@ -119,16 +138,22 @@ void add_sweep_commands(CLI::App& app, int* exit_code) {
   sweep_cmd->add_option("--threads", sweep->threads, "Threads (default: all cores)")->check(threads_range(0));
   sweep_cmd->add_option("--shard", sweep->shard, "Run shard K of N (K/N) and write a part file for `merge`");
   sweep_cmd->add_flag("--quiet", sweep->quiet, "No progress line");
+  sweep_cmd->add_option("--errors", sweep->errors,
+                        "Also write the per-problem errors CSV (not with --shard)");
   add_pose_validity_flag(sweep_cmd, &sweep->pose_validity, "the config's pose_validity, else checked");
   sweep_cmd->callback([sweep, exit_code] { *exit_code = run_sweep_command(*sweep); });
 
   auto merge_out = std::make_shared<std::string>();
+  auto merge_errors = std::make_shared<std::string>();
   auto merge_in = std::make_shared<std::vector<std::string>>();
   CLI::App* merge_cmd =
       app.add_subcommand("merge", "Join the part files of a sharded sweep into its summary CSV");
   merge_cmd->add_option("--out", *merge_out, "Output CSV")->required();
+  merge_cmd->add_option("--errors", *merge_errors, "Also write the per-problem errors CSV");
   merge_cmd->add_option("parts", *merge_in, "Part files")->required()->check(CLI::ExistingFile);
-  merge_cmd->callback([merge_out, merge_in, exit_code] { *exit_code = run_merge(*merge_out, *merge_in); });
+  merge_cmd->callback([merge_out, merge_errors, merge_in, exit_code] {
+    *exit_code = run_merge(*merge_out, *merge_errors, *merge_in);
+  });
 
   auto gen = std::make_shared<SweepCli>();
   CLI::App* gen_cmd =
