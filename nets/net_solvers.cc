@@ -149,7 +149,7 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
       const std::string path = default_weights_path(arch, type, preset);
       if (std::filesystem::exists(path)) {
         nets.push_back(load_for(arch, path));
-      } else {
+      } else if (preset == Preset::kPaper) {  // the reference preset's networks are optional
         missing += "\n  " + path + " (made by `" + default_weights_command(arch, type, preset) + "`)";
       }
     }
