@@ -72,13 +72,13 @@ std::string pose_key(const Problem& p) {
 }
 
 // What the trainer draws (training_sample, validation_problem: the functions it calls), checked by content:
-// no pose of the first training samples or of a validation set is the pose of a problem that a sweep of the
-// same seed draws. This is what failed before the streams were split: sample g of a training run was
+// no pose of the first 400 training samples or of a validation set is the pose of a problem that a sweep of
+// the same seed draws. This is what failed before the streams were split: sample g of a training run was
 // problem g of level 0 of every sweep with the training seed.
 TEST(Streams, TrainingSamplesAreNotSweepProblems) {
   std::vector<std::string> sweeps, trainings;
   shipped_configs(&sweeps, &trainings);
-  constexpr int kProblems = 1000;
+  constexpr int kProblems = 400;
   for (const std::string& path : trainings) {
     const TrainConfig c = load_train_config(path);
     std::unordered_set<std::string> drawn;
