@@ -1,4 +1,4 @@
-// The metrics of PROTOCOL.md, per estimate and aggregated over a sweep level.
+// The metrics of docs/protocol.md, per estimate and aggregated over a sweep level.
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
 // What a learned solver's network sees and emits, with no LibTorch: the architectures, the input
-// normalisation of PROTOCOL.md, the pose decoding, and the weight-file container (magic, version,
+// normalisation of docs/protocol.md, the pose decoding, and the weight-file container (magic, version,
 // metadata, payload, checksum) that lets a loader say clearly what a file holds and why it cannot be used.
 #pragma once
 

@@ -1,4 +1,4 @@
-// Online synthetic training of the learned solvers (PROTOCOL.md): every step draws a fresh batch from
+// Online synthetic training of the learned solvers (docs/protocol.md): every step draws a fresh batch from
 // synth/ with sigma ~ U[0, noise_max_px] and r ~ U[0, outlier_max] per sample, Adam on the 3D reconstruction
 // loss with a multi-step schedule. Sample g of a run is a pure function of (seed, g), so a run resumed
 // from a checkpoint continues exactly as the uninterrupted run would.

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Check the paper's claims (PROTOCOL.md, "The paper's claims to check") on pnpbench's figure CSVs.
+"""Check the paper's claims (docs/protocol.md, "What the paper claims") on pnpbench's figure CSVs.
 
     python3 plots/claims.py results/paper
 
@@ -271,8 +271,9 @@ def net_vs(d, name, net, others, low_levels):
                         f"({f3(mn)})" for (x, vn, vb), (_, mn, mb) in zip(*lows.values()))
     (_, c_mean, r_mean), (_, c_med, r_med) = sides.values()
     disagree = "; the mean and the median disagree" if (c_mean is None) != (c_med is None) else ""
-    text = (f"{name} (mean error, the median in brackets): {low_txt}; {net} lower from {lvl(fig, c_mean)} on "
-            f"({lvl(fig, c_med)}{disagree}); at {lvl(fig, end)} the best other is ×{f3(r_mean)} (×{f3(r_med)}) the "
+    lower = f"lower from {lvl(fig, c_mean)} on" if c_mean is not None else "never lower"
+    text = (f"{name} (mean error, the median in brackets): {low_txt}; {net} {lower} "
+            f"({lvl(fig, c_med) if c_med is not None else 'never'}{disagree}); at {lvl(fig, end)} the best other is ×{f3(r_mean)} (×{f3(r_med)}) the "
             "network's")
     paired_txt = no_intervals(fig, [net] + present)
     if paired_txt:

@@ -1,10 +1,11 @@
 #!/usr/bin/python3
 """Print one column of a pnpbench summary CSV as a Markdown table: a row per level, a column per solver.
 
-    python3 plots/table.py results/beyond/beyond_noise.csv [--column err3d_mean] [--levels 0,3,6]
+    python3 plots/table.py results/beyond/beyond_noise.csv [--column err3d_mean] [--levels 0,3,6] [--solvers a,b]
 
-The lowest value of each row is in bold (all of them where several are equally low); a solver's failures, where
-it had any, follow its value in brackets. Values are printed with 4 decimals from 0.001 to 10, else in
+The best value of each row is in bold (all of them where several are equally good): the lowest, or the highest for
+the columns where more is better (add_01d, rep_5px); a solver's failures, where it had any, follow its value in
+brackets. --solvers picks and orders the columns (default: every solver, in the CSV's order). Values are printed with 4 decimals from 0.001 to 10, else in
 scientific notation with 1 digit (2 decimals from 10 to 10 000). Needs only the standard library.
 """
 
@@ -15,6 +16,7 @@ import sys
 from summary_csv import by_solver, number, read_summary, swept_variable
 
 HEADINGS = {"noise_px": "σ px", "outlier_ratio": "outlier ratio"}
+HIGHER_IS_BETTER = {"add_01d", "rep_5px"}
 
 
 def fmt(v):
@@ -32,12 +34,17 @@ def fmt(v):
     return f"{v:.0e}"
 
 
-def table(path, column, levels):
+def table(path, column, levels, only=None):
     rows = read_summary(path)
     if column not in rows[0]:
         raise ValueError(f"{path}: no column '{column}'")
     variable = swept_variable(rows)
     solvers = by_solver(rows, variable)
+    if only is not None:
+        unknown = [s for s in only if s not in solvers]
+        if unknown:
+            raise ValueError(f"{path}: no solver {', '.join(unknown)} (has {', '.join(solvers)})")
+        solvers = {s: solvers[s] for s in only}
     values = {s: {number(r[variable]): r for r in rs} for s, rs in solvers.items()}
     xs = sorted({x for v in values.values() for x in v})
     if levels is not None:
@@ -53,7 +60,7 @@ def table(path, column, levels):
             r = values[s].get(x)
             cells.append((number(r[column]), int(number(r["failures"]))) if r else (math.nan, 0))
         finite = [v for v, _ in cells if math.isfinite(v)]
-        low = min(finite) if finite else None
+        low = (max if column in HIGHER_IS_BETTER else min)(finite) if finite else None
         out = []
         for v, failures in cells:
             text = fmt(v)
@@ -71,6 +78,7 @@ def main():
     parser.add_argument("csv", help="summary CSV")
     parser.add_argument("--column", default="err3d_mean", help="column to tabulate (default: err3d_mean)")
     parser.add_argument("--levels", help="comma-separated levels of the swept variable (default: all)")
+    parser.add_argument("--solvers", help="comma-separated solvers, in the order of the columns (default: all)")
     args = parser.parse_args()
     try:
         levels = None if args.levels is None else [float(t) for t in args.levels.split(",")]
@@ -78,7 +86,8 @@ def main():
         print(f"table: error: --levels must be comma-separated numbers, got '{args.levels}'", file=sys.stderr)
         return 2
     try:
-        print(table(args.csv, args.column, levels))
+        only = None if args.solvers is None else [t.strip() for t in args.solvers.split(",") if t.strip()]
+        print(table(args.csv, args.column, levels, only))
     except (OSError, ValueError, KeyError) as e:
         print(f"table: error: {e}", file=sys.stderr)
         return 1

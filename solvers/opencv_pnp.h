@@ -1,5 +1,5 @@
 // Shared plumbing for the OpenCV calib3d solvers: a problem's (3D keypoint, x + dx, y + dy) pairs, and
-// RANSAC-PnP exactly as the paper's baseline calls it (PROTOCOL.md, "Classical baselines").
+// RANSAC-PnP exactly as the paper's baseline calls it (docs/protocol.md, "The classical baselines").
 #pragma once
 
 #include <opencv2/core.hpp>

@@ -1,5 +1,5 @@
 // The synthetic protocol of Hu et al., "Single-Stage 6D Object Pose Estimation" (CVPR 2020), and of its
-// reference implementation (PROTOCOL.md): a sphere (or cube) in front of a 640 x 480, f = 800 camera,
+// reference implementation (docs/protocol.md): a sphere (or cube) in front of a 640 x 480, f = 800 camera,
 // 8 bounding-box keypoints, clusters of m cell-to-keypoint correspondences with noise and outliers.
 #pragma once
 

@@ -68,7 +68,7 @@ endif()
 # test_plots.py, run by Debian's interpreter (the one `reproduce` draws with). Exit 77 is a skip: the
 # interpreter is missing, or (for PlotSweep) it cannot import matplotlib.
 set(PNPBENCH_TEST_PYTHON /usr/bin/python3 CACHE FILEPATH "Python interpreter of tests/test_plots.py")
-foreach(case SummaryCsv Table Claims PlotSweep Paired)
+foreach(case SummaryCsv Table Claims PlotSweep Paired CheckProse)
   add_test(NAME Plots.${case}
     COMMAND sh -c "if [ -x \"$0\" ]; then exec \"$0\" \"$1\" \"$2\" -v; else echo \"SKIPPED: $0 not found\"; exit 77; fi"
             "${PNPBENCH_TEST_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py" ${case}Test)

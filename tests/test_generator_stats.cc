@@ -1,6 +1,6 @@
-// Statistical tests of the generator's laws (PROTOCOL.md): the noise on dx, dy (per-axis mean, variance and
-// shape at several sigma), the rotation law of each preset, the translation law, and where the outliers go.
-// Each test compares a fixed-seed sample with the law it must follow, at thresholds a correct generator
+// Statistical tests of the generator's laws (docs/protocol.md): the noise on dx, dy (per-axis mean, variance
+// and shape at several sigma), the rotation law of each preset, the translation law, and where the outliers
+// go. Each test compares a fixed-seed sample with the law it must follow, at thresholds a correct generator
 // passes with a wide margin (the measured statistic is printed beside its bound), and that a bias, a wrong
 // scale or a wrong law fails. Kolmogorov-Smirnov tests use the asymptotic critical value at alpha = 0.001,
 // sqrt(N) * D < 1.949; a failure replays, since every problem is a pure function of (seed, level, index).

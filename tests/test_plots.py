@@ -16,6 +16,7 @@ import errno
 import lzma
 import math
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -197,6 +198,15 @@ class TableTest(unittest.TestCase):
     def test_outlier_sweep(self):
         self.expect([data("table_outliers.csv"), "--column", "err3d_median"], TABLE_OUTLIERS)
 
+    def test_chosen_solvers_in_the_order_asked_and_more_is_better_where_it_is(self):
+        # rep_5px is a fraction of good poses: the highest is bold (net-grouped's 0.2 at 0 and 5 px is not).
+        self.expect([data("table_noise.csv"), "--column", "rep_5px", "--solvers", "net-grouped,ransac-p3p"],
+                    "| σ px | net-grouped | ransac-p3p |\n| --- | --- | --- |\n| 0 | 0.2000 | **1.0000** |\n"
+                    "| 5 | 0.2000 | **1.0000** |\n| 10 | nan | **0.2000** (1) |\n")
+        path = data("table_noise.csv")
+        self.expect([path, "--solvers", "ransac-p3p,nope"], "", 1,
+                    f"table: error: {path}: no solver nope (has ransac-epnp, ransac-p3p, net-grouped)\n")
+
     def test_number_format(self):
         cases = {0.0: "0", 0.001: "0.0010", 0.07: "0.0700", -0.02: "-0.0200", 9.5: "9.5000", 12.3456: "12.35",
                  9999.0: "9999.00", 12345.0: "1e+04", 0.000123: "1e-04", math.nan: "nan", math.inf: "inf"}
@@ -307,7 +317,7 @@ MEASURED_HOLD = [
     "net-grouped 0.1 (0.1); net-grouped lower from σ = 10 px on (σ = 10 px); at σ = 30 px the best other is ×1.67 "
     "(×1.67) the network's; intervals not measured: pvnet_noise.errors.csv missing<br>pvnet_outliers (mean error, "
     "the median in brackets): r = 0: best of pvnet-voting/pvnet-uncertainty 0.01 (0.01) vs net-grouped 0.1 (0.1); "
-    "net-grouped lower from none on (none); at r = 0.5 the best other is ×0.6 (×0.6) the network's; intervals not "
+    "net-grouped never lower (never); at r = 0.5 the best other is ×0.6 (×0.6) the network's; intervals not "
     "measured: pvnet_outliers.errors.csv missing",
     "ms_per_solve averaged over the noise sweep's levels (CPU, 2 cores, as the runs that made the rows measured "
     "it, cached rows included; batched inference for the network; no image pipeline, no GPU): net-grouped 0.5 ms; "
@@ -463,7 +473,7 @@ class ClaimsTest(unittest.TestCase):
         self.assertEqual(noise, "ransac_noise (mean error, the median in brackets): σ = 0 px: best of "
                                 "ransac-epnp/ransac-p3p 1e-07 (1e-07) vs net-grouped 0.1 (0.1); σ = 1 px: best of "
                                 "ransac-epnp/ransac-p3p 0.001 (0.001) vs net-grouped 0.1 (0.1); net-grouped lower "
-                                "from σ = 10 px on (none; the mean and the median disagree); at σ = 30 px the best "
+                                "from σ = 10 px on (never; the mean and the median disagree); at σ = 30 px the best "
                                 "other is ×2.45 (×0.5) the network's")
         # Each level the verdict speaks of, against the solver with the lowest mean there, as paired.py has it.
         errors = paired.read_errors(data("claims_paired", "ransac_noise.errors.csv"))
@@ -827,6 +837,109 @@ class PairedTest(unittest.TestCase):
                 self.assertTrue(r.stderr.startswith("paired: error: "), r.stderr)
                 if message:
                     self.assertEqual(r.stderr, f"paired: error: {message}\n")
+
+
+PROSE_DOCS = ["README.md", os.path.join("results", "README.md"), os.path.join("docs", "protocol.md")]
+SIMPLE_MARK = re.compile(r'<!--=\s*(?P<path>[^:]+?)\s*:\s*v\("(?P<solver>[^"]+)",\s*(?P<level>[-+0-9.e]+)'
+                         r'(?:,\s*"(?P<column>\w+)")?\)\s*-->')
+
+
+class CheckProseTest(unittest.TestCase):
+    """plots/check_prose.py: quoted numbers and generated blocks against their CSVs; the project's own documents."""
+
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="pnpbench-prose-")
+        self.addCleanup(shutil.rmtree, self.tmp)
+        shutil.copytree(PLOTS, os.path.join(self.tmp, "plots"))
+        shutil.copy(data("table_noise.csv"), os.path.join(self.tmp, "noise.csv"))
+
+    def write(self, name, text):
+        path = os.path.join(self.tmp, name)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+
+    def check(self, *args):
+        r = run("check_prose.py", "--root", self.tmp, *args)
+        return r.returncode, r.stdout, r.stderr
+
+    def test_quoted_values_match_at_the_decimals_shown(self):
+        # table_noise.csv: ransac-epnp's err3d_mean is 0.0321 at 10 px, 12.3456 at 5 px with 3 failures of 10.
+        doc = self.write("ok.md", 'EPnP: 0.032<!--= noise.csv: v("ransac-epnp", 10) --> at 10 px, '
+                                  '12.35<!--= noise.csv: v("ransac-epnp", 5) -->, fails 30 %<!--= noise.csv: '
+                                  '100 * v("ransac-epnp", 5, "failure_rate") --> of the time; median 0.0123<!--= '
+                                  'noise.csv: v("ransac-epnp", 10, "err3d_median") -->.\n')
+        self.assertEqual(self.check(doc), (0, f"check_prose: 4 marks in 1 file(s) match their CSVs\n", ""))
+
+    def test_a_changed_value_fails_with_file_line_and_both_numbers(self):
+        doc = self.write("stale.md", "line one\nEPnP: 0.0322<!--= noise.csv: v(\"ransac-epnp\", 10) -->\n")
+        rc, out, err = self.check(doc)
+        self.assertEqual((rc, out), (1, ""))
+        self.assertIn(f"{doc}:2: quotes 0.0322, noise.csv: v(\"ransac-epnp\", 10) = 0.0321000 (rounds to 0.0321)", err)
+
+    def test_generated_blocks_are_compared_and_fixed(self):
+        block = ("<!-- generated by: plots/table.py noise.csv --levels 0 --solvers ransac-p3p -->\n{}\n"
+                 "<!-- end generated -->\n")
+        good = "| σ px | ransac-p3p |\n| --- | --- |\n| 0 | **0** |"
+        doc = self.write("gen.md", "intro\n" + block.format(good.replace("**0**", "**1**")))
+        rc, _, err = self.check(doc)
+        self.assertEqual(rc, 1)
+        self.assertIn("gen.md:5: generated block of 'plots/table.py noise.csv --levels 0 --solvers ransac-p3p' is "
+                      "stale: line 3 reads '| 0 | **1** |', the command prints '| 0 | **0** |'", err)
+        self.assertEqual(self.check(doc, "--fix")[0], 0)
+        with open(doc) as f:
+            self.assertEqual(f.read(), "intro\n" + block.format(good))
+        self.assertEqual(self.check(doc)[0], 0)
+
+    def test_marks_that_cannot_be_read_exit_2(self):
+        cases = {'0.1<!--= missing.csv: v("ransac-epnp", 10) -->': "no file missing.csv",
+                 '0.1<!--= noise.csv: v("nope", 10) -->': "no solver 'nope'",
+                 '0.1<!--= noise.csv: v("ransac-epnp", 7) -->': "solver 'ransac-epnp' has no noise_px = 7",
+                 '0.1<!--= noise.csv: open("x") -->': "cannot evaluate 'open(\"x\")'",
+                 'no number <!--= noise.csv: v("ransac-epnp", 10) -->': "without a number before it",
+                 "<!-- generated by: plots/table.py nothing.csv -->\nx\n": "without '<!-- end generated -->'"}
+        for i, (text, message) in enumerate(cases.items()):
+            doc = self.write(f"bad{i}.md", text + "\n")
+            rc, out, err = self.check(doc)
+            self.assertEqual((rc, out), (2, ""), text)
+            self.assertIn(message, err, text)
+
+    def test_the_projects_documents_match_their_csvs(self):
+        r = run("check_prose.py", *[os.path.join(ROOT, d) for d in PROSE_DOCS])
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertRegex(r.stdout, r"^check_prose: \d+ marks in 3 file\(s\) match their CSVs\n$")
+
+    def test_an_edited_copy_of_a_quoted_csv_fails_the_results_readme(self):
+        # The doc check can fail: copy results/ (the weights aside) and the documents, change the cell that the
+        # first plain v(...) mark of results/README.md quotes by 10 %, and the check names that line.
+        with open(os.path.join(ROOT, "results", "README.md")) as f:
+            text = f.read()
+        m = SIMPLE_MARK.search(text)
+        self.assertIsNotNone(m, "results/README.md quotes no value with a plain v(...) mark")
+        shutil.copytree(os.path.join(ROOT, "results"), os.path.join(self.tmp, "results"),
+                        ignore=shutil.ignore_patterns("models"))
+        path = os.path.join(self.tmp, m.group("path"))
+        with open(path, newline="") as f:
+            lines = f.read().split("\n")
+        header = lines[0].split(",")
+        column = header.index(m.group("column") or "err3d_mean")
+        solver, level = m.group("solver"), float(m.group("level"))
+        swept = [r.split(",") for r in lines[1:] if r]
+        edited = 0
+        for i, line in enumerate(lines[1:], 1):
+            cells = line.split(",")
+            if len(cells) == len(header) and cells[0] == solver and level in (float(cells[3]), float(cells[4])):
+                cells[column] = repr(float(cells[column]) * 1.1)
+                lines[i] = ",".join(cells)
+                edited += 1
+        self.assertGreaterEqual(edited, 1, swept[:1])
+        with open(path, "w", newline="") as f:
+            f.write("\n".join(lines))
+        copy = os.path.join(self.tmp, "results", "README.md")
+        r = run("check_prose.py", "--root", self.tmp, copy)
+        line = text[:m.start()].count("\n") + 1
+        self.assertEqual(r.returncode, 1, r.stderr)
+        self.assertIn(f"{copy}:{line}: quotes ", r.stderr)
 
 
 if __name__ == "__main__":
