@@ -26,6 +26,10 @@ if(PNPBENCH_WITH_TORCH)
   install(FILES ${_pnpbench_weights} DESTINATION ${CMAKE_INSTALL_DATADIR}/pnpbench/models)
 endif()
 
+# The shipped sweep configs, which the installed Python module finds by name (pnpbench.sweep("noiseless")).
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/experiments/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pnpbench/experiments
+        FILES_MATCHING PATTERN "*.toml" PATTERN "cli" EXCLUDE)
+
 set(PNPBENCH_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pnpbench)
 install(EXPORT pnpbenchTargets NAMESPACE pnpbench:: DESTINATION ${PNPBENCH_CMAKE_DIR})
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/pnpbenchConfig.cmake.in

@@ -4,6 +4,7 @@
 #include "common/parse.h"
 #include "common/toml_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -125,6 +126,47 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   if (!err.empty()) fail(source, err);
   c.toml_text = text;
   return c;
+}
+
+SweepConfig with_added_solvers(const SweepConfig& config,
+                               const std::vector<std::pair<std::string, SolverParams>>& added) {
+  SweepConfig expected = config;
+  toml::table root = toml_config::parse(config.toml_text, "the sweep config");
+  if (!root.contains("solver_options")) root.insert("solver_options", toml::table{});
+  toml::array* solvers = root["solvers"].as_array();
+  toml::table* options = root["solver_options"].as_table();
+  if (solvers == nullptr || options == nullptr)
+    throw std::logic_error("with_added_solvers: the config's text has no solvers array or options table");
+  for (const auto& [name, params] : added) {
+    if (config.solver_options.count(name))
+      throw std::invalid_argument("solver " + quoted_excerpt(name) +
+                                  " has options in the sweep config ([solver_options.\"" + name +
+                                  "\"]), but it is not the config's to configure");
+    if (std::find(config.solvers.begin(), config.solvers.end(), name) == config.solvers.end()) {
+      solvers->push_back(name);
+      expected.solvers.push_back(name);
+    }
+    toml::table table;
+    for (const auto& [key, value] : params.values) table.insert(key, value);
+    options->insert(name, std::move(table));
+    expected.solver_options[name] = params;
+  }
+  std::ostringstream text;
+  text << root << '\n';
+  SweepConfig out;
+  try {
+    out = parse_sweep_config(text.str(), "the sweep config with the added solvers");
+  } catch (const std::runtime_error& e) {
+    throw std::invalid_argument(e.what());  // a name the config format cannot hold
+  }
+  out.name = config.name;
+  out.samples = config.samples;
+  out.seed = config.seed;
+  out.pose_validity = config.pose_validity;
+  // The text must say what the config holds: merge rebuilds the config from it and checks the fingerprint.
+  if (out.fingerprint() != expected.fingerprint())
+    throw std::logic_error("with_added_solvers: the rewritten config text does not give the same sweep");
+  return out;
 }
 
 SweepConfig load_sweep_config(const std::string& path) {

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "experiments/sweep.h"
 
@@ -12,5 +14,14 @@ namespace pnpbench {
 // unknown keys, values of the wrong type or out of range).
 SweepConfig load_sweep_config(const std::string& path);
 SweepConfig parse_sweep_config(const std::string& toml_text, const std::string& source_name);
+
+// `config` with solvers added that are no part of its file (the Python module's solvers of Python
+// functions): each (name, options) keeps its place where config.solvers lists the name already and is
+// appended otherwise, with the options as its [solver_options."NAME"] table, so that the fingerprint tells
+// them apart. Its toml_text is rewritten to say the same (comments dropped), so that a part file carries
+// them to `merge`; the name, samples, seed and pose_validity stay config's. Throws std::invalid_argument for
+// a name that already has options in the config or one that a config cannot hold.
+SweepConfig with_added_solvers(const SweepConfig& config,
+                               const std::vector<std::pair<std::string, SolverParams>>& added);
 
 }  // namespace pnpbench

@@ -212,7 +212,17 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
 
   const SolverRegistry& registry = SolverRegistry::instance();
   std::vector<std::unique_ptr<Solver>> solvers;
-  for (const std::string& name : config.solvers) solvers.push_back(make_sweep_solver(config, name));
+  for (const std::string& name : config.solvers) {
+    const auto extra = options.extra_solvers.find(name);
+    if (extra == options.extra_solvers.end()) {
+      solvers.push_back(make_sweep_solver(config, name));
+      continue;
+    }
+    solvers.push_back(extra->second(config.solver_params(name)));
+    if (!solvers.back()->accepts(config.base.corr_type))
+      throw std::invalid_argument("solver '" + name + "' does not accept " +
+                                  to_string(config.base.corr_type) + " correspondences");
+  }
 
   SweepResults out;
   out.config = config;
@@ -236,6 +246,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
     // its tuning chose; the others solve every level as made.
     std::vector<std::unique_ptr<Solver>> tuned(solvers.size());
     for (size_t s = 0; s < solvers.size(); ++s) {
+      if (options.extra_solvers.count(config.solvers[s])) continue;
       const SolverInfo& info = registry.info(config.solvers[s]);
       if (!info.tune || info.name != config.solvers[s]) continue;  // NAME+lm is not tuned
       const LevelTuning tuning = info.tune(config.solver_params(config.solvers[s]), gen,

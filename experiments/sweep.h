@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -67,6 +68,10 @@ struct SweepRunOptions {
   int shard_count = 1;   // N
   int64_t chunk = 256;   // problems generated and solved together (bounds memory; batch size for nets)
   bool progress = true;  // a progress line on stderr
+  // Solvers the registry does not hold (the Python module's solvers of Python functions): a name of
+  // config.solvers found here is made by its function, from the config's options for it, instead of by the
+  // registry, and is never tuned per level. The caller keeps the names apart from the registry's.
+  std::map<std::string, std::function<std::unique_ptr<Solver>(const SolverParams&)>> extra_solvers;
   std::string check() const;
 };
 

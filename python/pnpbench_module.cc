@@ -3,26 +3,34 @@
 // score.h, sweep.h, summary.h), so that both give the same poses and the same rows. Errors raise ValueError
 // (bad arguments, unknown solvers or options, with the CLI's messages) or RuntimeError (unreadable or
 // malformed files: "PATH:LINE: ..."). The GIL is released while problems are generated, solved or swept.
+#include <pybind11/eval.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
 #include <opencv2/core.hpp>
 
+#include <dlfcn.h>
+
 #include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <limits>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "common/parse.h"
 #include "experiments/config.h"
+#include "experiments/csv.h"
+#include "experiments/parts.h"
 #include "experiments/problem_io.h"
 #include "experiments/register_all.h"
 #include "experiments/score.h"
@@ -370,60 +378,374 @@ py::list problem_list(std::vector<ProblemRecord> records) {
   return out;
 }
 
+// pnpbench.Estimate(...) from Python: a success when R and t are given (unless success says otherwise,
+// which is an error), a failure without them.
+PyEstimate make_estimate(const std::string& solver, const py::object& success, const py::object& R,
+                         const py::object& t, const py::object& inliers, const py::object& ms, bool invalid,
+                         const std::string& message) {
+  PyEstimate out;
+  out.solver = solver;
+  Estimate& e = out.estimate;
+  if (R.is_none() != t.is_none())
+    throw py::value_error(std::string("Estimate: ") + (R.is_none() ? "t" : "R") + " is given without " +
+                          (R.is_none() ? "R" : "t") + " (give both for a success, neither for a failure)");
+  e.success = success.is_none() ? !R.is_none() : py::cast<bool>(success);
+  if (e.success && R.is_none()) throw py::value_error("Estimate: success=True needs R and t");
+  if (!e.success && !R.is_none())
+    throw py::value_error("Estimate: a failure (success=False) has no pose: give R and t as None");
+  if (e.success) {
+    e.R = matrix3_arg(R, "Estimate R");
+    e.t = vector3_arg(t, "Estimate t");
+  }
+  e.inliers = static_cast<int>(integer_arg(inliers, "Estimate inliers", -1, INT_MAX).value_or(-1));
+  e.ms = number_arg(ms, "Estimate ms");
+  e.invalid = invalid;
+  e.message = message;
+  return out;
+}
+
+// ----- solvers written in Python
+// -----------------------------------------------------------------------------
+
+// pnpbench.PythonSolver: a Python function as a solver of sweeps and solve(). `tag` is what tells versions
+// apart in a sweep's fingerprint (and so in its part files): "version V" for a version the caller gave,
+// else "code DIGEST" of the function's bytecode and constants (module helper _code_digest), or "unversioned"
+// for a callable without code of its own (a builtin, a functools.partial).
+struct PySolverSpec {
+  py::object fn;
+  bool batch = false;
+  std::string version;
+  std::string tag;
+};
+
+PySolverSpec make_solver_spec(const py::object& fn, bool batch, const py::object& version) {
+  if (!PyCallable_Check(fn.ptr()))
+    throw py::type_error("PythonSolver: fn must be callable, got " + std::string(Py_TYPE(fn.ptr())->tp_name));
+  PySolverSpec spec;
+  spec.fn = fn;
+  spec.batch = batch;
+  if (!version.is_none()) {
+    if (!PyUnicode_Check(version.ptr()))
+      throw py::type_error("PythonSolver: version must be a string, got " +
+                           std::string(py::str(py::repr(version))));
+    spec.version = version.cast<std::string>();
+    const std::string control = control_character_error(spec.version, "a version");
+    if (!control.empty()) throw py::value_error("PythonSolver: version " + control);
+    spec.tag = "version " + spec.version;
+  } else {
+    const std::string digest = py::module_::import("pnpbench").attr("_code_digest")(fn).cast<std::string>();
+    spec.tag = digest.empty() ? "unversioned" : "code " + digest;
+  }
+  return spec;
+}
+
+// What Python solvers left for the caller of the C++ call they ran in: an exception that must end the call
+// rather than fail one problem (KeyboardInterrupt, SystemExit, a return value that breaks the contract), and
+// the count and first message of the exceptions that failed problems. Read and written with the GIL held.
+struct PyCallState {
+  py::object abort;  // the exception to raise once the call returns
+  int64_t raised = 0;
+  std::string first_raise;  // "SOLVER: TYPE: MESSAGE"
+};
+
+// Thrown through the C++ call (sweep or solve) when PyCallState::abort is set; it holds no Python object, so
+// that it may unwind where the GIL is released.
+struct PythonAbort : std::runtime_error {
+  PythonAbort() : std::runtime_error("a Python solver ended the call") {}
+};
+
+std::string exception_text(const py::error_already_set& e) {
+  return py::str(e.type().attr("__name__")).cast<std::string>() + ": " +
+         py::str(e.value()).cast<std::string>();
+}
+
+std::string short_repr(const py::handle& obj) {
+  std::string r = py::str(py::repr(obj));
+  return r.size() > 80 ? r.substr(0, 77) + "..." : r;
+}
+
+// A Python function behind the Solver interface. It runs on the thread that calls solve_batch (the caller of
+// the sweep, which released the GIL), one problem after another with the GIL held: Python code cannot run
+// in parallel anyway, and this way neither its poses nor its timing depend on the sweep's thread count.
+class PythonSolver : public Solver {
+ public:
+  PythonSolver(std::string name, const PySolverSpec* spec, PyCallState* state)
+      : name_(std::move(name)), spec_(spec), state_(state) {}
+  std::string name() const override { return name_; }
+  bool accepts(CorrType) const override { return true; }  // the function judges the problem itself
+  Estimate solve(const Problem& problem) const override {
+    return do_solve_batch({&problem}, 1, PoseValidity::kChecked).front();
+  }
+
+ protected:
+  std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int,
+                                       PoseValidity) const override {
+    std::vector<Estimate> out(problems.size());
+    if (problems.empty()) return out;
+    py::gil_scoped_acquire gil;
+    if (spec_->batch) {
+      py::list batch;
+      for (const Problem* p : problems) batch.append(as_python(*p));
+      std::optional<py::object> returned;
+      const auto start = std::chrono::steady_clock::now();
+      std::string raised;
+      try {
+        returned = spec_->fn(batch);
+      } catch (py::error_already_set& e) {
+        raised = failure_of(e);
+      }
+      const double ms = ms_since(start) / static_cast<double>(problems.size());
+      if (returned) {
+        if (!py::isinstance<py::sequence>(*returned) || py::isinstance<py::str>(*returned) ||
+            py::len(*returned) != problems.size())
+          abort_with("solver '" + name_ + "' (a batch PythonSolver) returned " + short_repr(*returned) +
+                     " for a batch of " + std::to_string(problems.size()) +
+                     " problems: it must return a list of as many results, each (R, t), None or an Estimate");
+        const py::sequence seq = py::reinterpret_borrow<py::sequence>(*returned);
+        for (size_t i = 0; i < problems.size(); ++i) out[i] = estimate_of(seq[i]);
+      } else {
+        for (Estimate& e : out) e.message = raised;
+      }
+      for (Estimate& e : out) e.ms = ms;
+      return out;
+    }
+    for (size_t i = 0; i < problems.size(); ++i) {
+      py::object problem = as_python(*problems[i]);
+      const auto start = std::chrono::steady_clock::now();
+      try {
+        const py::object returned = spec_->fn(problem);
+        const double ms = ms_since(start);
+        out[i] = estimate_of(returned);
+        out[i].ms = ms;
+      } catch (py::error_already_set& e) {
+        out[i] = Estimate{};
+        out[i].ms = ms_since(start);
+        out[i].message = failure_of(e);
+      }
+    }
+    return out;
+  }
+
+ private:
+  static double ms_since(std::chrono::steady_clock::time_point start) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  }
+
+  static py::object as_python(const Problem& p) {
+    PyProblem wrapped;
+    wrapped.record.problem = p;
+    return py::cast(std::move(wrapped));
+  }
+
+  // The failure message of an exception the function raised; one that is no Exception (KeyboardInterrupt,
+  // SystemExit) ends the call instead.
+  std::string failure_of(py::error_already_set& e) const {
+    if (!e.matches(PyExc_Exception)) {
+      state_->abort = e.value();
+      throw PythonAbort();
+    }
+    const std::string text = exception_text(e);
+    if (state_->raised++ == 0) state_->first_raise = name_ + ": " + text;
+    return text;
+  }
+
+  [[noreturn]] void abort_with(const std::string& message) const {
+    state_->abort =
+        py::reinterpret_steal<py::object>(PyObject_CallFunction(PyExc_ValueError, "s", message.c_str()));
+    throw PythonAbort();
+  }
+
+  // The estimate of what the function returned for one problem.
+  Estimate estimate_of(const py::handle& r) const {
+    Estimate e;
+    if (r.is_none()) {
+      e.message = "the Python solver returned None";
+      return e;
+    }
+    if (py::isinstance<PyEstimate>(r)) {
+      e = r.cast<const PyEstimate&>().estimate;
+      e.invalid = false;  // the sweep judges the pose afresh
+      return e;
+    }
+    if (py::isinstance<py::sequence>(r) && !py::isinstance<py::str>(r) && py::len(r) == 2) {
+      try {
+        const Pose pose = pose_arg(r, "its pose");
+        e.success = true;
+        e.R = pose.R;
+        e.t = pose.t;
+        return e;
+      } catch (const py::value_error& bad) {
+        abort_with("solver '" + name_ + "' (a PythonSolver) returned " + short_repr(r) + ": " + bad.what());
+      }
+    }
+    abort_with("solver '" + name_ + "' (a PythonSolver) returned " + short_repr(r) +
+               ": it must return (R, t) (R of shape (3, 3), t of shape (3,)), None for a failure, or a "
+               "pnpbench.Estimate");
+  }
+
+  std::string name_;
+  const PySolverSpec* spec_;
+  PyCallState* state_;
+};
+
+// The Python solvers of a call, from its solvers={NAME: fn or PythonSolver} argument, in the dict's order.
+struct PySolvers {
+  std::vector<std::string> names;
+  std::vector<py::object> specs;  // PythonSolver objects (keep the specs alive)
+  PyCallState state;
+
+  const PySolverSpec& spec(size_t i) const { return specs[i].cast<const PySolverSpec&>(); }
+  std::unique_ptr<Solver> make(size_t i) {
+    return std::make_unique<PythonSolver>(names[i], &spec(i), &state);
+  }
+  // Raises what a solver left: the exception that ended the call (after a PythonAbort).
+  [[noreturn]] void raise_abort() {
+    PyErr_SetObject(reinterpret_cast<PyObject*>(Py_TYPE(state.abort.ptr())), state.abort.ptr());
+    throw py::error_already_set();
+  }
+};
+
+PySolvers python_solvers_arg(const py::object& obj) {
+  PySolvers out;
+  if (obj.is_none()) return out;
+  if (!py::isinstance<py::dict>(obj))
+    throw py::type_error("solvers must be a dict {name: function or pnpbench.PythonSolver}, got " +
+                         std::string(Py_TYPE(obj.ptr())->tp_name));
+  for (const auto& kv : py::reinterpret_borrow<py::dict>(obj)) {
+    if (!PyUnicode_Check(kv.first.ptr()))
+      throw py::type_error("solvers: a solver's name must be a string, got " + short_repr(kv.first));
+    const std::string name = kv.first.cast<std::string>();
+    if (name.empty()) throw py::value_error("solvers: a Python solver needs a name, got ''");
+    // The registry's names (and their NAME+lm) belong to the built-in solvers: the rows of two solvers
+    // under one name could not be told apart.
+    if (SolverRegistry::instance().contains(name))
+      throw py::value_error("solvers: " + quoted_excerpt(name) +
+                            " is the name of a built-in solver (pnpbench.solvers()): give the Python solver "
+                            "another name");
+    py::object spec = py::reinterpret_borrow<py::object>(kv.second);
+    if (!py::isinstance<PySolverSpec>(spec)) spec = py::cast(make_solver_spec(spec, false, py::none()));
+    out.names.push_back(name);
+    out.specs.push_back(spec);
+  }
+  return out;
+}
+
+// After a sweep: a warning for the problems that Python solvers failed by raising, whose messages the
+// summary cannot hold (solve() keeps them in each Estimate's message).
+void warn_raised(const PyCallState& state) {
+  if (state.raised == 0) return;
+  const std::string text = "Python solvers raised on " + std::to_string(state.raised) +
+                           " problem(s), counted as failures; the first: " + state.first_raise;
+  PyErr_WarnEx(PyExc_RuntimeWarning, text.c_str(), 1);
+}
+
+// ----- sweep configs by name
+// ----------------------------------------------------------------------------------
+
+// Where the shipped sweep configs (experiments/*.toml) are: PREFIX/share/pnpbench/experiments beside an
+// installed module (PREFIX/lib/pythonX.Y/site-packages, cmake/PnpbenchInstall.cmake), then the source tree
+// the module was built from.
+std::vector<std::string> config_dirs() {
+  std::vector<std::string> dirs;
+  Dl_info info;
+  if (dladdr(reinterpret_cast<void*>(&config_dirs), &info) != 0 && info.dli_fname != nullptr) {
+    std::error_code ec;
+    std::filesystem::path dir = std::filesystem::absolute(info.dli_fname, ec).parent_path();
+    for (int up = 0; up < 4 && !ec && dir.has_parent_path(); ++up, dir = dir.parent_path()) {
+      const std::filesystem::path shipped = dir / "share/pnpbench/experiments";
+      if (std::filesystem::is_directory(shipped, ec)) {
+        dirs.push_back(shipped.string());
+        break;
+      }
+    }
+  }
+  dirs.push_back(std::string(PNPBENCH_SOURCE_DIR) + "/experiments");
+  return dirs;
+}
+
+// A config argument: a path (a file that exists, or a name ending in .toml, relative to the working
+// directory), or the name of a shipped config, "noiseless" or "paper/ransac_noise" for
+// experiments/paper/ransac_noise.toml, found wherever the working directory is.
+std::string config_path(const std::string& given) {
+  std::error_code ec;
+  const std::string suffix = ".toml";
+  const bool toml_name = given.size() >= suffix.size() &&
+                         given.compare(given.size() - suffix.size(), suffix.size(), suffix) == 0;
+  if (toml_name || given.empty() || std::filesystem::is_regular_file(given, ec)) return given;
+  const std::vector<std::string> dirs = config_dirs();
+  for (const std::string& dir : dirs)
+    if (std::filesystem::is_regular_file(dir + "/" + given + suffix, ec)) return dir + "/" + given + suffix;
+  std::string looked;
+  for (const std::string& dir : dirs) looked += (looked.empty() ? "" : ", ") + dir;
+  throw std::runtime_error(given + ": no such config file, nor a shipped config of that name (" + given +
+                           ".toml in " + looked + ")");
+}
+
 // ----- the functions
 // -----------------------------------------------------------------------------------------
 
-py::list py_solve(const std::string& name, const py::object& problems, const py::object& threads,
-                  const py::kwargs& options) {
+SolverParams solver_options_arg(const py::kwargs& options) {
   SolverParams params;
   for (const auto& kv : options) {
     const std::string key = py::str(kv.first);
     params.values[key] = option_text(key, kv.second);
   }
+  return params;
+}
+
+py::list py_solve(const std::string& name, const py::object& problems, const py::object& threads,
+                  const py::object& solvers, const py::kwargs& options) {
+  const SolverParams params = solver_options_arg(options);
+  PySolvers python = python_solvers_arg(solvers);
+  const auto mine = std::find(python.names.begin(), python.names.end(), name);
+  if (mine != python.names.end() && !params.values.empty())
+    throw py::value_error("solver '" + name + "' is a Python solver, which takes no options (got '" +
+                          params.values.begin()->first + "')");
   const int n_threads = threads_arg(threads);
   py::list items;
   const std::vector<const PyProblem*> wrapped = problems_arg(problems, &items);
   std::vector<const Problem*> ptrs;
   for (const PyProblem* p : wrapped) ptrs.push_back(&p->record.problem);
   std::vector<Estimate> estimates;
-  {
+  try {
     py::gil_scoped_release release;
     SerialOpenCv serial;
-    const std::unique_ptr<Solver> solver = SolverRegistry::instance().make(name, params);
+    const std::unique_ptr<Solver> solver = mine != python.names.end()
+                                               ? python.make(mine - python.names.begin())
+                                               : SolverRegistry::instance().make(name, params);
     estimates = solve_problems(*solver, name, ptrs, label, n_threads);
+  } catch (const PythonAbort&) {
+    python.raise_abort();
   }
   py::list out;
   for (Estimate& e : estimates) out.append(PyEstimate{name, std::move(e)});
   return out;
 }
 
-py::dict py_score(const py::object& problems, const py::object& estimates,
-                  const std::string& failure_policy) {
-  FailurePolicy policy;
-  try {
-    policy = parse_failure_policy(failure_policy);
-  } catch (const std::invalid_argument& e) {
-    throw py::value_error(e.what());
-  }
-  py::list items;
-  const std::vector<const PyProblem*> wrapped = problems_arg(problems, &items);
-  const py::list given(estimates);
-  if (given.size() != wrapped.size())
-    throw py::value_error("score: " + std::to_string(wrapped.size()) + " problems but " +
-                          std::to_string(given.size()) + " estimates");
+// The estimates of one solver for score/score_rows: Estimate objects, or (R, t) pairs and None. `solver`
+// names the solver where the estimates do not (their own name must agree with it).
+SolverEstimates estimates_arg(const py::handle& estimates, size_t n, const std::string& what,
+                              std::optional<std::string> solver) {
+  const py::list given(py::reinterpret_borrow<py::object>(estimates));
+  if (given.size() != n)
+    throw py::value_error("score: " + std::to_string(n) + " problems but " + std::to_string(given.size()) +
+                          " estimates" + (what == "estimates" ? "" : " in " + what));
   SolverEstimates scored;
   std::optional<size_t> by;  // the first Estimate, which names the solver
+  if (solver) scored.solver = *solver;
   for (size_t i = 0; i < given.size(); ++i) {
     const py::handle h = given[i];
-    const std::string name = "estimates[" + std::to_string(i) + "]";
+    const std::string name = what + "[" + std::to_string(i) + "]";
     Estimate e;
     e.ms = std::numeric_limits<double>::quiet_NaN();  // a pose of the caller's: no timing
     if (py::isinstance<PyEstimate>(h)) {
       const PyEstimate& pe = h.cast<const PyEstimate&>();
+      if (solver && pe.solver != *solver)
+        throw py::value_error(name + " is by solver '" + pe.solver + "', not '" + *solver + "'");
       if (by && pe.solver != scored.solver)
-        throw py::value_error(name + " is by solver '" + pe.solver + "' but estimates[" +
+        throw py::value_error(name + " is by solver '" + pe.solver + "' but " + what + "[" +
                               std::to_string(*by) + "] by '" + scored.solver +
-                              "': score one solver at a time");
+                              "': score one solver at a time (or give score_rows a dict of them)");
       if (!by) by = i, scored.solver = pe.solver;
       e = pe.estimate;
     } else if (!h.is_none()) {
@@ -436,28 +758,143 @@ py::dict py_score(const py::object& problems, const py::object& estimates,
     }
     scored.estimates.push_back(std::move(e));
   }
+  return scored;
+}
+
+FailurePolicy failure_policy_arg(const std::string& text) {
+  try {
+    return parse_failure_policy(text);
+  } catch (const std::invalid_argument& e) {
+    throw py::value_error(e.what());
+  }
+}
+
+std::optional<std::string> solver_name_arg(const py::object& solver) {
+  if (solver.is_none()) return std::nullopt;
+  if (!PyUnicode_Check(solver.ptr()))
+    throw py::type_error("solver must be a string, got " + short_repr(solver));
+  return solver.cast<std::string>();
+}
+
+std::string level_text(const ProblemRecord& r) {
+  if (r.level < 0) return "no level record";
+  return "level " + std::to_string(r.level) + " (noise_px " + format_number(r.noise_px) + ", outlier_ratio " +
+         format_number(r.outlier_ratio) + ")";
+}
+
+py::dict py_score(const py::object& problems, const py::object& estimates, const std::string& failure_policy,
+                  const py::object& solver) {
+  const FailurePolicy policy = failure_policy_arg(failure_policy);
+  py::list items;
+  const std::vector<const PyProblem*> wrapped = problems_arg(problems, &items);
+  const SolverEstimates scored =
+      estimates_arg(estimates, wrapped.size(), "estimates", solver_name_arg(solver));
   std::vector<const ProblemRecord*> records;
   for (const PyProblem* p : wrapped) records.push_back(&p->record);
-  const std::vector<SummaryRow> rows = score_rows(records, {scored}, policy, ScoreGroups::kAll, label);
+  // One row is one level: problems of several levels have no one noise_px or outlier_ratio.
+  for (size_t i = 1; i < records.size(); ++i)
+    if (records[i]->level != records[0]->level)
+      throw py::value_error(label(i) + " is of " + level_text(*records[i]) + " but " + label(0) + " of " +
+                            level_text(*records[0]) +
+                            ": score gives the row of one level; score_rows gives a row per level");
+  const std::vector<SummaryRow> rows = score_rows(records, {scored}, policy, ScoreGroups::kByLevel, label);
   return row_dict(rows.at(0));
 }
 
-py::list py_sweep(const std::string& config_path, const py::object& samples, const py::object& threads,
-                  const py::object& seed) {
-  const SweepConfig config = config_arg(config_path, samples, seed);
+py::list py_score_rows(const py::object& problems, const py::object& estimates,
+                       const std::string& failure_policy, const py::object& solver) {
+  const FailurePolicy policy = failure_policy_arg(failure_policy);
+  py::list items;
+  const std::vector<const PyProblem*> wrapped = problems_arg(problems, &items);
+  std::vector<SolverEstimates> solvers;
+  if (py::isinstance<py::dict>(estimates)) {
+    if (!solver.is_none())
+      throw py::value_error("score_rows: solver names the solver of one list of estimates, not of a dict");
+    for (const auto& kv : py::reinterpret_borrow<py::dict>(estimates)) {
+      const std::optional<std::string> name = solver_name_arg(py::reinterpret_borrow<py::object>(kv.first));
+      solvers.push_back(estimates_arg(kv.second, wrapped.size(), "estimates['" + *name + "']", name));
+    }
+  } else {
+    solvers.push_back(estimates_arg(estimates, wrapped.size(), "estimates", solver_name_arg(solver)));
+  }
+  std::vector<const ProblemRecord*> records;
+  for (const PyProblem* p : wrapped) records.push_back(&p->record);
+  py::list out;
+  for (const SummaryRow& r : score_rows(records, solvers, policy, ScoreGroups::kByLevel, label))
+    out.append(row_dict(r));
+  return out;
+}
+
+py::list py_sweep(const std::string& config_name, const py::object& samples, const py::object& threads,
+                  const py::object& seed, const py::object& solvers, const py::object& shard,
+                  const py::object& part) {
+  SweepConfig config = config_arg(config_path(config_name), samples, seed);
   SweepRunOptions options;
   options.threads = threads_arg(threads);
   options.progress = false;
+  if (!shard.is_none()) {
+    if (!py::isinstance<py::tuple>(shard) || py::len(shard) != 2)
+      throw py::value_error("shard must be a pair (K, N), 1 <= K <= N, got " + short_repr(shard));
+    const py::tuple kn = py::reinterpret_borrow<py::tuple>(shard);
+    options.shard_count = static_cast<int>(*integer_arg(kn[1], "shard N", 1, INT_MAX));
+    options.shard_index = static_cast<int>(*integer_arg(kn[0], "shard K", 1, options.shard_count));
+  }
+  std::optional<std::string> part_path;
+  if (!part.is_none()) part_path = py::str(part).cast<std::string>();
+  if (!shard.is_none() && !part_path)
+    throw py::value_error("shard needs part=PATH: a shard's results are a part file for pnpbench.merge");
+  PySolvers python = python_solvers_arg(solvers);
+  if (!python.names.empty()) {
+    std::vector<std::pair<std::string, SolverParams>> added;
+    for (size_t i = 0; i < python.names.size(); ++i) {
+      SolverParams tag;
+      tag.values["python"] = python.spec(i).tag;
+      added.emplace_back(python.names[i], tag);
+      options.extra_solvers[python.names[i]] = [&python, i](const SolverParams&) { return python.make(i); };
+    }
+    config = with_added_solvers(config, added);
+  }
   std::vector<SummaryRow> rows;
-  {
+  try {
     py::gil_scoped_release release;
     SerialOpenCv serial;
-    rows = summary_rows(run_sweep(config, options));
+    const SweepResults results = run_sweep(config, options);
+    if (part_path) write_part_csv(results, *part_path);
+    rows = summary_rows(results);
+  } catch (const PythonAbort&) {
+    python.raise_abort();
   }
+  warn_raised(python.state);
   py::list out;
   for (const SummaryRow& r : rows) out.append(row_dict(r));
   return out;
 }
+
+// The digest of a function's code for PythonSolver's default version: its bytecode, names and constants,
+// nested functions' code included; not the functions it calls, nor its globals or closure's values. A
+// frozenset's items are sorted: their order changes with string hashing from run to run.
+const char* const kCodeDigest = R"(
+def _code_digest(fn):
+    import hashlib
+    code = getattr(fn, "__code__", None)
+    if code is None:
+        code = getattr(getattr(type(fn), "__call__", None), "__code__", None)
+    if code is None:
+        return ""
+    h = hashlib.sha256()
+    def add(c):
+        h.update(c.co_code)
+        h.update(repr(c.co_names).encode())
+        for k in c.co_consts:
+            if hasattr(k, "co_code"):
+                add(k)
+            elif isinstance(k, frozenset):
+                h.update(repr(sorted(map(repr, k))).encode())
+            else:
+                h.update(repr(k).encode())
+    add(code)
+    return h.hexdigest()[:16]
+)";
 
 }  // namespace
 }  // namespace pnpbench
@@ -548,6 +985,12 @@ PYBIND11_MODULE(pnpbench, m) {
   py::class_<PyEstimate>(m, "Estimate",
                          "One solve: success, R and t (None on a failure), inliers (-1: none), ms, invalid "
                          "(a pose that broke the validity rule, README \"Pose validity\"), message.")
+      .def(py::init(&make_estimate), py::kw_only(), py::arg("solver") = "", py::arg("success") = py::none(),
+           py::arg("R") = py::none(), py::arg("t") = py::none(), py::arg("inliers") = -1,
+           py::arg("ms") = std::numeric_limits<double>::quiet_NaN(), py::arg("invalid") = false,
+           py::arg("message") = "",
+           "An estimate of one's own, by keyword: R (3, 3) and t (3,) for a success (success defaults to "
+           "whether they are given), none for a failure; ms defaults to NaN (no timing).")
       .def_property_readonly("solver", [](const PyEstimate& e) { return e.solver; })
       .def_property_readonly("success", [](const PyEstimate& e) { return e.estimate.success; })
       .def_property_readonly("R",
@@ -571,6 +1014,26 @@ PYBIND11_MODULE(pnpbench, m) {
                (e.estimate.success ? " success" : " failure: " + e.estimate.message) + ">";
       });
 
+  py::class_<PySolverSpec>(m, "PythonSolver",
+                           "A Python function as a solver of sweep(solvers=...) and solve(solvers=...) "
+                           "(docs/python_solvers.md).")
+      .def(py::init(&make_solver_spec), py::arg("fn"), py::arg("batch") = false,
+           py::arg("version") = py::none(),
+           "fn(problem) returns (R, t) (x_cam = R x_obj + t), None for a failure, or an Estimate; with "
+           "batch=True fn(list of problems) returns a list of those. An exception fails the problem (the "
+           "batch) with its message. version: a string that names this version of fn in the sweep's "
+           "fingerprint (default: a digest of fn's code).")
+      .def_property_readonly("fn", [](const PySolverSpec& s) { return s.fn; })
+      .def_property_readonly("batch", [](const PySolverSpec& s) { return s.batch; })
+      .def_property_readonly(
+          "version", [](const PySolverSpec& s) { return s.tag; },
+          "What tells versions of fn apart in the fingerprint: 'version V', 'code DIGEST' "
+          "or 'unversioned'.")
+      .def("__repr__", [](const PySolverSpec& s) {
+        return "<pnpbench.PythonSolver " + std::string(py::str(py::repr(s.fn))) + (s.batch ? " batch" : "") +
+               " " + s.tag + ">";
+      });
+
   m.def(
       "solvers",
       [] {
@@ -592,8 +1055,8 @@ PYBIND11_MODULE(pnpbench, m) {
       py::arg("path"), "The problems of a problems CSV (`pnpbench generate`, README \"Problem files\").");
   m.def(
       "generate",
-      [](const std::string& config_path, const py::object& samples, const py::object& seed) {
-        const SweepConfig config = config_arg(config_path, samples, seed);
+      [](const std::string& config_name, const py::object& samples, const py::object& seed) {
+        const SweepConfig config = config_arg(pnpbench::config_path(config_name), samples, seed);
         std::vector<ProblemRecord> records;
         {
           py::gil_scoped_release release;
@@ -602,16 +1065,42 @@ PYBIND11_MODULE(pnpbench, m) {
         return problem_list(std::move(records));
       },
       py::arg("config_path"), py::arg("samples") = py::none(), py::arg("seed") = py::none(),
-      "The problems `pnpbench generate --config CONFIG [--samples N] [--seed S]` writes, level by level.");
+      "The problems `pnpbench generate --config CONFIG [--samples N] [--seed S]` writes, level by level. "
+      "config_path: a TOML file, or a shipped config's name (\"noiseless\", \"paper/ransac_noise\").");
   m.def("solve", &py_solve, py::arg("name"), py::arg("problems"), py::arg("threads") = py::none(),
+        py::arg("solvers") = py::none(),
         "Solver NAME on every problem (batched for the learned solvers) with options KEY=VALUE as keyword "
-        "arguments: a list of Estimate, the poses of `pnpbench solve`. threads: 0 or None, all cores.");
+        "arguments: a list of Estimate, the poses of `pnpbench solve`. threads: 0 or None, all cores. "
+        "solvers: {name: function or PythonSolver}, where NAME may be found too.");
   m.def("score", &py_score, py::arg("problems"), py::arg("estimates"), py::arg("failure_policy") = "exclude",
-        "The summary metrics of one solver's estimates (Estimate objects, or (R, t) pairs from a solver of "
-        "your "
-        "own and None for a failure) on problems with ground truth: a dict of the summary CSV's columns, one "
-        "row over all the problems, with the sweep's failure policy (exclude or fallback).");
+        py::arg("solver") = py::none(),
+        "The summary row of one solver's estimates (Estimate objects, or (R, t) pairs from a solver of your "
+        "own and None for a failure) on problems of one level (or none from files or configs) with ground "
+        "truth: a dict of the summary CSV's columns, with the sweep's failure policy (exclude or "
+        "fallback). solver: the row's solver name (default: the Estimates', else '').");
+  m.def("score_rows", &py_score_rows, py::arg("problems"), py::arg("estimates"),
+        py::arg("failure_policy") = "exclude", py::arg("solver") = py::none(),
+        "The summary rows of `pnpbench score`: one per solver and level record (levels ascending, problems "
+        "without one last), for one solver's estimates or a dict {solver: estimates}.");
   m.def("sweep", &py_sweep, py::arg("config_path"), py::arg("samples") = py::none(),
-        py::arg("threads") = py::none(), py::arg("seed") = py::none(),
-        "Run a sweep config: its summary rows as dicts, equal to the CSV `pnpbench sweep` writes.");
+        py::arg("threads") = py::none(), py::arg("seed") = py::none(), py::arg("solvers") = py::none(),
+        py::arg("shard") = py::none(), py::arg("part") = py::none(),
+        "Run a sweep config (a TOML file or a shipped config's name): its summary rows as dicts, equal to "
+        "the CSV `pnpbench sweep` writes. solvers: {name: function or PythonSolver} run beside the "
+        "config's. shard=(K, N) with part=PATH: shard K of N, written as a part file for merge (the rows "
+        "returned are the shard's).");
+  m.def(
+      "merge",
+      [](const std::vector<std::string>& parts) {
+        std::vector<SummaryRow> rows;
+        {
+          py::gil_scoped_release release;
+          rows = summary_rows(merge_parts(parts));
+        }
+        py::list out;
+        for (const SummaryRow& r : rows) out.append(row_dict(r));
+        return out;
+      },
+      py::arg("parts"), "The summary rows of a sharded sweep's part files, as `pnpbench merge` writes them.");
+  py::exec(kCodeDigest, m.attr("__dict__"));
 }

@@ -435,11 +435,70 @@ class ScoreTest(TempDirTest):
         self.assertTrue(math.isnan(b["ms_per_solve"]))  # no timing for the caller's poses
         lists = [None if p is None else (p[0].tolist(), list(p[1])) for p in poses]
         self.assertRowsEqual(pnpbench.score(problems, lists), b)
-        # The truth scores zero error; all levels together have no single level.
-        truth = pnpbench.score(self.problems, [p.pose for p in self.problems])
-        self.assertEqual((truth["err3d_mean"], truth["failures"], truth["samples"]), (0.0, 0, 30))
-        self.assertTrue(math.isnan(truth["outlier_ratio"]))
-        self.assertEqual(truth["noise_px"], 3.0)
+        # The truth scores zero error.
+        truth = pnpbench.score(problems, [p.pose for p in problems], solver="truth")
+        self.assertEqual((truth["err3d_mean"], truth["failures"], truth["samples"]), (0.0, 0, 15))
+        self.assertEqual((truth["solver"], truth["outlier_ratio"], truth["noise_px"]), ("truth", 0.6, 3.0))
+
+    def test_score_is_one_level_and_score_rows_one_row_per_solver_and_level(self):
+        with self.assertRaises(ValueError) as e:
+            pnpbench.score(self.problems, [p.pose for p in self.problems])
+        self.assertIn("problems[15] is of level 1 (noise_px 3, outlier_ratio 0.6) but problems[0] of level 0 "
+                      "(noise_px 3, outlier_ratio 0.1): score gives the row of one level", str(e.exception))
+        _, kp, cells, offsets, R, t = box_problem()
+        mine = pnpbench.Problem(kp, cells, offsets, pose=(R, t))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.score([mine] + self.problems[:1], [(R, t), None])
+        self.assertIn("problems[1] is of level 0 (noise_px 3, outlier_ratio 0.1) but problems[0] of no level "
+                      "record", str(e.exception))
+        # score_rows: the sweep's rows, solver by solver and level by level, as `pnpbench score` gives them.
+        estimates = {s: pnpbench.solve(s, self.problems) for s in ("epnp-all", "ransac-epnp")}
+        rows = pnpbench.score_rows(self.problems, estimates)
+        self.assertEqual(len(rows), 4)
+        for a, b in zip(rows, self.sweeps["exclude"]):
+            self.assertRowsEqual(a, b)
+        problems_csv = os.path.join(self.tmp, "score_problems.csv")
+        estimates_csv = os.path.join(self.tmp, "score_estimates.csv")
+        summary_csv = os.path.join(self.tmp, "score_summary.csv")
+        cli("generate", "--config", self.configs["exclude"], "--out", problems_csv)
+        cli("solve", "--solver", "ransac-epnp", "--in", problems_csv, "--out", estimates_csv)
+        cli("score", "--problems", problems_csv, "--estimates", estimates_csv, "--out", summary_csv)
+        _, from_cli = summary_rows_from_csv(summary_csv)
+        one = pnpbench.score_rows(pnpbench.load_problems(problems_csv), estimates["ransac-epnp"])
+        self.assertEqual(len(one), 2)
+        for a, b in zip(one, from_cli):
+            self.assertRowsEqual(a, b)
+        # Poses of one's own, named; problems without a level record come last.
+        named = pnpbench.score_rows(self.problems[:2] + [mine], [p.pose for p in self.problems[:2]] + [(R, t)],
+                                    solver="truth")
+        self.assertEqual([(r["solver"], r["samples"]) for r in named], [("truth", 2), ("truth", 1)])
+        self.assertTrue(math.isnan(named[1]["noise_px"]))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.score_rows(self.problems, estimates["epnp-all"], solver="other")
+        self.assertIn("estimates[0] is by solver 'epnp-all', not 'other'", str(e.exception))
+
+    def test_estimates_of_ones_own(self):
+        problems = self.by_level(1)
+        solved = pnpbench.solve("ransac-epnp", problems)
+        rebuilt = [pnpbench.Estimate(solver="ransac-epnp", R=e.R, t=e.t, inliers=e.inliers, ms=e.ms,
+                                     invalid=e.invalid, message=e.message) for e in solved]
+        self.assertRowsEqual(pnpbench.score(problems, rebuilt), pnpbench.score(problems, solved), skip=())
+        e = pnpbench.Estimate(R=np.eye(3), t=[0, 0, 5])
+        self.assertEqual((e.success, e.solver, e.inliers, e.invalid, e.message), (True, "", -1, False, ""))
+        self.assertTrue(math.isnan(e.ms))
+        np.testing.assert_array_equal(e.t, [0, 0, 5])
+        f = pnpbench.Estimate(message="lost")
+        self.assertEqual((f.success, f.R, f.pose, f.message), (False, None, None, "lost"))
+        for kwargs, message in [(dict(R=np.eye(3)), "Estimate: R is given without t"),
+                                (dict(success=True), "Estimate: success=True needs R and t"),
+                                (dict(success=False, R=np.eye(3), t=np.zeros(3)), "a failure (success=False) has no pose"),
+                                (dict(R=np.eye(2), t=np.zeros(3)), "Estimate R must have shape (3, 3), got (2, 2)"),
+                                (dict(inliers=-2), "Estimate inliers -2 is out of range")]:
+            with self.assertRaises(ValueError, msg=message) as e:
+                pnpbench.Estimate(**kwargs)
+            self.assertIn(message, str(e.exception))
+        with self.assertRaises(TypeError):
+            pnpbench.Estimate(np.eye(3), np.zeros(3))  # keyword arguments only
 
     def test_errors(self):
         problems = self.by_level(0)
@@ -549,6 +608,271 @@ class GilTest(TempDirTest):
         self.assertGreater(self.count_during(lambda: pnpbench.sweep(config, samples=50, threads=1)), 0)
         # The control: a call that keeps the GIL leaves the count unchanged.
         self.assertEqual(self.count_during(lambda: sum(i * i for i in range(200000))), 0)
+
+
+# A sweep for the Python solvers: level 0 is noiseless (a DLT on the clusters' mean predictions is exact
+# there), level 1 noisy with outliers.
+PY_CONFIG = """seed = 21
+samples = 7
+solvers = ["ransac-epnp"]
+[sweep]
+variable = "noise_px"
+values = [0.0, 4.0]
+outlier_ratio = 0.0
+"""
+
+
+def dlt(problem):
+    """A solver of one's own in numpy: the DLT on each cluster's mean predicted keypoint, in normalized
+    camera coordinates, its rotation made orthonormal."""
+    cam = problem.camera
+    cells, offsets = problem.cells, problem.offsets
+    uv = np.array([np.mean(np.asarray(c) + np.asarray(o), axis=0) for c, o in zip(cells, offsets)])
+    x = (uv[:, 0] - cam["cx"]) / cam["fx"]
+    y = (uv[:, 1] - cam["cy"]) / cam["fy"]
+    rows = []
+    for (X, Y, Z), u, v in zip(problem.keypoints, x, y):
+        rows.append([X, Y, Z, 1, 0, 0, 0, 0, -u * X, -u * Y, -u * Z, -u])
+        rows.append([0, 0, 0, 0, X, Y, Z, 1, -v * X, -v * Y, -v * Z, -v])
+    P = np.linalg.svd(np.array(rows))[2][-1].reshape(3, 4)
+    U, S, Vt = np.linalg.svd(P[:, :3])
+    scale = S.mean()
+    R = U @ Vt
+    t = P[:, 3] / scale
+    if np.linalg.det(R) < 0:
+        R, t = -R, -t
+    if (problem.keypoints @ R.T + t)[:, 2].mean() < 0:  # the object in front of the camera
+        R, t = -R, -t
+    return R, t
+
+
+def dlt_batch(problems):
+    return [dlt(p) for p in problems]
+
+
+class PythonSolverTest(TempDirTest):
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.config = cls.write("py.toml", PY_CONFIG)
+        cls.problems = pnpbench.generate(cls.config)
+        cls.rows = pnpbench.sweep(cls.config, solvers={"my-dlt": dlt}, threads=2)
+
+    def rows_of(self, rows, solver):
+        return [r for r in rows if r["solver"] == solver]
+
+    def test_rows_beside_the_built_in_solvers(self):
+        self.assertEqual([r["solver"] for r in self.rows], ["ransac-epnp"] * 2 + ["my-dlt"] * 2)
+        alone = pnpbench.sweep(self.config, threads=2)
+        for a, b in zip(self.rows[:2], alone):
+            self.assertRowsEqual(a, b)  # the built-in solvers' rows are those of a sweep without it
+        exact, noisy = self.rows_of(self.rows, "my-dlt")
+        self.assertEqual((exact["noise_px"], noisy["noise_px"]), (0.0, 4.0))
+        self.assertEqual((exact["samples"], exact["failures"]), (7, 0))
+        self.assertLess(exact["err3d_mean"], 1e-9)
+        self.assertGreater(noisy["err3d_mean"], 1e-6)
+        for r in (exact, noisy):
+            self.assertTrue(0 < r["ms_per_solve"] < 1000, r["ms_per_solve"])
+        # The sweep's rows are score_rows of solve's estimates on the same problems.
+        estimates = pnpbench.solve("my-dlt", self.problems, solvers={"my-dlt": dlt})
+        self.assertTrue(all(e.solver == "my-dlt" and e.success and e.ms > 0 for e in estimates))
+        for a, b in zip(pnpbench.score_rows(self.problems, estimates), (exact, noisy)):
+            self.assertRowsEqual(a, b)
+
+    def test_threads_and_batches_give_the_same_rows(self):
+        one = pnpbench.sweep(self.config, solvers={"my-dlt": dlt}, threads=1)
+        batch_sizes = []
+
+        def counted(problems):
+            batch_sizes.append(len(problems))
+            return dlt_batch(problems)
+
+        batched = pnpbench.sweep(self.config, threads=2,
+                                 solvers={"my-dlt": pnpbench.PythonSolver(counted, batch=True)})
+        self.assertEqual(batch_sizes, [7, 7])  # one batch per level (a chunk holds up to 256)
+        for a, b, c in zip(self.rows, one, batched):
+            self.assertRowsEqual(a, b)
+            self.assertRowsEqual(a, c)
+            self.assertTrue(c["ms_per_solve"] > 0)
+
+    def test_sharded_and_merged_equals_unsharded(self):
+        solver = pnpbench.PythonSolver(dlt, version="1")
+        parts = [os.path.join(self.tmp, "part%d.csv" % k) for k in (1, 2, 3)]
+        for k, part in enumerate(parts, 1):
+            shard_rows = pnpbench.sweep(self.config, solvers={"my-dlt": solver}, shard=(k, 3), part=part)
+            self.assertEqual(shard_rows[0]["samples"], len(range(k - 1, 7, 3)))
+        merged = pnpbench.merge(parts)
+        self.assertEqual(len(merged), 4)
+        for a, b in zip(merged, self.rows):
+            self.assertRowsEqual(a, b)
+        # The CLI merges them too: the config the parts carry names the Python solver.
+        out = os.path.join(self.tmp, "merged.csv")
+        cli("merge", "--out", out, *parts)
+        _, from_cli = summary_rows_from_csv(out)
+        for a, b in zip(from_cli, merged):
+            self.assertRowsEqual(a, b, skip=())
+        # Another version of the solver is another sweep: its part does not merge with these.
+        other = os.path.join(self.tmp, "other.csv")
+        pnpbench.sweep(self.config, solvers={"my-dlt": pnpbench.PythonSolver(dlt, version="2")}, shard=(3, 3),
+                       part=other)
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.merge(parts[:2] + [other])
+        self.assertIn("part of a different sweep", str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.sweep(self.config, solvers={"my-dlt": dlt}, shard=(1, 3))
+        self.assertIn("shard needs part=PATH", str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.sweep(self.config, shard=(4, 3), part=other)
+        self.assertIn("shard K 4 is out of range (allowed: 1 to 3)", str(e.exception))
+
+    def test_versions(self):
+        def other(problem):
+            return dlt(problem)
+
+        a, b = pnpbench.PythonSolver(dlt), pnpbench.PythonSolver(dlt)
+        self.assertRegex(a.version, r"^code [0-9a-f]{16}$")
+        self.assertEqual(a.version, b.version)
+        self.assertNotEqual(a.version, pnpbench.PythonSolver(other).version)
+        self.assertEqual(pnpbench.PythonSolver(dlt, version="v2").version, "version v2")
+        self.assertEqual(pnpbench.PythonSolver(len).version, "unversioned")
+        with self.assertRaises(TypeError):
+            pnpbench.PythonSolver(3)
+
+    def test_exceptions_and_none_are_failures_with_messages(self):
+        def flaky(problem):
+            if problem.seed % 3 == 0:
+                raise ValueError("no pose for seed %d" % problem.seed)
+            if problem.seed % 3 == 1:
+                return None
+            return dlt(problem)
+
+        estimates = pnpbench.solve("flaky", self.problems, solvers={"flaky": flaky})
+        raised = [p.seed % 3 == 0 for p in self.problems]
+        nones = [p.seed % 3 == 1 for p in self.problems]
+        self.assertTrue(any(raised) and any(nones) and not all(a or b for a, b in zip(raised, nones)))
+        for p, e, r, n in zip(self.problems, estimates, raised, nones):
+            self.assertEqual(e.success, not (r or n))
+            if r:
+                self.assertEqual(e.message, "ValueError: no pose for seed %d" % p.seed)
+            if n:
+                self.assertEqual(e.message, "the Python solver returned None")
+        import warnings
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            rows = pnpbench.sweep(self.config, solvers={"flaky": flaky})
+        flaky_rows = self.rows_of(rows, "flaky")
+        self.assertEqual([r["failures"] for r in flaky_rows],
+                         [sum(a or b for a, b, p in zip(raised, nones, self.problems) if p.level["level"] == l)
+                          for l in (0, 1)])
+        messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+        self.assertEqual(len(messages), 1, messages)
+        self.assertIn("Python solvers raised on %d problem(s)" % sum(raised), messages[0])
+        self.assertIn("flaky: ValueError: no pose for seed", messages[0])
+        # A batch that raises fails all its problems with the message.
+        def broken(problems):
+            raise RuntimeError("out of ideas")
+        estimates = pnpbench.solve("b", self.problems[:3], solvers={"b": pnpbench.PythonSolver(broken, batch=True)})
+        self.assertEqual([(e.success, e.message) for e in estimates], [(False, "RuntimeError: out of ideas")] * 3)
+
+    def test_an_estimate_returned_keeps_its_inliers_and_message(self):
+        def with_inliers(problem):
+            R, t = dlt(problem)
+            return pnpbench.Estimate(R=R, t=t, inliers=8, message="mine")
+        e = pnpbench.solve("e", self.problems[:1], solvers={"e": with_inliers})[0]
+        self.assertEqual((e.success, e.inliers, e.message, e.solver), (True, 8, "mine", "e"))
+
+    def test_bad_returns_and_interrupts_end_the_call(self):
+        cases = [
+            (lambda p: (np.eye(3)[:2], np.zeros(3)), "returned (array([[1., 0., 0.]"),
+            (lambda p: (np.eye(3)[:2], np.zeros(3)), "its pose R must have shape (3, 3), got (2, 3)"),
+            (lambda p: (np.eye(3), np.zeros(2)), "its pose t must have shape (3,), got (2,)"),
+            (lambda p: "pose", "returned 'pose': it must return (R, t)"),
+            (lambda p: np.eye(4), "it must return (R, t) (R of shape (3, 3), t of shape (3,)), None for a failure"),
+        ]
+        for fn, message in cases:
+            for call in (lambda: pnpbench.sweep(self.config, solvers={"bad": fn}),
+                         lambda: pnpbench.solve("bad", self.problems, solvers={"bad": fn})):
+                with self.assertRaises(ValueError, msg=message) as e:
+                    call()
+                self.assertIn("solver 'bad' (a PythonSolver) ", str(e.exception))
+                self.assertIn(message, str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.sweep(self.config, solvers={"b": pnpbench.PythonSolver(lambda ps: [], batch=True)})
+        self.assertIn("solver 'b' (a batch PythonSolver) returned [] for a batch of 7 problems", str(e.exception))
+
+        calls = []
+
+        def interrupted(problem):
+            calls.append(1)
+            raise KeyboardInterrupt()
+
+        with self.assertRaises(KeyboardInterrupt):
+            pnpbench.sweep(self.config, solvers={"i": interrupted})
+        self.assertEqual(len(calls), 1)  # the first ended the sweep
+
+    def test_names(self):
+        for name in ("ransac-epnp", "epnp-all+lm"):
+            with self.assertRaises(ValueError) as e:
+                pnpbench.sweep(self.config, solvers={name: dlt})
+            self.assertIn("'%s' is the name of a built-in solver" % name, str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.solve("my-dlt", self.problems, solvers={"my-dlt": dlt}, iterations=3)
+        self.assertIn("solver 'my-dlt' is a Python solver, which takes no options", str(e.exception))
+        with self.assertRaises(ValueError) as e:
+            pnpbench.sweep(self.config, solvers={"#x": dlt})
+        self.assertIn("starts with '#'", str(e.exception))
+        with self.assertRaises(TypeError):
+            pnpbench.sweep(self.config, solvers=[dlt])
+        # Nothing is left behind: the name is unknown again after the calls.
+        self.assertNotIn("my-dlt", pnpbench.solvers())
+        with self.assertRaises(ValueError) as e:
+            pnpbench.solve("my-dlt", self.problems)
+        self.assertIn("unknown solver 'my-dlt'", str(e.exception))
+        # A config that lists the Python solver keeps it in its place.
+        listed = self.write("listed.toml", PY_CONFIG.replace('["ransac-epnp"]', '["my-dlt", "ransac-epnp"]'))
+        rows = pnpbench.sweep(listed, solvers={"my-dlt": dlt})
+        self.assertEqual([r["solver"] for r in rows], ["my-dlt"] * 2 + ["ransac-epnp"] * 2)
+        for a, b in zip(rows, self.rows[2:] + self.rows[:2]):
+            self.assertRowsEqual(a, b)
+
+
+class ConfigNameTest(TempDirTest):
+    def test_shipped_configs_by_name_from_any_directory(self):
+        by_path = pnpbench.generate(os.path.join(ROOT, "experiments", "noiseless.toml"), samples=3)
+        cwd = os.getcwd()
+        os.chdir(self.tmp)
+        try:
+            by_name = pnpbench.generate("noiseless", samples=3)
+            with self.assertRaises(RuntimeError) as e:
+                pnpbench.generate("experiments/noiseless.toml")  # a path is the working directory's
+            self.assertIn("experiments/noiseless.toml: cannot open config file", str(e.exception))
+            with self.assertRaises(RuntimeError) as e:
+                pnpbench.sweep("no_such_config")
+            self.assertIn("no_such_config: no such config file, nor a shipped config of that name "
+                          "(no_such_config.toml in ", str(e.exception))
+            rows = pnpbench.sweep("noiseless", samples=2, seed=1)
+            nested = pnpbench.generate("paper/ransac_noise", samples=1)  # experiments/paper/ransac_noise.toml
+        finally:
+            os.chdir(cwd)
+        self.assertEqual([p.seed for p in by_name], [p.seed for p in by_path])
+        for a, b in zip(by_name, by_path):
+            np.testing.assert_array_equal(a.offsets, b.offsets)
+        self.assertEqual([r["solver"] for r in rows], ["ransac-epnp", "ransac-p3p", "epnp-all"])
+        self.assertEqual(len(nested), len(pnpbench.generate(os.path.join(ROOT, "experiments", "paper",
+                                                                          "ransac_noise.toml"), samples=1)))
+
+    def test_readme_example_runs_from_another_directory(self):
+        """The README's Python section, run from a directory that is not the repository's; the config named
+        as a shipped config ("noiseless") where the README still gives its repository path."""
+        with open(os.path.join(ROOT, "README.md")) as f:
+            readme = f.read()
+        start = readme.index("```python\n", readme.index("## Python")) + len("```python\n")
+        code = readme[start:readme.index("```", start)].replace('"experiments/noiseless.toml"', '"noiseless"')
+        r = subprocess.run([sys.executable, "-c", code], cwd=self.tmp, capture_output=True, text=True,
+                           env=dict(os.environ))
+        self.assertEqual(r.returncode, 0, r.stderr)
+        for name in ("ransac-epnp", "epnp-all"):
+            self.assertRegex(r.stdout, r"(?m)^%s +err3d" % name)
 
 
 if __name__ == "__main__":
