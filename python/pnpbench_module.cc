@@ -2,7 +2,8 @@
 // solver, the metrics and the sweep engine, through the library calls the CLI makes (experiments/solve.h,
 // score.h, sweep.h, summary.h), so that both give the same poses and the same rows. Errors raise ValueError
 // (bad arguments, unknown solvers or options, with the CLI's messages) or RuntimeError (unreadable or
-// malformed files: "PATH:LINE: ..."). The GIL is released while problems are generated, solved or swept.
+// malformed files: "PATH:LINE: ..."). The GIL is released while problems are generated, solved or swept,
+// and taken back by solvers written in Python (PythonSolver, docs/python_solvers.md) while they run.
 #include <pybind11/eval.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -460,7 +461,12 @@ std::string exception_text(const py::error_already_set& e) {
 }
 
 std::string short_repr(const py::handle& obj) {
-  std::string r = py::str(py::repr(obj));
+  std::string r;
+  try {
+    r = py::str(py::repr(obj));
+  } catch (py::error_already_set&) {
+    return std::string("<a ") + Py_TYPE(obj.ptr())->tp_name + " whose repr() raised>";
+  }
   return r.size() > 80 ? r.substr(0, 77) + "..." : r;
 }
 
@@ -480,9 +486,22 @@ class PythonSolver : public Solver {
  protected:
   std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int,
                                        PoseValidity) const override {
-    std::vector<Estimate> out(problems.size());
-    if (problems.empty()) return out;
+    if (problems.empty()) return {};
     py::gil_scoped_acquire gil;
+    try {
+      return solve_all(problems);
+    } catch (py::error_already_set& e) {
+      // Python failed around the function's call (a result whose len() or repr() raises): no Python error
+      // may unwind where the GIL is released, so it ends the call as the caller's.
+      state_->abort = e.value();
+      throw PythonAbort();
+    }
+  }
+
+ private:
+  // do_solve_batch with the GIL held.
+  std::vector<Estimate> solve_all(const std::vector<const Problem*>& problems) const {
+    std::vector<Estimate> out(problems.size());
     if (spec_->batch) {
       py::list batch;
       for (const Problem* p : problems) batch.append(as_python(*p));
@@ -526,7 +545,6 @@ class PythonSolver : public Solver {
     return out;
   }
 
- private:
   static double ms_since(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
@@ -591,13 +609,12 @@ class PythonSolver : public Solver {
 // The Python solvers of a call, from its solvers={NAME: fn or PythonSolver} argument, in the dict's order.
 struct PySolvers {
   std::vector<std::string> names;
-  std::vector<py::object> specs;  // PythonSolver objects (keep the specs alive)
+  std::vector<py::object> specs;          // PythonSolver objects: they keep the specs alive
+  std::vector<const PySolverSpec*> spec;  // theirs, read without the GIL
   PyCallState state;
 
-  const PySolverSpec& spec(size_t i) const { return specs[i].cast<const PySolverSpec&>(); }
-  std::unique_ptr<Solver> make(size_t i) {
-    return std::make_unique<PythonSolver>(names[i], &spec(i), &state);
-  }
+  // Solver i (callable without the GIL: the solver takes it when it solves).
+  std::unique_ptr<Solver> make(size_t i) { return std::make_unique<PythonSolver>(names[i], spec[i], &state); }
   // Raises what a solver left: the exception that ended the call (after a PythonAbort).
   [[noreturn]] void raise_abort() {
     PyErr_SetObject(reinterpret_cast<PyObject*>(Py_TYPE(state.abort.ptr())), state.abort.ptr());
@@ -626,6 +643,7 @@ PySolvers python_solvers_arg(const py::object& obj) {
     if (!py::isinstance<PySolverSpec>(spec)) spec = py::cast(make_solver_spec(spec, false, py::none()));
     out.names.push_back(name);
     out.specs.push_back(spec);
+    out.spec.push_back(&spec.cast<const PySolverSpec&>());
   }
   return out;
 }
@@ -636,7 +654,7 @@ void warn_raised(const PyCallState& state) {
   if (state.raised == 0) return;
   const std::string text = "Python solvers raised on " + std::to_string(state.raised) +
                            " problem(s), counted as failures; the first: " + state.first_raise;
-  PyErr_WarnEx(PyExc_RuntimeWarning, text.c_str(), 1);
+  if (PyErr_WarnEx(PyExc_RuntimeWarning, text.c_str(), 1) < 0) throw py::error_already_set();  // -W error
 }
 
 // ----- sweep configs by name
@@ -848,7 +866,7 @@ py::list py_sweep(const std::string& config_name, const py::object& samples, con
     std::vector<std::pair<std::string, SolverParams>> added;
     for (size_t i = 0; i < python.names.size(); ++i) {
       SolverParams tag;
-      tag.values["python"] = python.spec(i).tag;
+      tag.values["python"] = python.spec[i]->tag;
       added.emplace_back(python.names[i], tag);
       options.extra_solvers[python.names[i]] = [&python, i](const SolverParams&) { return python.make(i); };
     }

@@ -768,6 +768,10 @@ class PythonSolverTest(TempDirTest):
         self.assertEqual(len(messages), 1, messages)
         self.assertIn("Python solvers raised on %d problem(s)" % sum(raised), messages[0])
         self.assertIn("flaky: ValueError: no pose for seed", messages[0])
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with self.assertRaises(RuntimeWarning):
+                pnpbench.sweep(self.config, solvers={"flaky": flaky})
         # A batch that raises fails all its problems with the message.
         def broken(problems):
             raise RuntimeError("out of ideas")
@@ -799,6 +803,14 @@ class PythonSolverTest(TempDirTest):
         with self.assertRaises(ValueError) as e:
             pnpbench.sweep(self.config, solvers={"b": pnpbench.PythonSolver(lambda ps: [], batch=True)})
         self.assertIn("solver 'b' (a batch PythonSolver) returned [] for a batch of 7 problems", str(e.exception))
+
+        class NoLength(list):
+            def __len__(self):
+                raise OSError("no length")
+
+        with self.assertRaises(OSError) as e:  # Python's own error around the call is the caller's
+            pnpbench.sweep(self.config, solvers={"b": pnpbench.PythonSolver(lambda ps: NoLength(), batch=True)})
+        self.assertIn("no length", str(e.exception))
 
         calls = []
 
