@@ -531,16 +531,19 @@ class PythonSolver : public Solver {
     for (size_t i = 0; i < problems.size(); ++i) {
       py::object problem = as_python(*problems[i]);
       const auto start = std::chrono::steady_clock::now();
+      py::object returned;
+      std::string raised;
       try {
-        const py::object returned = spec_->fn(problem);
-        const double ms = ms_since(start);
-        out[i] = estimate_of(returned);
-        out[i].ms = ms;
+        returned = spec_->fn(problem);
       } catch (py::error_already_set& e) {
-        out[i] = Estimate{};
-        out[i].ms = ms_since(start);
-        out[i].message = failure_of(e);
+        raised = failure_of(e);
       }
+      const double ms = ms_since(start);
+      if (returned)
+        out[i] = estimate_of(returned);
+      else
+        out[i].message = raised;
+      out[i].ms = ms;
     }
     return out;
   }
