@@ -672,7 +672,7 @@ std::vector<std::string> config_dirs() {
   if (dladdr(reinterpret_cast<void*>(&config_dirs), &info) != 0 && info.dli_fname != nullptr) {
     std::error_code ec;
     std::filesystem::path dir = std::filesystem::absolute(info.dli_fname, ec).parent_path();
-    for (int up = 0; up < 4 && !ec && dir.has_parent_path(); ++up, dir = dir.parent_path()) {
+    for (int up = 0; up < 4 && dir.has_parent_path(); ++up, dir = dir.parent_path()) {
       const std::filesystem::path shipped = dir / "share/pnpbench/experiments";
       if (std::filesystem::is_directory(shipped, ec)) {
         dirs.push_back(shipped.string());

@@ -55,6 +55,13 @@ if [ -n "$site" ]; then
 import os, sys, pnpbench
 assert os.path.realpath(pnpbench.__file__).startswith(os.path.realpath('$prefix')), pnpbench.__file__
 assert 'ransac-epnp' in pnpbench.solvers(), pnpbench.solvers()
+# Shipped configs by name: the installed ones first (share/pnpbench/experiments), as the error lists them.
+try:
+    pnpbench.generate('no_such_config')
+    raise AssertionError('an unknown config name was accepted')
+except RuntimeError as e:
+    assert 'no_such_config.toml in $prefix/share/pnpbench/experiments, ' in str(e), str(e)
+assert len(pnpbench.generate('noiseless', samples=2)) == 2
 print('installed module:', pnpbench.__file__)
 "
 fi
