@@ -109,7 +109,7 @@ std::string problem_record_text(const ProblemRecord& r) {
 
 ProblemsWriter::ProblemsWriter(const std::string& path) : file_(path) {
   file_.write(
-      "# pnpbench problems v1 (record layouts: README, \"Problem files\")\n"
+      "# pnpbench problems v1 (record layouts: docs/reference.md, \"Problem files\")\n"
       "# camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter\n"
       "# pose,PROBLEM,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2\n"
       "# keypoint,PROBLEM,K,X,Y,Z\n"

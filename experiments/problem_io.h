@@ -1,6 +1,6 @@
 // The problems and estimates CSV files of `pnpbench generate` and `pnpbench solve`, so that correspondences
-// from a user's own network can be scored with every solver. Format (README, "Problem files"): one record
-// per line, its kind in the first field, '#' lines are comments:
+// from a user's own network can be scored with every solver. Format (docs/reference.md, "Problem files"): one
+// record per line, its kind in the first field, '#' lines are comments:
 //   camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter
 //   pose,PROBLEM,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2      (ground truth cam_from_obj; optional)
 //   keypoint,PROBLEM,K,X,Y,Z                                          (K = 0, 1, ..., in cluster order)

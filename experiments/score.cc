@@ -24,9 +24,9 @@ struct Group {
   uint64_t seed = 0;
 };
 
-// An estimate judged as a sweep judges a solve under pose_validity "checked" (README, "Pose validity"): a
-// pose given for a degenerate problem, or one that breaks the rule, is a failure counted as invalid. A
-// failure stays one (invalid where the file says so: `solve` failed an invalid pose).
+// An estimate judged as a sweep judges a solve under pose_validity "checked" (docs/reference.md, "Pose
+// validity"): a pose given for a degenerate problem, or one that breaks the rule, is a failure counted as
+// invalid. A failure stays one (invalid where the file says so: `solve` failed an invalid pose).
 Estimate judged(const Problem& problem, Estimate e) {
   if (!e.success) return e;
   e.invalid = false;

@@ -26,8 +26,8 @@ struct SummaryRow {
   // The swept axis, "noise_px" or "outlier_ratio". Files written before the column existed have none; the
   // reader then takes the one of the two that varies over the file's rows (noise_px when neither does).
   std::string swept;
-  // Poses that broke the validity rule (README, "Pose validity"); -1, written as an empty cell, in a file
-  // written before the column existed, whose count is unknown.
+  // Poses that broke the validity rule (docs/reference.md, "Pose validity"); -1, written as an empty cell, in
+  // a file written before the column existed, whose count is unknown.
   int64_t invalid = -1;
   // The cell of `column` (one of summary_columns()) as the writer writes it.
   std::string cell(const std::string& column) const;

@@ -27,8 +27,9 @@ struct SweepAxis {
   std::vector<double> values;
 };
 
-// What a sweep may ask for; beyond it the config is refused up front (README, "Limits"), since a sweep
-// keeps every problem's result in memory (72 bytes each) and generates problems in chunks of 256.
+// What a sweep may ask for; beyond it the config is refused up front (docs/reference.md, "Scoring your own
+// poses, errors, outputs and limits"), since a sweep keeps every problem's result in memory (72 bytes each)
+// and generates problems in chunks of 256.
 constexpr int64_t kMaxSweepSamples = 10'000'000;   // per level
 constexpr int64_t kMaxSweepResults = 100'000'000;  // samples x levels x solvers: about 7 GB of results
 constexpr int64_t kMaxSweepClusterSize = 10'000;   // m: a chunk then holds 256 x 8 x m correspondences

@@ -1,7 +1,7 @@
-// The pose-validity rule (README, "Pose validity"), one for every solver: a pose counts as a solution only if
-// it is a finite rotation and translation, puts every keypoint in front of the camera and is not absurdly
-// far, and the problem it solves is not degenerate. Pure functions of the problem and the pose, so that
-// applying the rule never makes a number depend on threads or shards.
+// The pose-validity rule (docs/reference.md, "Pose validity"), one for every solver: a pose counts as a
+// solution only if it is a finite rotation and translation, puts every keypoint in front of the camera and is
+// not absurdly far, and the problem it solves is not degenerate. Pure functions of the problem and the pose,
+// so that applying the rule never makes a number depend on threads or shards.
 #pragma once
 
 #include <string>
@@ -17,7 +17,7 @@ enum class PoseValidity { kChecked, kRaw };
 PoseValidity parse_pose_validity(const std::string& s);
 std::string to_string(PoseValidity validity);
 
-// The rule's tolerances (README, "Pose validity").
+// The rule's tolerances (docs/reference.md, "Pose validity").
 constexpr double kRotationTolerance = 1e-6;  // largest |R^T R - I| entry of a rotation
 // The object's least size in the image, f * diameter / depth (f = max(fx, fy), depth that of its farthest
 // keypoint): an object less than a pixel across cannot be posed from its keypoints. (1e-3 px let through

@@ -1,7 +1,9 @@
 #!/usr/bin/python3
-"""Tests of the Python scripts under plots/: summary_csv.py, table.py, claims.py, plot_sweep.py and paired.py.
+"""Tests of the Python scripts under plots/: summary_csv.py, table.py, claims.py, plot_sweep.py, paired.py,
+csv_table.py and check_prose.py (with it, the check that the project's documents match their CSVs).
 
-    /usr/bin/python3 tests/test_plots.py [SummaryCsvTest|TableTest|ClaimsTest|PlotSweepTest|PairedTest ...] [-v]
+    /usr/bin/python3 tests/test_plots.py [SummaryCsvTest|TableTest|ClaimsTest|PlotSweepTest|PairedTest|CheckProseTest]
+        [-v]
 
 Each test runs a script (with this interpreter) on the small summary CSVs of tests/data/plots/ (hand-written,
 in the exact column format pnpbench writes: see tests/data/README.md) and compares what it prints with the
@@ -839,7 +841,8 @@ class PairedTest(unittest.TestCase):
                     self.assertEqual(r.stderr, f"paired: error: {message}\n")
 
 
-PROSE_DOCS = ["README.md", os.path.join("results", "README.md"), os.path.join("docs", "protocol.md")]
+PROSE_DOCS = ["README.md", os.path.join("results", "README.md")] + sorted(
+    os.path.join("docs", f) for f in os.listdir(os.path.join(ROOT, "docs")) if f.endswith(".md"))
 SIMPLE_MARK = re.compile(r'<!--=\s*(?P<path>[^:]+?)\s*:\s*v\("(?P<solver>[^"]+)",\s*(?P<level>[-+0-9.e]+)'
                          r'(?:,\s*"(?P<column>\w+)")?\)\s*-->')
 
@@ -891,6 +894,18 @@ class CheckProseTest(unittest.TestCase):
             self.assertEqual(f.read(), "intro\n" + block.format(good))
         self.assertEqual(self.check(doc)[0], 0)
 
+    def test_csv_table_prints_chosen_columns_and_rows_as_written(self):
+        r = run("csv_table.py", data("table_noise.csv"), "--columns", "solver,noise_px,err3d_mean", "--where",
+                "solver~ransac-.*", "--where", "noise_px=0", "--headings", "solver,σ px,mean")
+        self.assertEqual((r.returncode, r.stdout, r.stderr),
+                         (0, "| solver | σ px | mean |\n| --- | --- | --- |\n| ransac-epnp | 0 | 2.4e-07 |\n"
+                             "| ransac-p3p | 0 | 0 |\n", ""))
+        r = run("csv_table.py", data("table_noise.csv"), "--columns", "solver", "--where", "solver=nope")
+        self.assertEqual((r.returncode, r.stdout), (1, ""))
+        self.assertIn("no row where solver = nope", r.stderr)
+        r = run("csv_table.py", data("table_noise.csv"), "--columns", "solver", "--where", "solver")
+        self.assertEqual(r.returncode, 2)
+
     def test_marks_that_cannot_be_read_exit_2(self):
         cases = {'0.1<!--= missing.csv: v("ransac-epnp", 10) -->': "no file missing.csv",
                  '0.1<!--= noise.csv: v("nope", 10) -->': "no solver 'nope'",
@@ -905,9 +920,14 @@ class CheckProseTest(unittest.TestCase):
             self.assertIn(message, err, text)
 
     def test_the_projects_documents_match_their_csvs(self):
+        # README.md, results/README.md and docs/*.md: every quoted value and generated block. The count guards
+        # against marks lost in an edit (results/README.md alone carried 167 when the check came in).
         r = run("check_prose.py", *[os.path.join(ROOT, d) for d in PROSE_DOCS])
         self.assertEqual(r.returncode, 0, r.stderr)
-        self.assertRegex(r.stdout, r"^check_prose: \d+ marks in 3 file\(s\) match their CSVs\n$")
+        m = re.fullmatch(r"check_prose: (\d+) marks in (\d+) file\(s\) match their CSVs\n", r.stdout)
+        self.assertIsNotNone(m, r.stdout)
+        self.assertEqual(int(m.group(2)), len(PROSE_DOCS))
+        self.assertGreaterEqual(int(m.group(1)), 150)
 
     def test_an_edited_copy_of_a_quoted_csv_fails_the_results_readme(self):
         # The doc check can fail: copy results/ (the weights aside) and the documents, change the cell that the

@@ -153,9 +153,9 @@ TEST_P(SolverProperties, IsDeterministicAndBatchEqualsSingle) {
   }
 }
 
-// The validity rule (README, "Pose validity"): on ordinary levels (0 to 10 px, no outliers) no solver's
-// pose breaks it, so that those numbers are the same under raw and checked (a pose the rule accepts is
-// never changed: tests/test_validity.cc) and unchanged by the rule.
+// The validity rule (docs/reference.md, "Pose validity"): on ordinary levels (0 to 10 px, no outliers) no
+// solver's pose breaks it, so that those numbers are the same under raw and checked (a pose the rule accepts
+// is never changed: tests/test_validity.cc) and unchanged by the rule.
 TEST_P(SolverProperties, NoPoseIsInvalidOnOrdinaryLevels) {
   for (CorrType type : types_) {
     std::vector<Problem> problems;

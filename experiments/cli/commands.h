@@ -46,7 +46,7 @@ inline CLI::Validator unsigned_flag() {
       "UINT64");
 }
 
-// --pose-validity checked|raw (README, "Pose validity"), for `solve` and `sweep`.
+// --pose-validity checked|raw (docs/reference.md, "Pose validity"), for `solve` and `sweep`.
 inline void add_pose_validity_flag(CLI::App* cmd, std::string* value, const std::string& default_text) {
   cmd->add_option("--pose-validity", *value,
                   "checked: a pose that breaks the validity rule is a failure; raw: kept, as the reference "
