@@ -16,6 +16,7 @@ import errno
 import lzma
 import math
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -23,6 +24,7 @@ import sys
 import tempfile
 import unittest
 import xml.etree.ElementTree as ET
+import zlib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PLOTS = os.path.join(ROOT, "plots")
@@ -550,6 +552,28 @@ def png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
+def rgb(color):
+    return tuple(int(color[i:i + 2], 16) for i in (1, 3, 5))
+
+
+def svg_texts(path):
+    """The texts of a matplotlib SVG (drawn as paths, each after a comment holding the text)."""
+    with open(path) as f:
+        return [t.strip() for t in re.findall(r"<!-- (.*?) -->", f.read(), re.S)]
+
+
+def scaled(rows, solver, name, factor):
+    """The rows of `solver` as `name`, their error columns times `factor`."""
+    out = []
+    for r in rows:
+        if r["solver"] == solver:
+            r = dict(r, solver=name)
+            for c in ("err3d_mean", "err3d_median", "err3d_q25", "err3d_q75"):
+                r[c] = repr(float(r[c]) * factor)
+            out.append(r)
+    return out
+
+
 @unittest.skipUnless(HAVE_MATPLOTLIB, f"matplotlib is not importable by {sys.executable}")
 class PlotSweepTest(unittest.TestCase):
     def plot(self, out_dir, *csvs):
@@ -572,13 +596,17 @@ class PlotSweepTest(unittest.TestCase):
             for svg in (written[1], written[3]):
                 self.assertGreater(os.path.getsize(svg), 10000)
                 self.assertEqual(ET.parse(svg).getroot().tag, "{http://www.w3.org/2000/svg}svg")
-            # Each solver's colour (plot_sweep.COLORS, in CSV order) is on the PNG: its curves were drawn.
-            colours = [(0x1f, 0x77, 0xb4), (0xd6, 0x27, 0x28), (0x2c, 0xa0, 0x2c)]
-            for png in (written[0], written[2]):
+            # Each solver's colour (plot_sweep.style_of, by name) is on the PNG: its curves were drawn.
+            import plot_sweep
+
+            solvers = {written[0]: ["ransac-epnp", "ransac-p3p", "net-grouped"],
+                       written[2]: ["net-grouped", "net-ungrouped", "net-ungrouped-wide"]}
+            for png, names in solvers.items():
                 pixels = matplotlib.image.imread(png)[:, :, :3].reshape(-1, 3) * 255
-                for c in colours:
+                for name in names:
+                    c = rgb(plot_sweep.style_of(names)[name][0])
                     exact = int((abs(pixels - c) < 2).all(axis=1).sum())
-                    self.assertGreater(exact, 200, f"{png}: colour {c}")
+                    self.assertGreater(exact, 200, f"{png}: colour {c} of {name}")
 
     def test_the_same_csv_gives_the_same_files(self):
         with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
@@ -596,6 +624,119 @@ class PlotSweepTest(unittest.TestCase):
             self.assertEqual(r.stderr.splitlines()[0],
                              f"plot_sweep: error: {bad}: not a pnpbench summary CSV, missing column(s) err3d_median")
             self.assertEqual(sorted(os.listdir(tmp)), ["table_outliers.png", "table_outliers.svg"])
+
+    def legend(self, svg):
+        """The legend entries of a figure: its texts after the legend's title line."""
+        texts = svg_texts(svg)
+        return texts[texts.index("range, dashed: mean") + 1:]
+
+    def test_one_legend_entry_per_solver(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            self.assertEqual(self.plot(tmp, data("table_noise.csv")).returncode, 0)
+            self.assertEqual(self.legend(os.path.join(tmp, "table_noise.svg")),
+                             ["ransac-epnp", "ransac-p3p", "net-grouped"])
+
+    def test_solvers_draws_only_those_in_that_order(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            r = run("plot_sweep.py", data("table_noise.csv"), data("table_outliers.csv"), "--out-dir", tmp,
+                    "--solvers", "net-grouped,ransac-epnp")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(self.legend(os.path.join(tmp, "table_noise.svg")), ["net-grouped", "ransac-epnp"])
+            # table_outliers has no net-grouped: the one of the two it has.
+            self.assertEqual(self.legend(os.path.join(tmp, "table_outliers.svg")), ["ransac-epnp"])
+            # Without failing solvers drawn there is no failure panel: the short figure.
+            r = run("plot_sweep.py", data("table_noise.csv"), "--out-dir", tmp, "--solvers", "net-grouped")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(self.legend(os.path.join(tmp, "table_noise.svg")), ["net-grouped"])
+            self.assertEqual(png_size(os.path.join(tmp, "table_noise.png")), (1320, 484))
+
+    def test_an_unknown_solver_is_one_line_exit_2_naming_the_solvers_there_are(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            noise, outliers = data("table_noise.csv"), data("table_outliers.csv")
+            r = run("plot_sweep.py", noise, "--out-dir", tmp, "--solvers", "ransac-epnp,hybrid-lm")
+            self.assertEqual((r.returncode, r.stdout, r.stderr), (2, "", (
+                f"plot_sweep: error: --solvers: no solver 'hybrid-lm' in the CSV "
+                f"({noise} has ransac-epnp, ransac-p3p, net-grouped)\n")))
+            r = run("plot_sweep.py", noise, outliers, "--out-dir", tmp, "--solvers", "x,net-grouped,y")
+            self.assertEqual((r.returncode, r.stderr), (2, (
+                f"plot_sweep: error: --solvers: no solver 'x', 'y' in any of the CSVs ({noise} has ransac-epnp, "
+                f"ransac-p3p, net-grouped; {outliers} has ransac-epnp, ransac-p3p)\n")))
+            self.assertEqual(os.listdir(tmp), [])
+            # In one CSV but not in another: that other one is an error of its own, the first is drawn.
+            r = run("plot_sweep.py", noise, outliers, "--out-dir", tmp, "--solvers", "net-grouped")
+            self.assertEqual(r.returncode, 1)
+            self.assertEqual(r.stderr.splitlines()[2], f"plot_sweep: error: {outliers}: none of the --solvers "
+                                                       "(net-grouped) is in it (it has ransac-epnp, ransac-p3p)")
+            self.assertEqual(sorted(os.listdir(tmp)), ["table_noise.png", "table_noise.svg"])
+            for bad in (["--solvers", ","], ["--solvers"], ["--frobnicate"], []):
+                with self.subTest(bad):
+                    r = run("plot_sweep.py", *([noise] if bad else []), *bad)
+                    self.assertEqual((r.returncode, len(r.stderr.splitlines())), (2, 1), r.stderr)
+                    self.assertTrue(r.stderr.startswith("plot_sweep: error: "), r.stderr)
+
+    def test_24_solvers_have_24_styles_each_by_name(self):
+        import plot_sweep
+
+        names = list(plot_sweep.KNOWN_SOLVERS) + [f"solver-{i}" for i in range(24 - len(plot_sweep.KNOWN_SOLVERS))]
+        styles = plot_sweep.style_of(names)
+        self.assertEqual(len(set(styles.values())), 24)
+        self.assertEqual(len({c for c, _ in styles.values()}), 24)
+        # A colour and its lighter shade (slot k + 10) never share a marker.
+        for k in range(10):
+            self.assertNotEqual(plot_sweep.STYLES[k][1], plot_sweep.STYLES[k + 10][1])
+        # A known solver has its style whatever the others and its position; the paper's three keep theirs.
+        for subset in (names[::-1], ["epnp-all", "ransac-epnp"], ["ransac-epnp"]):
+            for name in (n for n in subset if n in plot_sweep.KNOWN_SOLVERS):
+                self.assertEqual(plot_sweep.style_of(subset)[name], styles[name], name)
+        self.assertEqual([plot_sweep.style_of(["net-grouped", "ransac-epnp", "ransac-p3p"])[n][0]
+                          for n in ("net-grouped", "ransac-epnp", "ransac-p3p")], ["#1f77b4", "#d62728", "#2ca02c"])
+        # Another name by its hash (the same in every run), moved on to a free slot where that is taken.
+        self.assertEqual(plot_sweep.style_of(["mine"]), plot_sweep.style_of(["mine"]))
+        slot = zlib.crc32(b"mine") % 24
+        self.assertEqual(plot_sweep.style_of(["mine"])["mine"], plot_sweep.STYLES[slot])
+        holder = next(n for n, s in plot_sweep.KNOWN_SOLVERS.items() if s == slot) if slot in \
+            plot_sweep.KNOWN_SOLVERS.values() else None
+        if holder:
+            self.assertNotEqual(plot_sweep.style_of([holder, "mine"])["mine"], plot_sweep.STYLES[slot])
+        # A 25th repeats a style (there are 24).
+        self.assertEqual(len(set(plot_sweep.style_of(names + ["one-more"]).values())), 24)
+
+    def test_coinciding_and_far_off_rules(self):
+        import plot_sweep
+
+        x = [0, 1, 2]
+        same = plot_sweep.coincident({"a": (x, [1e-15, 0.5, 1.0]), "b": (x, [3e-15, 0.505, 0.99]),
+                                      "c": (x, [1e-15, 0.5, 1.03]), "d": (x, [1e-3, 0.5, 1.0]),
+                                      "e": (x, [math.nan, 0.5, 1.0]), "f": ([0, 1, 3], [1e-15, 0.5, 1.0])})
+        # b: within 2 %, its first level exact to rounding (below 1e-4 of the largest value); c 3 % off; d's
+        # first level is not exact; e lacks a level a has; f is at other levels.
+        self.assertEqual(same, {"b": "a"})
+        self.assertEqual(plot_sweep.far_off({"a": 1.0, "b": 0.2, "c": 0.24}), {"a"})
+        self.assertEqual(plot_sweep.far_off({"a": 1.0, "b": 0.3, "c": 0.3}), set())
+        self.assertEqual(plot_sweep.far_off({"a": 10, "b": 9, "c": 1, "d": 1}), {"a", "b"})
+        # At most half of them, and never against nothing.
+        self.assertEqual(plot_sweep.far_off({"a": 10, "b": 1, "c": 0.1}), {"a"})
+        self.assertEqual(plot_sweep.far_off({"a": 1.0, "b": 0.0}), set())
+
+    def test_coinciding_curves_are_noted_in_the_legend_and_a_far_off_one_is_marked(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            header, rows = read_csv(data("claims_hold", "clustering_noise.csv"))
+            # "copy" is net-grouped 1 % higher, "other" 5 % higher; "far" 100 times net-ungrouped's.
+            extra = (scaled(rows, "net-grouped", "copy", 1.01) + scaled(rows, "net-grouped", "other", 1.05)
+                     + scaled(rows, "net-ungrouped", "far", 100))
+            path = os.path.join(tmp, "coincide_noise.csv")
+            write_csv(path, header, rows + extra)
+            self.assertEqual(self.plot(tmp, path).returncode, 0)
+            svg = os.path.join(tmp, "coincide_noise.svg")
+            self.assertEqual(self.legend(svg), ["net-grouped", "net-ungrouped", "net-ungrouped-wide",
+                                                "copy (= net-grouped)", "other", "far"])
+            texts = svg_texts(svg)
+            self.assertIn("linear scale; △ median above the axis", texts)
+            self.assertIn("log scale", texts)
+            # Without "far" the linear panel has nothing off it.
+            write_csv(path, header, rows + extra[:-3])
+            self.assertEqual(self.plot(tmp, path).returncode, 0)
+            self.assertIn("linear scale", svg_texts(svg))
 
 
 HEAD = ["# pnpbench errors v1", "# name test_noise", "# swept noise_px", "# failure_policy exclude"]
