@@ -93,6 +93,51 @@ TEST(Cli, WrongFlagsAreRejected) {
                "solver 'ransac-epnp': solver option 'iterations' 'lots' is not an integer");
 }
 
+// Every usage error, CLI11's own included, is one line "pnpbench: error: ..." and exit 2 (CLI11 alone printed
+// two lines and exited 105, 106, 109 or 114); --help still prints its text and exits 0.
+TEST(Cli, UsageErrorsAreOneLineAndExit2) {
+  write(tmp("ok.toml"), kConfig);
+  const std::string ok = tmp("ok.toml");
+  const std::string subcommands = "(one of list, solve, score, sweep, merge, generate, reproduce, compare" +
+                                  std::string(built_with_torch() ? ", train, bench-nets)" : ")");
+  struct Case {
+    std::string args, message;
+  };
+  const std::vector<Case> cases = {
+      {"", "a subcommand is required " + subcommands},
+      {"frobnicate", "unknown subcommand 'frobnicate' " + subcommands},
+      {"--frobnicate", "unknown option '--frobnicate' before the subcommand " + subcommands},
+      {"--frobnicate list", "The following argument was not expected: --frobnicate"},
+      {"sweep --config " + ok + " --frobnicate", "The following argument was not expected: --frobnicate"},
+      {"list extra", "The following argument was not expected: extra"},
+      {"solve --solver ransac-epnp --in " + ok, "--out is required"},
+      {"sweep --config " + ok + " --threads abc", "--threads: Value abc not in range 0 to 256"},
+      {"sweep --config " + ok + " --samples -3",
+       "--samples: value -3 is out of range (allowed: 1 to 10000000)"},
+      {"sweep --config /no/such/file.toml", "--config: File does not exist: /no/such/file.toml"},
+      {"sweep --config " + ok + " --config " + ok + " --out " + tmp("x.csv"),
+       "--config given 2 times; it takes one value"},
+      {"score --problems " + ok + " --estimates " + ok + " --estimates " + ok + " --out " + tmp("x.csv"),
+       "--estimates given 2 times; it takes one value"},
+  };
+  for (const Case& c : cases) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.rc, 2) << c.args << ": " << r.out;
+    EXPECT_EQ(r.out, "pnpbench: error: " + c.message + "\n") << c.args;
+  }
+  for (const char* help : {"--help", "score --help"}) {
+    const Result r = run(help);
+    EXPECT_EQ(r.rc, 0) << r.out;
+    EXPECT_NE(r.out.find("Usage:"), std::string::npos) << r.out;
+  }
+  // A file that cannot be read is a runtime error: one line, exit 1 as before.
+  const Result bad = run("score --problems " + ok + " --estimates " + ok + " --out " + tmp("x.csv"));
+  EXPECT_EQ(bad.rc, 1) << bad.out;
+  EXPECT_EQ(bad.out, "pnpbench: error: " + ok +
+                         ":1: unknown record 'seed = 5' (expected camera, pose, keypoint, "
+                         "corr or level)\n");
+}
+
 // Issue 12: --threads 100000 crashed `sweep` and `solve` (20000 hung once); above 256 it is an error that
 // says the range, for every subcommand that takes the flag.
 TEST(Cli, ThreadCountsBeyondTheLimitAreRejected) {

@@ -7,12 +7,44 @@
 #include <iostream>
 #include <new>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "experiments/cli/commands.h"
 #include "experiments/register_all.h"
 
 namespace pnpbench {
 namespace {
+
+// Exit status of a usage error (a bad flag, value or subcommand), as for the scripts of plots/; a runtime
+// error (a file that cannot be read) exits 1.
+constexpr int kUsageExit = 2;
+
+// CLI11's message for a usage error, on one line, where needed said more plainly: an unknown word before any
+// subcommand is named (CLI11 only says that a subcommand is required), and an option given twice.
+std::string usage_message(const CLI::App& app, const CLI::ParseError& e) {
+  std::string message = e.what();
+  if (e.get_name() == "RequiredError" && app.get_subcommands().empty()) {
+    std::string names;
+    for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    const std::vector<std::string> rest = app.remaining();
+    if (rest.empty())
+      message = "a subcommand is required (one of " + names + ")";
+    else if (rest[0].rfind('-', 0) == 0)
+      message = "unknown option '" + rest[0] + "' before the subcommand (one of " + names + ")";
+    else
+      message = "unknown subcommand '" + rest[0] + "' (one of " + names + ")";
+  }
+  const std::string twice = ": At Most 1 required but received ";
+  const size_t at = message.find(twice);
+  if (e.get_name() == "ArgumentMismatch" && at != std::string::npos)
+    message =
+        message.substr(0, at) + " given " + message.substr(at + twice.size()) + " times; it takes one value";
+  for (char& c : message)
+    if (c == '\n' || c == '\r') c = ' ';
+  return message;
+}
 
 int main_impl(int argc, char** argv) {
   register_all_solvers();
@@ -32,7 +64,11 @@ int main_impl(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --help-all print their text and exit 0; every other parse error is one line and exit 2,
+    // not CLI11's own two lines and codes (105, 106, 109, 114, ...).
+    if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::cerr << "pnpbench: error: " << usage_message(app, e) << '\n';
+    return kUsageExit;
   }
   return exit_code;
 }
