@@ -280,9 +280,14 @@ std::vector<EstimateRecord> read_estimates_csv(const std::string& path) {
   static const std::vector<std::string> kPose = {"r00", "r01", "r02", "r10", "r11", "r12",
                                                  "r20", "r21", "r22", "t0",  "t1",  "t2"};
   static const std::vector<std::string> kErrors = {"err3d", "err2d_px", "rot_deg", "trans_pct"};
-  std::vector<std::string> known = {"problem", "solver", "success", "inliers", "ms", "invalid", "message"};
+  // Every column, in the order write_estimates_csv writes them.
+  std::vector<std::string> known = {"problem", "solver", "success", "inliers", "ms"};
   known.insert(known.end(), kPose.begin(), kPose.end());
   known.insert(known.end(), kErrors.begin(), kErrors.end());
+  known.insert(known.end(), {"invalid", "message"});
+  auto is_column = [&](const std::string& name) {
+    return std::find(known.begin(), known.end(), name) != known.end();
+  };
 
   std::vector<EstimateRecord> out;
   std::map<std::string, size_t> col;  // column name -> field index
@@ -299,13 +304,17 @@ std::vector<EstimateRecord> read_estimates_csv(const std::string& path) {
     bool ok = true;
     const std::vector<std::string> f = split_csv_line(line, &ok);
     if (!ok) fail("unterminated quote");
-    if (col.empty()) {
+    // A header: the first line, and any later line made of column names only (a row's success is 0 or 1),
+    // so that the files of several solvers, each with its own header and columns, can be concatenated.
+    if (col.empty() || std::all_of(f.begin(), f.end(), is_column)) {
+      col.clear();
       for (size_t i = 0; i < f.size(); ++i) {
-        if (std::find(known.begin(), known.end(), f[i]) == known.end())
-          fail(
-              "unknown column " + quoted_excerpt(f[i]) +
-              " in the header (an estimates CSV has problem, solver, success, inliers, ms, r00..r22, t0..t2, "
-              "err3d, err2d_px, rot_deg, trans_pct, message)");
+        if (!is_column(f[i])) {
+          std::string all;
+          for (const std::string& c : known) all += (all.empty() ? "" : ", ") + c;
+          fail("unknown column " + quoted_excerpt(f[i]) + " in the header (an estimates CSV has " + all +
+               ")");
+        }
         if (!col.emplace(f[i], i).second) fail("column '" + f[i] + "' appears twice in the header");
       }
       std::vector<std::string> required = {"problem", "solver", "success"};

@@ -62,8 +62,9 @@ struct EstimateRecord {
 };
 // Columns by name from the header: problem, solver, success, r00..r22 and t0..t2 are required; inliers, ms,
 // the four errors (recomputed by whoever scores, so only checked to be numbers >= 0) and message are
-// optional. A failure (success 0) leaves the pose empty; a success gives twelve finite numbers. Throws
-// std::runtime_error "PATH:LINE: what is wrong".
+// optional. A failure (success 0) leaves the pose empty; a success gives twelve finite numbers. A later line
+// of column names only is a header again, for the rows after it: files concatenated (cat a.csv b.csv), each
+// with its own header and columns, read as one. Throws std::runtime_error "PATH:LINE: what is wrong".
 std::vector<EstimateRecord> read_estimates_csv(const std::string& path);
 
 }  // namespace pnpbench

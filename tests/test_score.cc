@@ -30,9 +30,9 @@ using pnpbench::testing::file_contents;
 
 using testing::expect_error;
 
-// Every column of the rows of `solver` in the two files but ms_per_solve (timing), cell by cell.
+// Every column of the rows of `solver` in the two files but ms_per_solve (timing) and `skip`, cell by cell.
 void expect_rows_equal_but_timing(const std::string& sweep_csv, const std::string& score_csv,
-                                  const std::string& solver) {
+                                  const std::string& solver, const std::string& skip = "") {
   const SummaryTable sweep = read_summary_csv(sweep_csv), score = read_summary_csv(score_csv);
   std::vector<const SummaryRow*> a, b;
   for (const SummaryRow& r : sweep.rows)
@@ -43,7 +43,7 @@ void expect_rows_equal_but_timing(const std::string& sweep_csv, const std::strin
   ASSERT_EQ(b.size(), a.size()) << solver;
   for (size_t i = 0; i < a.size(); ++i)
     for (const std::string& c : summary_columns()) {
-      if (c == "ms_per_solve") continue;
+      if (c == "ms_per_solve" || c == skip) continue;
       EXPECT_EQ(a[i]->cell(c), b[i]->cell(c)) << solver << " row " << i << " " << c;
     }
 }
@@ -107,6 +107,52 @@ TEST_F(ScoreFiles, SolveEstimatesReproduceTheSweepRows) {
   EXPECT_EQ(t.rows[1].outlier_ratio, 0.6);
   EXPECT_EQ(t.rows[2].solver, "ransac-epnp");
   expect_rows_equal_but_timing(tmp("sweep.csv"), tmp("out.csv"), "ransac-epnp");
+}
+
+// The files of two solvers concatenated, each with its header: `solve`'s 23 columns and a user's file of the
+// 15 required ones (the reader said "expected 23 fields, got 15" at the second header), read as one.
+TEST_F(ScoreFiles, ConcatenatedFilesWithTheirHeadersScoreAsOne) {
+  ASSERT_EQ(run_cli("sweep --quiet --config " + tmp("cfg.toml") + " --out " + tmp("sweep.csv")).rc, 0);
+  // ransac-epnp's file cut to problem, solver, success, r00..r22, t0..t2 (fields 0-2 and 5-16).
+  std::istringstream in(file_contents(tmp("ransac-epnp.csv")));
+  std::string short_file;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    ASSERT_GE(f.size(), 17u) << line;
+    std::string cut;
+    for (size_t i = 0; i < 17; ++i)
+      if (i < 3 || i >= 5) cut += (cut.empty() ? "" : ",") + f[i];
+    short_file += cut + "\n";
+  }
+  ASSERT_EQ(short_file.substr(0, short_file.find('\n')),
+            "problem,solver,success,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2");
+  for (const std::string& second : {file_contents(tmp("ransac-epnp.csv")), short_file}) {
+    write_text(tmp("cat.csv"), file_contents(tmp("epnp-all.csv")) + second);
+    const testing::CliResult r = score(tmp("cat.csv"));
+    ASSERT_EQ(r.rc, 0) << r.out;
+    const SummaryTable t = read_summary_csv(tmp("out.csv"));
+    ASSERT_EQ(t.rows.size(), 4u);
+    EXPECT_EQ(t.rows[0].solver, "epnp-all");
+    EXPECT_EQ(t.rows[2].solver, "ransac-epnp");
+    expect_rows_equal_but_timing(tmp("sweep.csv"), tmp("out.csv"), "epnp-all");
+    // The short file has no invalid column: its invalid poses (4 at 60 % outliers) are not known.
+    expect_rows_equal_but_timing(tmp("sweep.csv"), tmp("out.csv"), "ransac-epnp",
+                                 second == short_file ? "invalid" : "");
+  }
+  // A row under the second header has that header's fields; a bad second header is named by its line.
+  const size_t first_lines = 1 + 30;  // the header and 30 problems (15 per level)
+  const std::string full = file_contents(tmp("ransac-epnp.csv"));
+  write_text(tmp("cat.csv"), file_contents(tmp("epnp-all.csv")) +
+                                 short_file.substr(0, short_file.find('\n') + 1) +
+                                 full.substr(full.find('\n') + 1));
+  expect_error(score(tmp("cat.csv")),
+               tmp("cat.csv") + ":" + std::to_string(first_lines + 2) + ": expected 15 fields, got 23");
+  write_text(tmp("cat.csv"), file_contents(tmp("epnp-all.csv")) + "problem,solver,success\n");
+  expect_error(score(tmp("cat.csv")),
+               tmp("cat.csv") + ":" + std::to_string(first_lines + 1) +
+                   ": not a pnpbench estimates CSV: column 'r00' missing from the header");
 }
 
 TEST_F(ScoreFiles, FailurePolicyIsTheSweeps) {
@@ -180,7 +226,11 @@ TEST_F(ScoreFiles, MalformedEstimatesNameFileAndLine) {
   expect_error(score(tmp("bad.csv")),
                ":1: not a pnpbench estimates CSV: column 'r01' missing from the header");
   write_text(tmp("bad.csv"), header + ",colour\n");
-  expect_error(score(tmp("bad.csv")), ":1: unknown column 'colour' in the header");
+  expect_error(
+      score(tmp("bad.csv")),
+      ":1: unknown column 'colour' in the header (an estimates CSV has problem, solver, success, inliers, "
+      "ms, r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, err3d, err2d_px, rot_deg, trans_pct, "
+      "invalid, message)");
   write_text(tmp("bad.csv"), "problem,problem\n");
   expect_error(score(tmp("bad.csv")), ":1: column 'problem' appears twice in the header");
   write_text(tmp("bad.csv"), "# nothing\n");

@@ -111,7 +111,10 @@ void add_solve_commands(CLI::App& app, int* exit_code) {
   score_cmd->add_option("--problems", score->problems, "Problems CSV (with ground truth)")
       ->required()
       ->check(CLI::ExistingFile);
-  score_cmd->add_option("--estimates", score->estimates, "Estimates CSV (the format `solve` writes)")
+  score_cmd
+      ->add_option("--estimates", score->estimates,
+                   "Estimates CSV (the format `solve` writes); for several solvers, their files concatenated "
+                   "(cat a.csv b.csv > ab.csv: each may keep its header)")
       ->required()
       ->check(CLI::ExistingFile);
   score_cmd->add_option("--out", score->out, "Summary CSV: a row per solver and level record")->required();
