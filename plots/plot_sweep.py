@@ -269,9 +269,10 @@ def draw(path, out_dir, names=None, rows=None):
     legend = fig.legend(handles=handles, loc="center left", bbox_to_anchor=(0.0, 0.5), fontsize=8,
                         frameon=False, handlelength=2.2, title_fontsize=8, alignment="left",
                         title="line: median, band: interquartile\nrange, dashed: mean")
-    box = legend.get_window_extent(fig.canvas.get_renderer())
+    fig.canvas.draw()
+    box = legend.get_window_extent()
     width, height = fig.get_size_inches()
-    needed = box.height / fig.dpi + 0.3
+    needed = box.height / fig.dpi + 0.6  # with room above and below
     if needed > height:
         fig.set_size_inches(width, needed)
         height = needed
