@@ -635,6 +635,17 @@ class PlotSweepTest(unittest.TestCase):
             self.assertEqual(self.plot(tmp, data("table_noise.csv")).returncode, 0)
             self.assertEqual(self.legend(os.path.join(tmp, "table_noise.svg")),
                              ["ransac-epnp", "ransac-p3p", "net-grouped"])
+            # 24 solvers (no failures): 24 entries, the figure taller than 4.4 in so that they fit.
+            header, rows = read_csv(data("claims_hold", "clustering_noise.csv"))
+            names = [f"s{i}" for i in range(24)]
+            many = [r for i, n in enumerate(names) for r in scaled(rows, "net-grouped", n, 1 + 0.1 * i)]
+            path = os.path.join(tmp, "many_noise.csv")
+            write_csv(path, header, many)
+            self.assertEqual(self.plot(tmp, path).returncode, 0)
+            self.assertEqual(self.legend(os.path.join(tmp, "many_noise.svg")), names)
+            width, height = png_size(os.path.join(tmp, "many_noise.png"))
+            self.assertEqual(width, 1320)
+            self.assertGreater(height, 484)
 
     def test_solvers_draws_only_those_in_that_order(self):
         with tempfile.TemporaryDirectory() as tmp:
