@@ -36,6 +36,8 @@ include(GNUInstallDirs)
 # Installed headers keep the source tree's include paths below this ("solvers/solver.h"): README,
 # "Installing the library".
 set(PNPBENCH_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/pnpbench)
+# Headers configured by CMake (solvers/version.h), in the same layout.
+set(PNPBENCH_GENERATED_INCLUDEDIR ${PROJECT_BINARY_DIR}/generated/include)
 # An instrumented module cannot be loaded into the uninstrumented interpreter (the sanitizer runtime must come
 # first in the process), so a sanitizer build leaves the module out.
 if(PNPBENCH_BUILD_PYTHON AND PNPBENCH_SANITIZE)

@@ -1,12 +1,14 @@
 # `cmake --install BUILD --prefix P`: the headers under P/include/pnpbench/ (the source layout, so that
 # "solvers/solver.h" is included as in the tree), the static libraries, the pnpbench binary, the Python
 # module (python/CMakeLists.txt) and the CMake package P/lib/cmake/pnpbench/, whose pnpbench::pnpbench links
-# the whole pipeline and finds its dependencies (pnpbenchConfig.cmake.in).
+# the whole pipeline and finds its dependencies (pnpbenchConfig.cmake.in), and whose pnpbench::plugin is what a
+# solver plugin builds against (solvers/plugin.h). Every installed header compiles on its own in a consumer
+# of pnpbench::pnpbench (tests/test_consumer.sh).
 include(CMakePackageConfigHelpers)
 
 set(_pnpbench_header_dirs common synth solvers experiments)
 set(_pnpbench_libraries pnpbench_parse pnpbench_toml pnpbench_file_io pnpbench_synth pnpbench_solvers pnpbench_experiments
-                        pnpbench_register pnpbench)
+                        pnpbench_register pnpbench pnpbench_plugin)
 if(PNPBENCH_WITH_TORCH)
   list(APPEND _pnpbench_header_dirs nets)  # nets/pose_net.h and train.h include LibTorch's headers
   list(APPEND _pnpbench_libraries pnpbench_nets_core pnpbench_nets)
@@ -15,6 +17,7 @@ foreach(dir ${_pnpbench_header_dirs})
   file(GLOB _headers CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/${dir}/*.h)
   install(FILES ${_headers} DESTINATION ${PNPBENCH_INSTALL_INCLUDEDIR}/${dir})
 endforeach()
+install(FILES ${PNPBENCH_GENERATED_INCLUDEDIR}/solvers/version.h DESTINATION ${PNPBENCH_INSTALL_INCLUDEDIR}/solvers)
 
 install(TARGETS ${_pnpbench_libraries} EXPORT pnpbenchTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

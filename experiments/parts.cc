@@ -12,6 +12,7 @@
 #include "common/parse.h"
 #include "experiments/config.h"
 #include "experiments/csv.h"
+#include "synth/rng.h"
 
 namespace pnpbench {
 namespace {
@@ -44,6 +45,26 @@ class LineChecksum {
   uint64_t h_ = 1469598103934665603ULL;
 };
 
+// The fingerprint a part carries: the config's, and where a solver has a digest (weights, a plugin's build:
+// SweepResults::digests) a digest of both, so that parts of two builds are parts of different sweeps.
+std::string part_fingerprint(const SweepConfig& config, const std::vector<std::string>& digests) {
+  std::string text = config.fingerprint();
+  bool any = false;
+  for (size_t s = 0; s < digests.size(); ++s) {
+    if (digests[s].empty()) continue;
+    any = true;
+    text += "|" + std::to_string(s) + "=" + digests[s];
+  }
+  if (!any) return config.fingerprint();
+  uint64_t h = 0x243f6a8885a308d3ULL;
+  for (char c : text) h = mix64(h ^ static_cast<unsigned char>(c));
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
+  return buf;
+}
+
+constexpr const char* kDigestPrefix = "# digest ";
+
 }  // namespace
 
 void parse_shard(const std::string& text, int* index, int* count) {
@@ -65,7 +86,7 @@ void parse_shard(const std::string& text, int* index, int* count) {
 void write_part_csv(const SweepResults& r, const std::string& path) {
   std::ostringstream out;
   const SweepConfig& c = r.config;
-  out << "# fingerprint " << c.fingerprint() << '\n';
+  out << "# fingerprint " << part_fingerprint(c, r.digests) << '\n';
   out << "# shard " << r.shard_index << '/' << r.shard_count << '\n';
   out << "# name " << c.name << '\n';
   out << "# samples " << c.samples << '\n';
@@ -75,6 +96,8 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
   out << "# pose_validity " << to_string(c.pose_validity) << '\n';
   std::istringstream text(c.toml_text);
   for (std::string line; std::getline(text, line);) out << "#config " << line << '\n';
+  for (size_t s = 0; s < r.digests.size(); ++s)
+    if (!r.digests[s].empty()) out << kDigestPrefix << s << ' ' << r.digests[s] << '\n';
   for (size_t s = 0; s < r.notes.size(); ++s)
     for (size_t l = 0; l < r.notes[s].size(); ++l)
       if (!r.notes[s][l].empty()) out << "# note " << s << ' ' << l << ' ' << r.notes[s][l] << '\n';
@@ -125,6 +148,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     const std::string checksum = line.substr(std::string(kChecksumPrefix).size());
     std::map<std::string, std::string> header;
     std::vector<std::string> note_lines;
+    std::vector<std::string> digest_lines;
     std::string toml;
     while (std::getline(in, line)) {
       ++line_no;
@@ -133,6 +157,8 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         toml += (line.size() > 8 ? line.substr(8) : "") + "\n";
       } else if (line.rfind("# note ", 0) == 0) {
         note_lines.push_back(line.substr(7));
+      } else if (line.rfind(kDigestPrefix, 0) == 0) {
+        digest_lines.push_back(line.substr(std::string(kDigestPrefix).size()));
       } else if (line.rfind("# ", 0) == 0) {
         const size_t sp = line.find(' ', 2);
         header[line.substr(2, sp == std::string::npos ? std::string::npos : sp - 2)] =
@@ -154,7 +180,16 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     } catch (const std::exception& e) {
       throw fail(std::string("bad header: ") + e.what());
     }
-    if (config.fingerprint() != header["fingerprint"])
+    std::vector<std::string> digests(config.solvers.size());
+    for (const std::string& d : digest_lines) {
+      std::istringstream ds(d);
+      size_t s = 0;
+      std::string digest, rest;
+      if (!(ds >> s >> digest) || (ds >> rest) || s >= digests.size() || !digests[s].empty())
+        throw fail("malformed digest line " + quoted_excerpt(kDigestPrefix + d));
+      digests[s] = digest;
+    }
+    if (part_fingerprint(config, digests) != header["fingerprint"])
       throw fail("the embedded config does not match the fingerprint: the file was edited");
     // Parts from before the swept header line say it only in their config; where given, they agree.
     if (header.count("swept") && header["swept"] != to_string(config.axis.variable))
@@ -173,7 +208,16 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.results.assign(config.solvers.size(),
                             std::vector<std::vector<SampleResult>>(config.num_levels()));
       merged.notes.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
+      merged.digests = digests;
       for (int level = 0; level < config.num_levels(); ++level) merged.levels.push_back(config.level(level));
+    } else if (digests != merged.digests && config.fingerprint() == merged.config.fingerprint()) {
+      // The same sweep, but a solver of another build: a plugin rebuilt or weights replaced between shards.
+      size_t s = 0;
+      while (digests[s] == merged.digests[s]) ++s;
+      auto shown = [](const std::string& d) { return d.empty() ? std::string("none") : d; };
+      throw fail("solver " + quoted_excerpt(config.solvers[s]) + " is of another build here (digest " +
+                 shown(digests[s]) + ") than in the first part (digest " + shown(merged.digests[s]) +
+                 "): a plugin rebuilt or weights replaced between shards; run every shard with one build");
     } else if (header["fingerprint"] != fingerprint) {
       throw fail("part of a different sweep (fingerprint " + quoted_excerpt(header["fingerprint"]) +
                  ", expected " + fingerprint + ")");

@@ -1,7 +1,9 @@
 // Part files of a sharded sweep (`pnpbench sweep --shard K/N`) and their merge: a shard's per-problem results
 // at full precision, with the config, its fingerprint and the swept axis in '#' header lines
 // ("# pnpbench sweep part v2", then "# checksum fnv1a64 HEX": FNV-1a 64 of every other line of the file, each
-// with its newline). Merged, they give the SweepResults of the unsharded run.
+// with its newline). A solver with a digest (SolverRegistry::weights_digest: weights, a plugin's build) has a
+// "# digest S HEX" line, and the digests enter the part's fingerprint. Merged, they give the SweepResults of
+// the unsharded run.
 #pragma once
 
 #include <string>
@@ -19,7 +21,8 @@ void write_part_csv(const SweepResults& results, const std::string& path);
 // Reads parts written by write_part_csv and joins them; throws std::runtime_error "PATH:LINE: ..." when a
 // part's checksum does not match (an edited part), a part is of version 1 (no checksum: run its shard
 // again), a number is malformed or out of its range, the parts come from different sweeps, a shard is
-// missing or doubled, or a problem is missing.
+// missing or doubled, a solver's digest differs between parts (two builds of a plugin, two sets of weights),
+// or a problem is missing.
 SweepResults merge_parts(const std::vector<std::string>& paths);
 
 }  // namespace pnpbench

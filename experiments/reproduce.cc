@@ -234,17 +234,15 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
         one.solvers = {name};
         one.solver_options.clear();
         if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
-        // The fingerprint covers the config, not a network's weight files: a learned solver's rows are
-        // keyed by its weights' digest too, so that new weights never meet rows of the old ones, and a
-        // learned solver without a digest is not cached.
+        // The fingerprint covers the config, not a network's weight files or a plugin's build: such a
+        // solver's rows are keyed by their digest too, so that new weights or a rebuilt plugin never meet
+        // rows of the old ones, and a learned solver without a digest is not cached.
         const SolverRegistry& registry = SolverRegistry::instance();
         std::string key = one.fingerprint();
         bool cacheable = !options.cache_dir.empty();
-        if (registry.info(name).learned) {
-          const std::string digest = registry.weights_digest(name, one.solver_params(name));
-          cacheable = cacheable && !digest.empty();
-          key += "." + digest;
-        }
+        const std::string digest = registry.weights_digest(name, one.solver_params(name));
+        if (registry.info(name).learned) cacheable = cacheable && !digest.empty();
+        if (!digest.empty()) key += "." + digest;
         const std::string cached =
             cacheable
                 ? (fs::path(options.cache_dir) / (config.name + "." + name + "." + key + ".csv")).string()

@@ -31,7 +31,8 @@ struct ReproduceOptions {
   // Where each (figure, solver) sweep's rows and per-problem errors are kept, named by the sweep's
   // fingerprint (levels, samples, seed, protocol, solver options), and reused instead of run again. Empty:
   // no cache, everything runs. A learned solver's rows are keyed by its weights' digest as well
-  // (SolverInfo::weights_digest). The cache trusts its files: clear it after changing a solver's code.
+  // (SolverInfo::weights_digest), a plugin's solver's by its shared library's
+  // (SolverRegistry::weights_digest). The cache trusts its files: clear it after changing a solver's code.
   std::string cache_dir;
   // Solvers to leave out of every figure (named in the summary like those that cannot be made), e.g. the
   // networks where their inference would not fit the time at hand.

@@ -220,6 +220,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   out.shard_count = options.shard_count;
   out.results.assign(solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
   out.notes.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
+  for (const std::string& name : config.solvers)
+    out.digests.push_back(registry.weights_digest(name, config.solver_params(name)));
   for (int level = 0; level < config.num_levels(); ++level) out.levels.push_back(config.level(level));
 
   std::vector<int64_t> indices;

@@ -79,6 +79,9 @@ struct SweepResults {
   std::vector<std::vector<std::vector<SampleResult>>> results;
   // notes[s][l]: what the tuning of solver s chose for level l (the solver_note column); often empty.
   std::vector<std::vector<std::string>> notes;
+  // digests[s]: SolverRegistry::weights_digest of solver s (its weight files, its plugin's build), empty for
+  // a built-in classical solver; part files carry them so that merge never joins shards of two builds.
+  std::vector<std::string> digests;
 };
 
 // Solver `name` of the config, with its options. Throws std::invalid_argument for an unknown solver or

@@ -19,7 +19,12 @@ SolverRegistry& SolverRegistry::instance() {
 }
 
 void SolverRegistry::add(SolverInfo info) {
-  if (contains(info.name)) throw std::logic_error("solver '" + info.name + "' registered twice");
+  if (contains(info.name)) {
+    const std::string& first = this->info(info.name).plugin;
+    throw std::logic_error(
+        "solver '" + info.name + "' registered twice (" +
+        (first.empty() ? "pnpbench has a solver of that name" : "first by plugin " + first) + ")");
+  }
   infos_.push_back(std::move(info));
 }
 
@@ -99,7 +104,9 @@ std::string SolverRegistry::weights_digest(const std::string& name, const Solver
     split_lm_params(params, &base_params, &lm_params);
   }
   const SolverInfo& entry = info(name);
-  return entry.weights_digest ? entry.weights_digest(base_params) : "";
+  const std::string weights = entry.weights_digest ? entry.weights_digest(base_params) : "";
+  if (entry.plugin_digest.empty()) return weights;
+  return weights + (weights.empty() ? "" : "-") + "plugin" + entry.plugin_digest;
 }
 
 std::string file_digest(const std::vector<std::string>& paths) {

@@ -38,7 +38,15 @@ struct SolverInfo {
   // and a thread count, the plain solver that solves the level. Without it the sweep uses make(params).
   std::function<LevelTuning(const SolverParams&, const GeneratorOptions&, uint64_t tuning_seed, int threads)>
       tune = nullptr;
+  // Set by the plugin loader for a plugin's solver (solvers/plugin.h), left empty by everyone else: the
+  // plugin ("PATH (version V)", for `pnpbench list` and messages) and a digest of its shared library, which
+  // SolverRegistry::weights_digest adds to the solver's digest. (Initialised, so that the brace-initialised
+  // entries of the built-in solvers need not name them.)
+  std::string plugin = "";
+  std::string plugin_digest = "";
 };
+
+class PluginLoader;
 
 class SolverRegistry {
  public:
@@ -52,12 +60,16 @@ class SolverRegistry {
   std::unique_ptr<Solver> make(const std::string& name, const SolverParams& params = {}) const;
   // The entry of `name`; for NAME+lm, NAME's (the hybrid is learned when NAME is). Throws like make().
   const SolverInfo& info(const std::string& name) const;
-  // The weights digest of a learned solver made with `params` (for NAME+lm: NAME's, from its options);
-  // empty for a classical one.
+  // The digest of what, besides the problem and its options, the poses of `name` made with `params` depend
+  // on (for NAME+lm: NAME's, from its options): a learned solver's weight files (SolverInfo::weights_digest)
+  // and a plugin's shared library (SolverInfo::plugin_digest). Empty for a built-in classical solver. Part
+  // files carry it per solver (merge refuses parts whose digests differ), and `reproduce --cache` keys rows
+  // by it.
   std::string weights_digest(const std::string& name, const SolverParams& params) const;
   std::vector<SolverInfo> list() const;  // sorted by name
 
  private:
+  friend class PluginLoader;  // adds a plugin's solvers all or nothing (solvers/plugin.cc)
   std::unique_ptr<Solver> make_unchecked(const std::string& name, const SolverParams& params) const;
   std::vector<SolverInfo> infos_;
 };

@@ -7,9 +7,12 @@
 #include <iostream>
 #include <new>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "experiments/cli/commands.h"
 #include "experiments/register_all.h"
+#include "solvers/plugin.h"
 
 namespace pnpbench {
 namespace {
@@ -22,6 +25,17 @@ int main_impl(int argc, char** argv) {
   CLI::App app{
       "pnpbench: classical and learned PnP solvers on the synthetic protocol of Hu et al. (CVPR 2020)"};
   app.require_subcommand(1);
+  // Options of the app are accepted after the subcommand too: `pnpbench sweep --plugin P ...`.
+  app.fallthrough();
+  // Loaded as the option is parsed, before any subcommand runs (or, for a bad plugin, in place of it).
+  app.add_option_function<std::vector<std::string>>(
+         "--plugin",
+         [](const std::vector<std::string>& paths) {
+           for (const std::string& path : paths) load_solver_plugin(path);
+         },
+         "Load a solver plugin (a shared library, solvers/plugin.h) whose solvers every subcommand can then "
+         "name (repeatable)")
+      ->type_name("LIB.so");
   int exit_code = 0;
   add_solve_commands(app, &exit_code);
   add_sweep_commands(app, &exit_code);

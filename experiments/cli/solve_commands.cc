@@ -22,6 +22,7 @@ namespace {
 int run_list() {
   for (const SolverInfo& info : SolverRegistry::instance().list()) {
     std::cout << info.name << "\n    " << info.description << '\n';
+    if (!info.plugin.empty()) std::cout << "    from plugin " << info.plugin << '\n';
     if (!info.option_keys.empty()) {
       std::cout << "    options:";
       for (const std::string& k : info.option_keys) std::cout << ' ' << k;
