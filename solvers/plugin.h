@@ -54,6 +54,8 @@ struct pnpbench_plugin_call {
 // The entry point's type: returns 0 (kPluginOk) when it registered its solvers, kPluginAbiMismatch when the
 // keys differ (registry untouched), kPluginFailed with `error` set when registering failed.
 typedef int (*pnpbench_register_solvers_fn)(pnpbench_plugin_call* call);
+// The entry point itself, defined by the plugin (PNPBENCH_PLUGIN) and looked up by the host with dlsym.
+int pnpbench_register_solvers(pnpbench_plugin_call* call);
 
 }  // extern "C"
 

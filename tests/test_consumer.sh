@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The installed package as a downstream project meets it: `cmake --install` of this build into a temporary
-# prefix, examples/consumer configured against it with find_package(pnpbench), built and run; the installed
-# headers, binary and (where built) Python module checked too.
+# prefix, examples/consumer configured against it with find_package(pnpbench), built and run; every installed
+# header compiled alone against the exported target; examples/plugin built against it, in two versions, and
+# swept with by the installed binary (listed, three shards merged into the unsharded CSV, parts of the two
+# versions refused by merge); the installed binary and (where built) Python module checked too.
 #   tests/test_consumer.sh CMAKE BUILD_DIR SOURCE_DIR PYTHON PYTHON_INSTALL_DIR [LINK_FLAGS [CXX]]
 # (PYTHON and PYTHON_INSTALL_DIR empty: no module; LINK_FLAGS for the consumer, e.g. a sanitizer runtime; CXX
 # the compiler the package was built with.)
@@ -29,6 +31,80 @@ grep -q "pnpbench_DIR:PATH=$prefix/lib/cmake/pnpbench" "$tmp/consumer/CMakeCache
 "$tmp/consumer/consumer"
 
 "$prefix/bin/pnpbench" list | grep -q "^ransac-epnp$" || { echo "FAIL: the installed pnpbench does not list ransac-epnp"; exit 1; }
+
+# Every installed header compiles on its own in a project that only finds the package and links its target:
+# one translation unit per header, the list generated from the prefix so that a new header is covered.
+headers=$tmp/headers
+mkdir -p "$headers/src"
+n_headers=0
+while IFS= read -r h; do
+  rel=${h#"$prefix/include/pnpbench/"}
+  printf '#include "%s"\n' "$rel" >"$headers/src/$(echo "$rel" | tr '/.' '__').cc"
+  n_headers=$((n_headers + 1))
+done < <(find "$prefix/include/pnpbench" -name '*.h' | sort)
+[ "$n_headers" -ge 30 ] || { echo "FAIL: only $n_headers headers installed"; exit 1; }
+cat >"$headers/CMakeLists.txt" <<'CMAKE'
+cmake_minimum_required(VERSION 3.18)
+project(pnpbench_headers LANGUAGES CXX)
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+find_package(pnpbench REQUIRED)
+file(GLOB sources ${CMAKE_SOURCE_DIR}/src/*.cc)
+add_library(headers OBJECT ${sources})
+target_link_libraries(headers PRIVATE pnpbench::pnpbench)
+CMAKE
+"$cmake_bin" -S "$headers" -B "$headers/build" -DCMAKE_PREFIX_PATH="$prefix" ${cxx:+-DCMAKE_CXX_COMPILER="$cxx"} \
+  >"$tmp/headers_configure.log" || { cat "$tmp/headers_configure.log"; exit 1; }
+"$cmake_bin" --build "$headers/build" -j 2 >"$tmp/headers_build.log" 2>&1 ||
+  { grep -B2 -A6 "error" "$tmp/headers_build.log" | head -60; echo "FAIL: an installed header does not compile alone"; exit 1; }
+echo "$n_headers installed headers compile alone"
+
+# examples/plugin against the installed package, in two versions (another version string, so another file).
+for v in 1.0 1.1; do
+  "$cmake_bin" -S "$src/examples/plugin" -B "$tmp/plugin-$v" -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH="$prefix" \
+    -DRANSAC_SQPNP_VERSION="$v" -DCMAKE_MODULE_LINKER_FLAGS="$link_flags" ${cxx:+-DCMAKE_CXX_COMPILER="$cxx"} \
+    >"$tmp/plugin_configure.log" || { cat "$tmp/plugin_configure.log"; exit 1; }
+  "$cmake_bin" --build "$tmp/plugin-$v" -j 2 >"$tmp/plugin_build.log" 2>&1 || { cat "$tmp/plugin_build.log"; exit 1; }
+done
+plugin=$tmp/plugin-1.0/libransac_sqpnp.so plugin2=$tmp/plugin-1.1/libransac_sqpnp.so
+pnpbench=$prefix/bin/pnpbench
+"$pnpbench" list | grep -q "^ransac-sqpnp$" && { echo "FAIL: ransac-sqpnp listed without the plugin"; exit 1; }
+listed=$("$pnpbench" --plugin "$plugin" list)
+echo "$listed" | grep -q "^ransac-sqpnp$" || { echo "FAIL: the plugin's solver is not listed: $listed"; exit 1; }
+echo "$listed" | grep -qF "    from plugin $plugin (version ransac-sqpnp 1.0)" ||
+  { echo "FAIL: list does not name the plugin: $listed"; exit 1; }
+cat >"$tmp/plugged.toml" <<'TOML'
+name = "plugged"
+seed = 5
+samples = 12
+solvers = ["ransac-sqpnp", "ransac-epnp", "ransac-sqpnp+lm"]
+[sweep]
+variable = "outlier_ratio"
+values = [0.0, 0.3]
+noise_px = 2
+[solver_options."ransac-sqpnp"]
+iterations = 200
+TOML
+sweep() { "$pnpbench" --plugin "$1" sweep --quiet --config "$tmp/plugged.toml" "${@:2}"; }
+sweep "$plugin" --out "$tmp/whole.csv"
+for k in 1 2 3; do sweep "$plugin" --shard $k/3 --out "$tmp/part$k.csv" 2>/dev/null; done
+"$pnpbench" merge --out "$tmp/merged.csv" "$tmp"/part{1,2,3}.csv 2>/dev/null
+# Column 19 is ms_per_solve, the one column that may differ between runs.
+diff <(cut -d, -f1-18,20- "$tmp/whole.csv") <(cut -d, -f1-18,20- "$tmp/merged.csv") ||
+  { echo "FAIL: the merged shards differ from the unsharded sweep"; exit 1; }
+# Its numbers are a solver's: two levels each of it and its +lm, and at 2 px every problem solved with err3d
+# under 1 % of the diameter.
+[ "$(grep -c '^ransac-sqpnp' "$tmp/whole.csv")" = 4 ] || { echo "FAIL: rows of ransac-sqpnp"; cat "$tmp/whole.csv"; exit 1; }
+awk -F, '$1 == "ransac-sqpnp" && ($7 != 0 || $9 > 0.01) { bad = 1 } END { exit bad }' "$tmp/whole.csv" ||
+  { echo "FAIL: ransac-sqpnp's numbers"; cat "$tmp/whole.csv"; exit 1; }
+# Another build of the plugin is another sweep: merge refuses to mix their parts.
+sweep "$plugin2" --shard 3/3 --out "$tmp/part3-v2.csv" 2>/dev/null
+[ "$(grep '^# fingerprint' "$tmp/part3.csv")" != "$(grep '^# fingerprint' "$tmp/part3-v2.csv")" ] ||
+  { echo "FAIL: the plugin's version does not enter the fingerprint"; exit 1; }
+out=$("$pnpbench" merge --out "$tmp/mixed.csv" "$tmp"/part{1,2}.csv "$tmp/part3-v2.csv" 2>&1) &&
+  { echo "FAIL: merge mixed two builds of the plugin"; exit 1; }
+echo "$out" | grep -qF "solver 'ransac-sqpnp' is of another build here" || { echo "FAIL: merge said: $out"; exit 1; }
+echo "plugin: listed, swept, sharded and merged; two builds refused"
 
 # The learned solvers of an installed binary read the installed weights (PREFIX/share/pnpbench/models) before
 # the source tree's, and $PNPBENCH_MODELS_DIR alone where it is set.

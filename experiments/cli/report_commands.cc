@@ -74,8 +74,8 @@ void add_report_commands(CLI::App& app, int* exit_code) {
   repro_cmd->add_option("--python", o.python, "Python with matplotlib for the plots")->capture_default_str();
   repro_cmd->add_option("--cache", o.cache_dir,
                         "Keep each figure's per-solver rows here and reuse those whose sweep is unchanged "
-                        "(a learned solver's rows are keyed by its weights' digest too; clear it after "
-                        "changing a solver's code)");
+                        "(a learned solver's rows are keyed by its weights' digest too, a plugin's by its "
+                        "file's; clear it after changing a built-in solver's code)");
   repro_cmd->add_option("--exclude", o.exclude, "Leave this solver out of every figure (repeatable)");
   repro_cmd->add_flag("--no-plots", repro->no_plots, "Write the CSVs only");
   repro_cmd->add_flag("--quiet", repro->quiet, "No progress lines");
