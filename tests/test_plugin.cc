@@ -11,7 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "experiments/config.h"
+#include "experiments/parts.h"
 #include "experiments/register_all.h"
+#include "experiments/sweep.h"
 #include "solvers/plugin.h"
 #include "solvers/registry.h"
 #include "tests/run_cli.h"
@@ -254,6 +257,51 @@ TEST(Plugin, AFailedLoadLeavesTheRegistryAsItWas) {
   EXPECT_EQ(registry.info("test-epnp").plugin_digest, info.digest);
   EXPECT_EQ(registry.weights_digest("test-epnp+lm", {}), "plugin" + info.digest);
   EXPECT_TRUE(registry.make("test-epnp+lm"));
+}
+
+// The same path for a learned solver's weights: parts swept with two sets of weights do not merge either.
+// (A stand-in learned solver, its weights digest set by the test, so that this runs without LibTorch.)
+TEST(Plugin, MergeRefusesPartsOfTwoSetsOfWeights) {
+  pnpbench::register_all_solvers();
+  static std::string weights = "aaaaaaaaaaaaaaaa";
+  pnpbench::SolverInfo info;
+  info.name = "stand-in-learned";
+  info.description = "epnp-all, with a weights digest";
+  info.make = [](const pnpbench::SolverParams&) {
+    return pnpbench::SolverRegistry::instance().make("epnp-all");
+  };
+  info.learned = true;
+  info.weights_digest = [](const pnpbench::SolverParams&) { return weights; };
+  pnpbench::SolverRegistry::instance().add(std::move(info));
+
+  const pnpbench::SweepConfig sweep = pnpbench::parse_sweep_config(
+      "seed = 3\nsamples = 6\nsolvers = [\"ransac-epnp\", \"stand-in-learned\"]\n[sweep]\nvariable = "
+      "\"noise_px\"\nvalues = [1]\noutlier_ratio = 0\n",
+      "weights.toml");
+  auto part = [&](int k, const std::string& path) {
+    pnpbench::SweepRunOptions run;
+    run.shard_index = k;
+    run.shard_count = 2;
+    run.progress = false;
+    pnpbench::write_part_csv(pnpbench::run_sweep(sweep, run), path);
+  };
+  part(1, tmp("w1.csv"));
+  part(2, tmp("w2.csv"));
+  EXPECT_EQ(part_header(tmp("w1.csv"), "digest"), "1 aaaaaaaaaaaaaaaa");
+  EXPECT_NE(part_header(tmp("w1.csv"), "fingerprint"), sweep.fingerprint());
+  EXPECT_EQ(pnpbench::merge_parts({tmp("w1.csv"), tmp("w2.csv")}).results.size(), 2u);
+  weights = "bbbbbbbbbbbbbbbb";
+  part(2, tmp("w2b.csv"));
+  try {
+    pnpbench::merge_parts({tmp("w1.csv"), tmp("w2b.csv")});
+    ADD_FAILURE() << "merged parts of two sets of weights";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(
+        std::string(e.what()).find("solver 'stand-in-learned' is of another build here (digest "
+                                   "bbbbbbbbbbbbbbbb) than in the first part (digest aaaaaaaaaaaaaaaa)"),
+        std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
