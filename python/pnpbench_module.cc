@@ -3,7 +3,8 @@
 // score.h, sweep.h, summary.h), so that both give the same poses and the same rows. Errors raise ValueError
 // (bad arguments, unknown solvers or options, with the CLI's messages) or RuntimeError (unreadable or
 // malformed files: "PATH:LINE: ..."). The GIL is released while problems are generated, solved or swept,
-// and taken back by solvers written in Python (PythonSolver, docs/python_solvers.md) while they run.
+// and taken back by solvers written in Python (PythonSolver, docs/adding_a_solver.md, "From Python") while
+// they run.
 #include <pybind11/eval.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -1037,7 +1038,7 @@ PYBIND11_MODULE(pnpbench, m) {
 
   py::class_<PySolverSpec>(m, "PythonSolver",
                            "A Python function as a solver of sweep(solvers=...) and solve(solvers=...) "
-                           "(docs/python_solvers.md).")
+                           "(docs/adding_a_solver.md, \"From Python\").")
       .def(py::init(&make_solver_spec), py::arg("fn"), py::arg("batch") = false,
            py::arg("version") = py::none(),
            "fn(problem) returns (R, t) (x_cam = R x_obj + t), None for a failure, or an Estimate; with "
