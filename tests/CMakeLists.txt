@@ -21,7 +21,7 @@ endfunction()
 
 # The stages below the solvers link only themselves (Link.TorchFreeTests checks it).
 set(PNPBENCH_TORCH_FREE_TESTS test_parse test_file_io test_generator test_generator_stats test_compare
-  test_streams)
+  test_streams test_scene)
 pnpbench_add_test(test_parse test_parse.cc ONLY pnpbench_parse)
 pnpbench_add_test(test_file_io test_file_io.cc ONLY pnpbench_file_io)
 pnpbench_add_test(test_generator test_generator.cc ONLY pnpbench_synth)
@@ -41,6 +41,7 @@ add_dependencies(test_score pnpbench_cli)
 # test_train_kernels compares with LibTorch where it is built.
 pnpbench_add_test(test_nets_core test_nets_core.cc LIBS pnpbench_nets_core)
 pnpbench_add_test(test_streams test_streams.cc ONLY pnpbench_experiments pnpbench_nets_core)
+pnpbench_add_test(test_scene test_scene.cc ONLY pnpbench_experiments pnpbench_nets_core)
 if(PNPBENCH_WITH_TORCH)
   pnpbench_add_test(test_train_kernels test_train_kernels.cc LIBS pnpbench_nets)
   target_compile_definitions(test_train_kernels PRIVATE PNPBENCH_WITH_TORCH=1)
