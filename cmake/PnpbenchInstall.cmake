@@ -5,7 +5,7 @@
 include(CMakePackageConfigHelpers)
 
 set(_pnpbench_header_dirs common synth solvers experiments)
-set(_pnpbench_libraries pnpbench_parse pnpbench_toml pnpbench_file_io pnpbench_synth pnpbench_solvers pnpbench_experiments
+set(_pnpbench_libraries pnpbench_parse pnpbench_toml pnpbench_file_io pnpbench_synth pnpbench_scene_toml pnpbench_solvers pnpbench_experiments
                         pnpbench_register pnpbench)
 if(PNPBENCH_WITH_TORCH)
   list(APPEND _pnpbench_header_dirs nets)  # nets/pose_net.h and train.h include LibTorch's headers

@@ -5,7 +5,7 @@ add_library(pnpbench_experiments
   score.cc)
 target_link_libraries(pnpbench_experiments
   PUBLIC pnpbench_solvers pnpbench_synth pnpbench_file_io
-  PRIVATE pnpbench_toml OpenMP::OpenMP_CXX)
+  PRIVATE pnpbench_toml pnpbench_scene_toml OpenMP::OpenMP_CXX)
 pnpbench_target_defaults(pnpbench_experiments)
 
 # register_all_solvers(): the classical solvers, and the learned ones where nets/ is built. With the CLI's

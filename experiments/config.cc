@@ -3,6 +3,7 @@
 #include "common/file_io.h"
 #include "common/parse.h"
 #include "common/toml_config.h"
+#include "synth/scene_toml.h"
 
 #include <algorithm>
 #include <cmath>
@@ -36,17 +37,16 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   const toml::table root = toml_config::parse(text, source);
   reject_unknown_keys(root,
                       {"name", "preset", "corr_type", "cluster_size", "samples", "seed", "failure_policy",
-                       "pose_validity", "solvers", "solver_options", "sweep", "repeats"},
+                       "pose_validity", "solvers", "solver_options", "sweep", "repeats", "scene"},
                       "", source);
   SweepConfig c;
-  const std::string paper = "paper", point = "point", exclude = "exclude", checked = "checked", empty;
+  const std::string point = "point", exclude = "exclude", checked = "checked", empty;
   c.name = toml_config::string_value(root, "name", "", source, &empty);
   // The name becomes file names (NAME.csv, reproduce's OUT_DIR/NAME.png) and a part file's header line.
   if (root.get("name") && !file_name_error(c.name).empty())
     fail(source, "name " + quoted_excerpt(c.name) + " " + file_name_error(c.name) +
                      " (it names the output files: a plain name, no path)");
   try {
-    c.base.preset = parse_preset(toml_config::string_value(root, "preset", "", source, &paper));
     c.base.corr_type = parse_corr_type(toml_config::string_value(root, "corr_type", "", source, &point));
     c.failure_policy =
         parse_failure_policy(toml_config::string_value(root, "failure_policy", "", source, &exclude));
@@ -55,6 +55,7 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
+  c.base.scene = read_config_scene(root, source);
   const int64_t d_m = 200, d_samples = 2000, d_repeats = 1;
   c.base.cluster_size = static_cast<int>(
       toml_config::integer_value(root, "cluster_size", "", source, &d_m, 1, kMaxSweepClusterSize));

@@ -160,8 +160,8 @@ std::string solver_unavailable_reason(const SweepConfig& config, const std::stri
   const std::vector<Estimate> estimates = solver->solve_batch(ptrs, 1);
   for (const Estimate& e : estimates)
     if (e.success) return "";
-  return "solves none of " + std::to_string(kProbeProblems) + " noiseless " + to_string(config.base.preset) +
-         "-preset problems: " +
+  return "solves none of " + std::to_string(kProbeProblems) + " noiseless " + config.base.scene.name +
+         "-scene problems: " +
          (estimates.empty() ? std::string("no estimate") : one_line(estimates[0].message));
 }
 

@@ -16,7 +16,7 @@ ProblemRecord generate_problem_record(const SweepConfig& config, int level, int6
   r.level = level;
   r.noise_px = options.noise_px;
   r.outlier_ratio = options.outlier_ratio;
-  r.preset = to_string(options.preset);
+  r.preset = options.scene.name;
   r.swept = to_string(config.axis.variable);
   r.seed = config.seed;
   return r;

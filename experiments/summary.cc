@@ -140,7 +140,7 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       SummaryRow row;
       row.solver = c.solvers[s];
       row.corr_type = to_string(level.corr_type);
-      row.preset = to_string(level.preset);
+      row.preset = level.scene.name;
       row.noise_px = level.noise_px;
       row.outlier_ratio = level.outlier_ratio;
       row.samples = m.samples;

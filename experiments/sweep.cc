@@ -166,7 +166,7 @@ SolverParams SweepConfig::solver_params(const std::string& solver) const {
 std::string SweepConfig::fingerprint() const {
   std::ostringstream os;
   os.precision(17);
-  os << to_string(base.preset) << '|' << to_string(base.corr_type) << '|' << base.cluster_size << '|'
+  os << base.scene.canonical() << '|' << to_string(base.corr_type) << '|' << base.cluster_size << '|'
      << samples << '|' << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(axis.variable)
      << '|' << fixed_value();
   if (repeats != 1) os << "|repeats=" << repeats;

@@ -3,7 +3,7 @@
 add_library(pnpbench_nets_core local_mlp.cc train_kernels.cc net_format.cc train_config.cc train_checkpoint.cc)
 target_link_libraries(pnpbench_nets_core
   PUBLIC pnpbench_synth
-  PRIVATE pnpbench_toml pnpbench_file_io OpenMP::OpenMP_CXX)
+  PRIVATE pnpbench_toml pnpbench_scene_toml pnpbench_file_io OpenMP::OpenMP_CXX)
 pnpbench_target_defaults(pnpbench_nets_core)
 
 if(NOT PNPBENCH_WITH_TORCH)

@@ -23,7 +23,7 @@ using toml_config::fail;
 Problem training_sample(const TrainConfig& config, int64_t g) {
   Rng rng(derive_seed(config.seed, 0x6e6f697365ULL, static_cast<uint64_t>(g)));
   GeneratorOptions opts;
-  opts.preset = config.preset;
+  opts.scene = preset_scene(config.preset);
   opts.corr_type = config.corr_type;
   opts.cluster_size = config.cluster_size;
   opts.noise_px = rng.uniform(0.0, config.noise_max_px);
@@ -33,7 +33,7 @@ Problem training_sample(const TrainConfig& config, int64_t g) {
 
 Problem validation_problem(const TrainConfig& config, int level, int64_t i) {
   GeneratorOptions opts;
-  opts.preset = config.preset;
+  opts.scene = preset_scene(config.preset);
   opts.corr_type = config.corr_type;
   opts.cluster_size = config.cluster_size;
   opts.noise_px = config.val_noise_px.at(level);
@@ -112,7 +112,7 @@ std::string TrainConfig::check() const {
     return "out, log and checkpoint must be three different files (out = '" + out + "', log = '" + log +
            "', checkpoint = '" + checkpoint + "')";
   GeneratorOptions g;
-  g.preset = preset;
+  g.scene = preset_scene(preset);
   g.corr_type = corr_type;
   g.cluster_size = cluster_size;
   g.noise_px = noise_max_px;

@@ -30,20 +30,73 @@ Eigen::Matrix3d zxz_euler_rotation(Rng& rng) {
       .toRotationMatrix();
 }
 
-Eigen::Vector3d uniform_translation(Rng& rng) {
-  return {rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(4, 8)};
+Eigen::Vector3d uniform_translation(const Scene& scene, Rng& rng) {
+  const Eigen::Vector3d &lo = scene.t_min, &hi = scene.t_max;
+  return {rng.uniform(lo.x(), hi.x()), rng.uniform(lo.y(), hi.y()), rng.uniform(lo.z(), hi.z())};
 }
 
-// Grid cell centres inside the projected silhouette of a sphere of radius 1 centred at `centre`.
-std::vector<Eigen::Vector2d> mask_cells(const Camera& cam, const Eigen::Vector3d& centre, int stride) {
+// The object's +z normal turned towards the camera: its angle theta to the ray from the object's origin t
+// to the camera (-t) has cos theta ~ U[cos max_tilt, 1] (uniform on the spherical cap), its azimuth about
+// that ray and the spin about the normal uniform.
+Eigen::Matrix3d front_facing_rotation(Rng& rng, const Eigen::Vector3d& t, double max_tilt_deg) {
+  const Eigen::Vector3d v = -t.normalized();
+  const Eigen::Vector3d a = v.unitOrthogonal(), b = v.cross(a);
+  const double cos_theta = rng.uniform(std::cos(max_tilt_deg * kPi / 180), 1.0);
+  const double sin_theta = std::sqrt(std::max(0.0, 1 - cos_theta * cos_theta));
+  const double phi = rng.uniform(0, 2 * kPi), psi = rng.uniform(0, 2 * kPi);
+  const Eigen::Vector3d n = cos_theta * v + sin_theta * (std::cos(phi) * a + std::sin(phi) * b);
+  return (Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n) *
+          Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+// The pose of the scene's law. The rotation is drawn before the translation (the order of every preset
+// before scenes), except front-facing, whose rotation depends on the translation.
+Pose draw_pose(const Scene& scene, Rng& rng) {
+  Pose pose;
+  switch (scene.rotation) {
+    case RotationLaw::kUniform:
+      pose.R = uniform_rotation(rng);
+      pose.t = uniform_translation(scene, rng);
+      break;
+    case RotationLaw::kZxzEuler:
+      pose.R = zxz_euler_rotation(rng);
+      pose.t = uniform_translation(scene, rng);
+      break;
+    case RotationLaw::kFrontFacing:
+      pose.t = uniform_translation(scene, rng);
+      pose.R = front_facing_rotation(rng, pose.t, scene.max_tilt_deg);
+      break;
+  }
+  return pose;
+}
+
+// Grid cell centres whose rays meet the object under `pose`: its projected silhouette.
+std::vector<Eigen::Vector2d> mask_cells(const Scene& scene, const Pose& pose) {
+  const Camera& cam = scene.camera;
+  const int stride = scene.grid_stride;
   std::vector<Eigen::Vector2d> cells;
-  const double c2 = centre.squaredNorm();
+  if (scene.object.shape == ObjectShape::kSphere) {
+    // Rotation-free, and as before scenes (bit for bit): the ray hits the sphere iff its distance to the
+    // centre is at most the radius.
+    const Eigen::Vector3d& centre = pose.t;
+    const double c2 = centre.squaredNorm(), r = scene.object.half_extents.x();
+    for (int v = stride / 2; v < cam.height; v += stride) {
+      for (int u = stride / 2; u < cam.width; u += stride) {
+        const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+        const double dc = d.dot(centre);
+        if (dc > 0 && c2 - dc * dc / d.squaredNorm() <= r * r) cells.emplace_back(u, v);
+      }
+    }
+    return cells;
+  }
+  // The camera centre and each ray in the object frame.
+  const Eigen::Matrix3d Rt = pose.R.transpose();
+  const Eigen::Vector3d origin = -(Rt * pose.t);
   for (int v = stride / 2; v < cam.height; v += stride) {
     for (int u = stride / 2; u < cam.width; u += stride) {
       const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-      const double dc = d.dot(centre);
-      // The ray hits the sphere iff its distance to the centre is at most the radius.
-      if (dc > 0 && c2 - dc * dc / d.squaredNorm() <= 1.0) cells.emplace_back(u, v);
+      if (scene.object.ray_hits(origin, Rt * d)) cells.emplace_back(u, v);
     }
   }
   return cells;
@@ -64,20 +117,27 @@ std::string GeneratorOptions::check() const {
   if (cluster_size < 1) return "cluster_size (m) must be at least 1";
   if (!(noise_px >= 0) || !std::isfinite(noise_px)) return "noise_px must be a finite value >= 0";
   if (!(outlier_ratio >= 0 && outlier_ratio <= 1)) return "outlier_ratio must lie in [0, 1]";
-  if (grid_stride < 1) return "grid_stride must be at least 1";
   if (max_redraws < 1) return "max_redraws must be at least 1";
-  if (preset == Preset::kReference && cluster_size > 640 * 480) return "cluster_size exceeds the image";
+  const std::string scene_error = scene.check();
+  if (!scene_error.empty()) return scene_error;
+  const Camera& cam = scene.camera;
+  if (scene.cells == CellLaw::kUniform &&
+      static_cast<int64_t>(cluster_size) > static_cast<int64_t>(cam.width) * cam.height)
+    return "cluster_size exceeds the image";
+  if (scene.cells == CellLaw::kMask) {
+    const int s = scene.grid_stride;
+    const int64_t grid =
+        static_cast<int64_t>((cam.width - s / 2 + s - 1) / s) * ((cam.height - s / 2 + s - 1) / s);
+    if (cluster_size > grid)
+      return "cluster_size (m = " + std::to_string(cluster_size) + ") exceeds the " + std::to_string(grid) +
+             " cells of the scene's grid (scene.cells.stride " + std::to_string(s) + ")";
+  }
   return "";
 }
 
-std::vector<Eigen::Vector3d> preset_keypoints(Preset preset) {
-  const double h = preset == Preset::kPaper ? 1.0 : 0.5;
-  std::vector<Eigen::Vector3d> kps;
-  for (int i = 0; i < 8; ++i) kps.emplace_back((i & 4) ? h : -h, (i & 2) ? h : -h, (i & 1) ? h : -h);
-  return kps;
-}
+std::vector<Eigen::Vector3d> preset_keypoints(Preset preset) { return preset_scene(preset).keypoints; }
 
-double preset_diameter(Preset preset) { return preset == Preset::kPaper ? 2.0 : std::sqrt(3.0); }
+double preset_diameter(Preset preset) { return preset_scene(preset).diameter(); }
 
 uint64_t problem_seed(uint64_t seed, Stream stream, uint64_t level, uint64_t index) {
   if (level >= kMaxLevels)
@@ -92,21 +152,22 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
   const uint64_t problem_seed = pnpbench::problem_seed(seed, stream, level, index);
   Rng rng(problem_seed, stream);
 
+  const Scene& scene = options.scene;
   Problem p;
   p.corr_type = options.corr_type;
-  p.keypoints_obj = preset_keypoints(options.preset);
-  p.diameter = preset_diameter(options.preset);
+  p.camera = scene.camera;
+  p.keypoints_obj = scene.keypoints;
+  p.diameter = scene.diameter();
   p.seed = mix64(problem_seed ^ 0x5eed50172e5ULL);
   const Camera& cam = p.camera;
   const int n = p.num_keypoints(), m = options.cluster_size;
   const int W = cam.width, H = cam.height;
 
   std::vector<Eigen::Vector2d> cells;
-  if (options.preset == Preset::kPaper) {
+  if (scene.cells == CellLaw::kMask) {
     for (;;) {
-      p.cam_from_obj.R = uniform_rotation(rng);
-      p.cam_from_obj.t = uniform_translation(rng);
-      std::vector<Eigen::Vector2d> mask = mask_cells(cam, p.cam_from_obj.t, options.grid_stride);
+      p.cam_from_obj = draw_pose(scene, rng);
+      std::vector<Eigen::Vector2d> mask = mask_cells(scene, p.cam_from_obj);
       if (static_cast<int>(mask.size()) >= m) {
         for (int i : sample_without_replacement(rng, static_cast<int>(mask.size()), m))
           cells.push_back(mask[i]);
@@ -117,8 +178,7 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
                                  " mask cells after " + std::to_string(options.max_redraws) + " draws");
     }
   } else {
-    p.cam_from_obj.R = zxz_euler_rotation(rng);
-    p.cam_from_obj.t = uniform_translation(rng);
+    p.cam_from_obj = draw_pose(scene, rng);
     for (int j = 0; j < m; ++j)
       cells.emplace_back(static_cast<double>(rng.index(W)), static_cast<double>(rng.index(H)));
   }
@@ -143,7 +203,7 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
   for (int i : sample_without_replacement(rng, total, num_outliers)) {
     p.is_outlier[i] = 1;
     Correspondence& c = p.corrs[i];
-    if (options.preset == Preset::kPaper) {
+    if (scene.outliers == OutlierLaw::kPaper) {
       c.dx = rng.uniform(0, W) - c.x;
       c.dy = rng.uniform(0, H) - c.y;
     } else {

@@ -1,6 +1,6 @@
 // The synthetic protocol of Hu et al., "Single-Stage 6D Object Pose Estimation" (CVPR 2020), and of its
-// reference implementation (docs/protocol.md): a sphere (or cube) in front of a 640 x 480, f = 800 camera,
-// 8 bounding-box keypoints, clusters of m cell-to-keypoint correspondences with noise and outliers.
+// reference implementation (docs/protocol.md), on any scene (synth/scene.h): an object and its keypoints in
+// front of a camera, clusters of m cell-to-keypoint correspondences with noise and outliers.
 #pragma once
 
 #include <cstdint>
@@ -8,23 +8,23 @@
 
 #include "synth/problem.h"
 #include "synth/rng.h"
+#include "synth/scene.h"
 
 namespace pnpbench {
 
 struct GeneratorOptions {
-  Preset preset = Preset::kPaper;
+  Scene scene = named_scene("paper");
   CorrType corr_type = CorrType::kPoint;
   int cluster_size = 200;      // m, candidates per keypoint
   double noise_px = 0.0;       // sigma of the Gaussian noise on dx, dy
   double outlier_ratio = 0.0;  // fraction of all n * m correspondences made outliers
-  int grid_stride = 8;         // paper preset: cell centres at stride * i + stride / 2
-  int max_redraws = 10000;     // paper preset: give up (throw) after this many rejected poses
+  int max_redraws = 10000;     // mask cells: give up (throw) after this many rejected poses
   // Empty when valid, else what is wrong.
   std::string check() const;
 };
 
-// The keypoints and diameter of a preset: the box corners of the unit sphere (paper) or of the unit cube
-// (reference), in the fixed keypoint order.
+// The keypoints and diameter of a preset's scene: the box corners of the unit sphere (paper) or of the cube
+// of half-size 0.5 (reference), in the fixed keypoint order.
 std::vector<Eigen::Vector3d> preset_keypoints(Preset preset);
 double preset_diameter(Preset preset);
 

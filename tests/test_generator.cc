@@ -194,11 +194,14 @@ TEST(Generator, RejectsBadOptions) {
   o.cluster_size = 0;
   EXPECT_EQ(o.check(), "cluster_size (m) must be at least 1");
   o = GeneratorOptions{};
-  o.cluster_size = 100000;  // no sphere pose covers that many stride-8 cells
+  o.cluster_size = 100000;  // more than the 80 x 60 cells of the stride-8 grid: refused up front
+  EXPECT_EQ(o.check(),
+            "cluster_size (m = 100000) exceeds the 4800 cells of the scene's grid (scene.cells.stride 8)");
+  o.cluster_size = 4000;  // within the grid, but no sphere pose covers that many cells
   o.max_redraws = 50;
   EXPECT_EQ(testing::error_of<std::runtime_error>([&] {
               generate_problem(o, 1, 0, 0);
-            }).rfind("generator: no pose with at least 100000 mask cells", 0),
+            }).rfind("generator: no pose with at least 4000 mask cells", 0),
             0u);
 }
 

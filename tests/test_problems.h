@@ -14,7 +14,7 @@ inline GeneratorOptions problem_options(double noise_px, double outlier_ratio,
                                         CorrType type = CorrType::kPoint, Preset preset = Preset::kPaper,
                                         int m = 200) {
   GeneratorOptions o;
-  o.preset = preset;
+  o.scene = preset_scene(preset);
   o.corr_type = type;
   o.noise_px = noise_px;
   o.outlier_ratio = outlier_ratio;

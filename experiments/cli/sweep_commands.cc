@@ -110,7 +110,7 @@ int run_generate(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
   refuse_output_over_input(cli.out, "--out", cli.config, "--config");
   const int64_t problems = config.samples * config.num_levels();
-  const double bytes = static_cast<double>(problems) * preset_keypoints(config.base.preset).size() *
+  const double bytes = static_cast<double>(problems) * config.base.scene.keypoints.size() *
                        config.base.cluster_size * kBytesPerCorrespondence;
   if (bytes > kMaxProblemsFileBytes)
     throw std::invalid_argument(
