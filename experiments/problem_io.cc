@@ -13,6 +13,7 @@
 #include "common/parse.h"
 #include "experiments/csv.h"
 #include "experiments/metrics.h"
+#include "synth/scene.h"
 
 namespace pnpbench {
 namespace {
@@ -56,7 +57,10 @@ class LineParser {
 // The optional preset, swept and seed fields of a level record.
 void read_sweep_of_level(const LineParser& f, ProblemRecord* r) {
   try {
-    r->preset = to_string(parse_preset(f.field(5)));
+    // The sweep's scene by name: a preset's (paper, reference, planar) or a [scene] table's own.
+    const std::string err = scene_name_error(f.field(5));
+    if (!err.empty()) throw std::invalid_argument(err);
+    r->preset = f.field(5);
     r->swept = f.field(6);
     if (r->swept != "noise_px" && r->swept != "outlier_ratio")
       throw std::invalid_argument("swept must be 'noise_px' or 'outlier_ratio', got " +

@@ -18,6 +18,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -268,11 +269,94 @@ std::string option_text(const std::string& key, const py::handle& v) {
                         std::string(py::str(py::repr(v))));
 }
 
-SweepConfig config_arg(const std::string& path, const py::handle& samples, const py::handle& seed) {
+std::string short_repr(const py::handle& obj);
+std::string config_path(const std::string& given);
+
+// A Python value of a config dict as a TOML value (inline tables and arrays), so that a dict goes through
+// the one reader of config files (experiments/config.h) and means what the same TOML file means.
+std::string toml_value(const py::handle& v, const std::string& key) {
+  if (py::isinstance<py::bool_>(v)) return v.cast<bool>() ? "true" : "false";
+  if (py::isinstance<py::int_>(v)) return std::string(py::str(v));
+  if (py::isinstance<py::float_>(v)) {
+    const double d = v.cast<double>();
+    if (std::isnan(d)) return "nan";
+    if (std::isinf(d)) return d > 0 ? "inf" : "-inf";
+    std::ostringstream os;
+    os.precision(17);
+    os << d;
+    std::string s = os.str();
+    if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+    return s;
+  }
+  if (py::isinstance<py::str>(v)) {
+    std::string out = "\"";
+    for (unsigned char c : v.cast<std::string>()) {
+      if (c == '"' || c == '\\') {
+        out += '\\';
+        out += static_cast<char>(c);
+      } else if (c < 0x20 || c == 0x7f) {
+        char buf[8];
+        std::snprintf(buf, sizeof buf, "\\u%04x", c);
+        out += buf;
+      } else {
+        out += static_cast<char>(c);
+      }
+    }
+    return out + "\"";
+  }
+  if (py::isinstance<py::dict>(v)) {
+    std::string out = "{";
+    bool first = true;
+    for (const auto& kv : py::reinterpret_borrow<py::dict>(v)) {
+      if (!py::isinstance<py::str>(kv.first))
+        throw py::type_error("config dict: key " + short_repr(kv.first) + " in '" + key +
+                             "' is not a string");
+      const std::string k = kv.first.cast<std::string>();
+      out += (first ? " " : ", ") + toml_value(kv.first, key) + " = " + toml_value(kv.second, key + "." + k);
+      first = false;
+    }
+    return out + (first ? "}" : " }");
+  }
+  if (py::isinstance<py::list>(v) || py::isinstance<py::tuple>(v)) {
+    std::string out = "[";
+    bool first = true;
+    for (const py::handle& e : v) {
+      out += (first ? "" : ", ") + toml_value(e, key);
+      first = false;
+    }
+    return out + "]";
+  }
+  throw py::type_error("config dict: '" + key + "' must be a str, int, float, bool, list or dict, got " +
+                       short_repr(v));
+}
+
+// The config dict as the text of a TOML file: one top-level `KEY = VALUE` line per key.
+std::string config_dict_toml(const py::dict& config) {
+  std::string text;
+  for (const auto& kv : config) {
+    if (!py::isinstance<py::str>(kv.first))
+      throw py::type_error("config dict: key " + short_repr(kv.first) + " is not a string");
+    const std::string k = kv.first.cast<std::string>();
+    text += toml_value(kv.first, k) + " = " + toml_value(kv.second, k) + "\n";
+  }
+  return text;
+}
+
+// A config argument: a dict (the TOML file as a dict: {"seed": 1, "solvers": [...], "sweep": {...},
+// "scene": {...}}), or a path or shipped config's name (config_path).
+SweepConfig config_arg(const py::handle& given, const py::handle& samples, const py::handle& seed) {
   const auto n = integer_arg(samples, "samples", 1, std::numeric_limits<int64_t>::max());
   const auto s = integer_arg(seed, "seed", 0, std::numeric_limits<int64_t>::max());
   SweepConfig config;
-  {
+  if (py::isinstance<py::dict>(given)) {
+    const std::string text = config_dict_toml(py::reinterpret_borrow<py::dict>(given));
+    py::gil_scoped_release release;
+    config = parse_sweep_config(text, "the config dict");
+    if (config.name.empty()) config.name = "config";
+  } else {
+    if (!py::isinstance<py::str>(given))
+      throw py::type_error("config must be a dict or a path (str), got " + short_repr(given));
+    const std::string path = config_path(given.cast<std::string>());
     py::gil_scoped_release release;
     config = load_sweep_config(path);
   }
@@ -846,10 +930,10 @@ py::list py_score_rows(const py::object& problems, const py::object& estimates,
   return out;
 }
 
-py::list py_sweep(const std::string& config_name, const py::object& samples, const py::object& threads,
+py::list py_sweep(const py::object& config_name, const py::object& samples, const py::object& threads,
                   const py::object& seed, const py::object& solvers, const py::object& shard,
                   const py::object& part) {
-  SweepConfig config = config_arg(config_path(config_name), samples, seed);
+  SweepConfig config = config_arg(config_name, samples, seed);
   SweepRunOptions options;
   options.threads = threads_arg(threads);
   options.progress = false;
@@ -1076,8 +1160,8 @@ PYBIND11_MODULE(pnpbench, m) {
       py::arg("path"), "The problems of a problems CSV (`pnpbench generate`, README \"Problem files\").");
   m.def(
       "generate",
-      [](const std::string& config_name, const py::object& samples, const py::object& seed) {
-        const SweepConfig config = config_arg(pnpbench::config_path(config_name), samples, seed);
+      [](const py::object& config_name, const py::object& samples, const py::object& seed) {
+        const SweepConfig config = config_arg(config_name, samples, seed);
         std::vector<ProblemRecord> records;
         {
           py::gil_scoped_release release;
@@ -1087,7 +1171,8 @@ PYBIND11_MODULE(pnpbench, m) {
       },
       py::arg("config_path"), py::arg("samples") = py::none(), py::arg("seed") = py::none(),
       "The problems `pnpbench generate --config CONFIG [--samples N] [--seed S]` writes, level by level. "
-      "config_path: a TOML file, or a shipped config's name (\"noiseless\", \"paper/ransac_noise\").");
+      "config_path: a TOML file, a shipped config's name (\"noiseless\", \"paper/ransac_noise\"), or the "
+      "TOML as a dict ({\"seed\": 1, \"solvers\": [...], \"sweep\": {...}, \"scene\": {...}}).");
   m.def("solve", &py_solve, py::arg("name"), py::arg("problems"), py::arg("threads") = py::none(),
         py::arg("solvers") = py::none(),
         "Solver NAME on every problem (batched for the learned solvers) with options KEY=VALUE as keyword "

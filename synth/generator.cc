@@ -45,9 +45,11 @@ Eigen::Matrix3d front_facing_rotation(Rng& rng, const Eigen::Vector3d& t, double
   const double sin_theta = std::sqrt(std::max(0.0, 1 - cos_theta * cos_theta));
   const double phi = rng.uniform(0, 2 * kPi), psi = rng.uniform(0, 2 * kPi);
   const Eigen::Vector3d n = cos_theta * v + sin_theta * (std::cos(phi) * a + std::sin(phi) * b);
-  return (Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n) *
-          Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()))
-      .toRotationMatrix();
+  // FromTwoVectors takes its SVD path near n = -z (a target facing the camera, the common case), whose
+  // quaternion is unit only to about 1e-12: normalised here, R is orthonormal to rounding.
+  const Eigen::Quaterniond q = Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), n) *
+                               Eigen::Quaterniond(Eigen::AngleAxisd(psi, Eigen::Vector3d::UnitZ()));
+  return q.normalized().toRotationMatrix();
 }
 
 // The pose of the scene's law. The rotation is drawn before the translation (the order of every preset

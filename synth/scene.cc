@@ -124,6 +124,14 @@ bool plain_name(const std::string& s) {
 
 }  // namespace
 
+std::string scene_name_error(const std::string& name) {
+  return plain_name(name)
+             ? ""
+             : "scene name " +
+                   std::string(name.size() > 64 ? "'" + name.substr(0, 64) + "...'" : "'" + name + "'") +
+                   " must be 1 to 64 letters, digits, '_', '-' or '.'";
+}
+
 std::string to_string(ObjectShape v) { return name_of(kShapes, v); }
 std::string to_string(KeypointLaw v) { return name_of(kKeypointLaws, v); }
 std::string to_string(RotationLaw v) { return name_of(kRotationLaws, v); }
@@ -184,6 +192,29 @@ bool SceneObject::ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d&
     }
   }
   throw std::logic_error("scene: unknown shape");
+}
+
+std::string SceneObject::check() const {
+  const Eigen::Vector3d& h = half_extents;
+  constexpr double kMaxSize = 1e6;
+  const auto positive = [&](double v) { return v > 0 && v <= kMaxSize; };
+  switch (shape) {
+    case ObjectShape::kSphere:
+      if (!positive(h.x()) || h.y() != h.x() || h.z() != h.x())
+        return "scene.object.radius must be a number > 0 and at most 1e6";
+      break;
+    case ObjectShape::kBox:
+    case ObjectShape::kEllipsoid:
+      if (!positive(h.x()) || !positive(h.y()) || !positive(h.z()))
+        return "scene.object.half_extents must be three numbers > 0 and at most 1e6";
+      break;
+    case ObjectShape::kPlane:
+      if (!positive(h.x())) return "scene.object.half_width must be a number > 0 and at most 1e6";
+      if (!positive(h.y())) return "scene.object.half_height must be a number > 0 and at most 1e6";
+      if (h.z() != 0) return "scene.object: a plane has no thickness";
+      break;
+  }
+  return "";
 }
 
 std::vector<Eigen::Vector3d> scene_keypoints(const SceneObject& object, const KeypointSpec& spec) {
@@ -247,26 +278,10 @@ std::vector<Eigen::Vector3d> scene_keypoints(const SceneObject& object, const Ke
 
 std::string Scene::check() const {
   if (!plain_name(name)) return "scene.name '" + name + "' must be 1 to 64 letters, digits, '_', '-' or '.'";
-  const Eigen::Vector3d& h = object.half_extents;
+  std::string err = object.check();
+  if (!err.empty()) return err;
   constexpr double kMaxSize = 1e6;
-  const auto positive = [&](double v) { return v > 0 && v <= kMaxSize; };
-  switch (object.shape) {
-    case ObjectShape::kSphere:
-      if (!positive(h.x()) || h.y() != h.x() || h.z() != h.x())
-        return "scene.object.radius must be a number > 0 and at most 1e6";
-      break;
-    case ObjectShape::kBox:
-    case ObjectShape::kEllipsoid:
-      if (!positive(h.x()) || !positive(h.y()) || !positive(h.z()))
-        return "scene.object.half_extents must be three numbers > 0 and at most 1e6";
-      break;
-    case ObjectShape::kPlane:
-      if (!positive(h.x())) return "scene.object.half_width must be a number > 0 and at most 1e6";
-      if (!positive(h.y())) return "scene.object.half_height must be a number > 0 and at most 1e6";
-      if (h.z() != 0) return "scene.object: a plane has no thickness";
-      break;
-  }
-  std::string err = keypoints_error(keypoints);
+  err = keypoints_error(keypoints);
   if (!err.empty()) return err;
   const Camera& c = camera;
   if (!(c.fx > 0) || !std::isfinite(c.fx)) return "scene.camera.fx must be a finite number > 0";

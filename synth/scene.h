@@ -44,6 +44,8 @@ struct SceneObject {
   double diameter() const;
   // Whether the ray origin + s * dir, s > 0, meets the object (both in the object frame).
   bool ray_hits(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
+  // Empty when valid, else what is wrong, naming the key.
+  std::string check() const;
 };
 
 // How the keypoints are chosen. kBoxCorners: the 8 corners of the object's 3D bounding box in the order
@@ -101,6 +103,9 @@ struct Scene {
   bool operator==(const Scene& other) const { return canonical() == other.canonical(); }
   bool operator!=(const Scene& other) const { return !(*this == other); }
 };
+
+// Empty when `name` may name a scene (1 to 64 letters, digits, '_', '-' or '.'), else what is wrong.
+std::string scene_name_error(const std::string& name);
 
 // The named scenes: "paper", "reference", "planar". Throws std::invalid_argument naming them.
 Scene named_scene(const std::string& name);

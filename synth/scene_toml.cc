@@ -203,6 +203,8 @@ Scene read_scene_table(const toml::table& table, const std::string& source) {
   if (const toml::table* t = subtable(table, "pose", source)) read_pose(*t, source, &s);
   if (const toml::table* t = subtable(table, "cells", source)) read_cells(*t, source, &s);
   if (const toml::table* t = subtable(table, "outliers", source)) read_outliers(*t, source, &s);
+  const std::string object_error = s.object.check();
+  if (!object_error.empty()) fail(source, object_error);
   try {
     s.keypoints = scene_keypoints(s.object, s.keypoint_spec);
   } catch (const std::invalid_argument& e) {

@@ -18,6 +18,7 @@
 
 #include "synth/generator.h"
 #include "synth/rng.h"
+#include "synth/scene.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -260,6 +261,260 @@ TEST(GeneratorStats, ReferenceOutliersHaveUniformCellsAndPositiveUniformOffsets)
   expect_law(dx, uniform_cdf(0, 639), "reference outliers: dx ~ U[0, 639]");
   expect_law(dy, uniform_cdf(0, 479), "reference outliers: dy ~ U[0, 479]");
 }
+
+// ----- Scenes other than the presets (synth/scene.h): a long box on a 1920 x 1080 camera with mask cells,
+// a square plane seen front-facing, and 20 farthest-point keypoints of an ellipsoid with uniform cells and
+// the reference outlier law. The same laws as above, checked on each.
+namespace scenes {
+
+Scene box_scene() {
+  Scene s = named_scene("paper");
+  s.name = "box";
+  s.object.shape = ObjectShape::kBox;
+  s.object.half_extents = {1.5, 0.5, 0.25};
+  s.keypoints = scene_keypoints(s.object, s.keypoint_spec);
+  s.camera = Camera{1400, 1300, 960, 540, 1920, 1080};
+  s.t_min = {-1.0, -0.5, 6.0};
+  s.t_max = {1.0, 0.5, 12.0};
+  s.grid_stride = 12;
+  return s;
+}
+
+Scene plane_scene() {
+  Scene s = named_scene("planar");
+  s.name = "plane";
+  s.keypoint_spec.law = KeypointLaw::kPlaneGrid;
+  s.keypoints = scene_keypoints(s.object, s.keypoint_spec);
+  s.max_tilt_deg = 50;
+  return s;
+}
+
+Scene fps_scene() {
+  Scene s = named_scene("reference");
+  s.name = "fps20";
+  s.object.shape = ObjectShape::kEllipsoid;
+  s.object.half_extents = {1.0, 0.6, 0.4};
+  s.keypoint_spec.law = KeypointLaw::kFarthestPoint;
+  s.keypoint_spec.count = 20;
+  s.keypoints = scene_keypoints(s.object, s.keypoint_spec);
+  return s;
+}
+
+Problem scene_problem(const Scene& scene, double noise, double outliers, uint64_t i, int m = 200) {
+  GeneratorOptions o;
+  o.scene = scene;
+  o.noise_px = noise;
+  o.outlier_ratio = outliers;
+  o.cluster_size = m;
+  return generate_problem(o, 4242, 0, i);
+}
+
+// Whether image point (u, v) lies in the convex hull of the projected points (the silhouette of a convex
+// polytope): an independent test of the mask, by the sign of cross products around the hull.
+bool in_projected_hull(const Problem& p, const std::vector<Eigen::Vector3d>& corners, double u, double v) {
+  std::vector<Eigen::Vector2d> q;
+  for (const auto& c : corners) q.push_back(p.camera.project(p.cam_from_obj.apply(c)));
+  // Andrew's monotone chain.
+  std::sort(q.begin(), q.end(),
+            [](const auto& a, const auto& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * q.size());
+  size_t k = 0;
+  for (size_t i = 0; i < q.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], q[i]) <= 0) --k;
+    h[k++] = q[i];
+  }
+  for (size_t i = q.size() - 1, t = k + 1; i > 0; --i) {
+    while (k >= t && cross(h[k - 2], h[k - 1], q[i - 1]) <= 0) --k;
+    h[k++] = q[i - 1];
+  }
+  h.resize(k - 1);
+  const Eigen::Vector2d x(u, v);
+  for (size_t i = 0; i < h.size(); ++i)
+    if (cross(h[i], h[(i + 1) % h.size()], x) < -1e-9) return false;
+  return true;
+}
+
+// The ray of pixel (u, v) meets the ellipsoid: the quadratic |A (o + s d)|^2 = 1 has a root s > 0.
+bool ray_meets_ellipsoid(const Problem& p, const Eigen::Vector3d& h, double u, double v) {
+  const Eigen::Matrix3d Rt = p.cam_from_obj.R.transpose();
+  const Eigen::Vector3d o = (-(Rt * p.cam_from_obj.t)).cwiseQuotient(h);
+  const Eigen::Vector3d d =
+      (Rt * Eigen::Vector3d((u - p.camera.cx) / p.camera.fx, (v - p.camera.cy) / p.camera.fy, 1))
+          .cwiseQuotient(h);
+  const double a = d.squaredNorm(), b = 2 * o.dot(d), c = o.squaredNorm() - 1;
+  return b * b - 4 * a * c >= 0 && -b > 0;
+}
+
+TEST(GeneratorStatsScenes, MaskCellsAreDistinctGridCellsInsideTheSilhouette) {
+  for (const Scene& scene : {box_scene(), plane_scene()}) {
+    const int s = scene.grid_stride;
+    std::vector<Eigen::Vector3d> corners;
+    const Eigen::Vector3d& h = scene.object.half_extents;
+    for (int i = 0; i < 8; ++i)
+      corners.emplace_back((i & 4) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 1) ? h.z() : -h.z());
+    int checked = 0;
+    for (uint64_t i = 0; i < 40; ++i) {
+      const Problem p = scene_problem(scene, 0.0, 0.0, i, 60);
+      std::vector<std::pair<double, double>> cells;
+      for (int j = 0; j < p.cluster_size(0); ++j) {
+        const Correspondence& c = p.corr(0, j);
+        cells.emplace_back(c.x, c.y);
+        // The same cell in every cluster, on the stride grid, inside the image and the silhouette.
+        for (int k = 1; k < p.num_keypoints(); ++k) ASSERT_EQ(p.corr(k, j).x, c.x);
+        EXPECT_EQ(std::fmod(c.x - s / 2, s), 0.0) << scene.name;
+        EXPECT_EQ(std::fmod(c.y - s / 2, s), 0.0) << scene.name;
+        EXPECT_TRUE(c.x >= 0 && c.x < p.camera.width && c.y >= 0 && c.y < p.camera.height);
+        EXPECT_TRUE(in_projected_hull(p, corners, c.x, c.y))
+            << scene.name << " problem " << i << " cell " << c.x << "," << c.y;
+        ++checked;
+      }
+      std::sort(cells.begin(), cells.end());
+      EXPECT_EQ(std::unique(cells.begin(), cells.end()), cells.end()) << scene.name << ": a cell twice";
+    }
+    EXPECT_EQ(checked, 40 * 60);
+  }
+}
+
+TEST(GeneratorStatsScenes, UniformCellsOfTheFarthestPointScene) {
+  const Scene scene = fps_scene();
+  std::vector<double> x, y;
+  Rng jitter(3);
+  for (uint64_t i = 0; i < 20; ++i) {
+    const Problem p = scene_problem(scene, 0.0, 0.0, i);
+    for (int j = 0; j < p.cluster_size(0); ++j) {
+      ASSERT_EQ(p.corr(0, j).x, std::floor(p.corr(0, j).x));
+      x.push_back(p.corr(0, j).x + jitter.uniform());
+      y.push_back(p.corr(0, j).y + jitter.uniform());
+    }
+  }
+  expect_law(x, uniform_cdf(0, 640), "fps20: cell x ~ U{0..639}");
+  expect_law(y, uniform_cdf(0, 480), "fps20: cell y ~ U{0..479}");
+}
+
+TEST(GeneratorStatsScenes, FarthestPointKeypointsLieOnTheSurfaceAndSpreadOut) {
+  const Scene scene = fps_scene();
+  ASSERT_EQ(scene.keypoints.size(), 20u);
+  EXPECT_EQ(scene_keypoints(scene.object, scene.keypoint_spec), scene.keypoints);  // a fixed seed
+  KeypointSpec other = scene.keypoint_spec;
+  other.seed = 2;
+  EXPECT_NE(scene_keypoints(scene.object, other), scene.keypoints);
+  const Eigen::Vector3d& h = scene.object.half_extents;
+  double min_fps = 1e9, min_random = 1e9;
+  Rng rng(9);
+  std::vector<Eigen::Vector3d> random;
+  for (int i = 0; i < 20; ++i) {
+    Eigen::Vector3d u(rng.normal(), rng.normal(), rng.normal());
+    random.push_back(u.normalized().cwiseProduct(h));
+  }
+  for (size_t i = 0; i < 20; ++i) {
+    EXPECT_NEAR(scene.keypoints[i].cwiseQuotient(h).norm(), 1.0, 1e-12);
+    for (size_t j = i + 1; j < 20; ++j) {
+      min_fps = std::min(min_fps, (scene.keypoints[i] - scene.keypoints[j]).norm());
+      min_random = std::min(min_random, (random[i] - random[j]).norm());
+    }
+  }
+  std::printf("[ stats    ] fps20: smallest keypoint distance %.3f (20 random surface points: %.3f)\n",
+              min_fps, min_random);
+  // Farthest-point sampling keeps every pair apart: well above what random points give, and the first
+  // keypoint is an end of the longest axis.
+  EXPECT_GT(min_fps, 0.35);
+  EXPECT_GT(min_fps, 2 * min_random);
+  EXPECT_NEAR(std::abs(scene.keypoints[0].x()), 1.0, 0.05);
+}
+
+TEST(GeneratorStatsScenes, OutlierCountIsRoundOfRTimesNTimesM) {
+  for (const Scene& scene : {box_scene(), plane_scene(), fps_scene()}) {
+    const int n = static_cast<int>(scene.keypoints.size());
+    for (double r : {0.0, 0.013, 0.2, 1.0}) {
+      const Problem p = scene_problem(scene, 1.0, r, 5, 50);
+      int outliers = 0;
+      for (uint8_t o : p.is_outlier) outliers += o;
+      EXPECT_EQ(outliers, std::lround(r * n * 50)) << scene.name << " r = " << r;
+    }
+  }
+}
+
+TEST(GeneratorStatsScenes, NoiseIsGaussianWithTheGivenSigma) {
+  for (const Scene& scene : {box_scene(), plane_scene(), fps_scene()}) {
+    std::vector<double> ex, ey;
+    for (uint64_t i = 0; i < 10; ++i) inlier_noise(scene_problem(scene, 5.0, 0.1, 100 + i), ex, ey);
+    for (auto* e : {&ex, &ey}) {
+      expect_law(
+          *e, [](double v) { return normal_cdf(v / 5.0); }, scene.name + ": noise ~ N(0, 5^2)");
+      EXPECT_LT(std::abs(mean_of(*e)), 4 * 5.0 / std::sqrt(e->size())) << scene.name;
+    }
+  }
+}
+
+TEST(GeneratorStatsScenes, RotationLaws) {
+  const int N = 3000;
+  // Box: uniform on SO(3), the rotation angle's CDF (theta - sin theta) / pi. m = 1: no redraws.
+  std::vector<double> angle;
+  for (int i = 0; i < N; ++i) {
+    const Problem p = scene_problem(box_scene(), 0, 0, i, 1);
+    angle.push_back(std::acos(std::clamp((p.cam_from_obj.R.trace() - 1) / 2, -1.0, 1.0)));
+  }
+  expect_law(
+      angle, [](double t) { return (t - std::sin(t)) / kPi; }, "box: rotation angle");
+  // Plane, front-facing: the cosine of the angle between the target's normal and the ray to the camera is
+  // uniform on [cos 50 deg, 1]; the normal's azimuth about that ray is uniform, and so is the spin (the
+  // angle of the target's x axis about its normal, measured from a fixed reference direction).
+  Scene plane = plane_scene();
+  plane.cells = CellLaw::kUniform;  // no redraws: the law itself, not conditioned on the target being seen
+  const double c0 = std::cos(50 * kPi / 180);
+  std::vector<double> cosines, spin;
+  for (int i = 0; i < N; ++i) {
+    const Problem p = scene_problem(plane, 0, 0, i, 1);
+    const Eigen::Matrix3d& R = p.cam_from_obj.R;
+    EXPECT_NEAR((R * R.transpose() - Eigen::Matrix3d::Identity()).norm(), 0, 1e-12);
+    EXPECT_NEAR(R.determinant(), 1, 1e-12);
+    const Eigen::Vector3d n = R.col(2), v = -p.cam_from_obj.t.normalized();
+    cosines.push_back(n.dot(v));
+    const Eigen::Vector3d ref = (Eigen::Vector3d::UnitX() - n.x() * n).normalized(), ref2 = n.cross(ref);
+    spin.push_back(std::atan2(R.col(0).dot(ref2), R.col(0).dot(ref)) + kPi);
+  }
+  expect_law(cosines, uniform_cdf(c0, 1), "plane: cos(normal, ray to camera) ~ U[cos 50, 1]");
+  EXPECT_GE(*std::min_element(cosines.begin(), cosines.end()), c0 - 1e-12);
+  expect_law(spin, uniform_cdf(0, 2 * kPi), "plane: spin about the normal ~ U[0, 2 pi)");
+  // Farthest-point scene (the reference's ZXZ law): theta = acos R(2,2) uniform on [0, pi).
+  std::vector<double> theta;
+  for (int i = 0; i < N; ++i)
+    theta.push_back(
+        std::acos(std::clamp(scene_problem(fps_scene(), 0, 0, i, 1).cam_from_obj.R(2, 2), -1.0, 1.0)));
+  expect_law(theta, uniform_cdf(0, kPi), "fps20: ZXZ theta ~ U[0, pi)");
+}
+
+TEST(GeneratorStatsScenes, TranslationsAreUniformInTheSceneBox) {
+  const int N = 3000;
+  Scene plane = plane_scene();
+  plane.cells = CellLaw::kUniform;  // a front-facing target can leave the image: no redraws here
+  for (const Scene& scene : {box_scene(), plane, fps_scene()}) {
+    std::array<std::vector<double>, 3> t;
+    for (int i = 0; i < N; ++i) {
+      const Problem p = scene_problem(scene, 0, 0, i, 1);
+      ASSERT_EQ(p.mask_redraws, 0);
+      for (int a = 0; a < 3; ++a) t[a].push_back(p.cam_from_obj.t[a]);
+    }
+    for (int a = 0; a < 3; ++a)
+      expect_law(t[a], uniform_cdf(scene.t_min[a], scene.t_max[a]),
+                 scene.name + ": t" + "xyz"[a] + " ~ U[min, max]");
+  }
+}
+
+TEST(GeneratorStatsScenes, EllipsoidMaskMatchesTheQuadric) {
+  Scene s = fps_scene();
+  s.cells = CellLaw::kMask;
+  for (uint64_t i = 0; i < 30; ++i) {
+    const Problem p = scene_problem(s, 0, 0, i, 40);
+    for (int j = 0; j < p.cluster_size(0); ++j)
+      EXPECT_TRUE(ray_meets_ellipsoid(p, s.object.half_extents, p.corr(0, j).x, p.corr(0, j).y));
+  }
+}
+
+}  // namespace scenes
 
 }  // namespace
 }  // namespace pnpbench

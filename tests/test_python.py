@@ -263,6 +263,47 @@ class FilesTest(TempDirTest):
                                            "swept": "noise_px", "seed": 9})
         self.assertEqual(len(pnpbench.generate(self.config)), 6)  # the config's samples and seed
 
+    def test_generate_from_a_dict_equals_generate_of_the_same_toml(self):
+        scene = {"name": "box12", "object": {"shape": "box", "half_extents": [1.5, 0.5, 0.25]},
+                 "keypoints": {"law": "farthest_point", "count": 12},
+                 "camera": {"fx": 1400, "fy": 1400, "cx": 960.0, "cy": 540.0, "width": 1920, "height": 1080},
+                 "pose": {"translation_min": [-1, -1, 6], "translation_max": [1, 1, 12]}}
+        config = {"seed": 5, "samples": 2, "solvers": ["epnp-all"],
+                  "sweep": {"variable": "noise_px", "values": [0.0, 3.0], "outlier_ratio": 0.2}, "scene": scene}
+        path = self.write("box12.toml", POINT_CONFIG.replace("samples = 3", "samples = 2") + """
+[scene]
+name = "box12"
+[scene.object]
+shape = "box"
+half_extents = [1.5, 0.5, 0.25]
+[scene.keypoints]
+law = "farthest_point"
+count = 12
+[scene.camera]
+fx = 1400
+fy = 1400
+cx = 960.0
+cy = 540.0
+width = 1920
+height = 1080
+[scene.pose]
+translation_min = [-1, -1, 6]
+translation_max = [1, 1, 12]
+""")
+        from_dict, from_toml = pnpbench.generate(config), pnpbench.generate(path)
+        self.assertSameProblems(from_dict, from_toml)
+        self.assertEqual(len(from_dict), 4)
+        self.assertEqual(from_dict[0].keypoints.shape, (12, 3))
+        self.assertEqual(from_dict[3].level["preset"], "box12")
+        self.assertEqual(from_dict[0].camera["width"], 1920)
+        # The dict goes through the same checks as a file, its keys named.
+        bad = dict(config, scene=dict(scene, camera={"fx": -1}))
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.generate(bad)
+        self.assertIn("the config dict: key 'scene.camera.fx' must be > 0", str(e.exception))
+        with self.assertRaises(TypeError):
+            pnpbench.generate({"seed": object()})
+
     def test_vector_problems(self):
         path = self.write("vector.toml", VECTOR_CONFIG)
         csv_path = os.path.join(self.tmp, "vector.csv")

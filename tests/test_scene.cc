@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +18,7 @@
 #include "experiments/solve.h"
 #include "nets/train.h"
 #include "synth/generator.h"
+#include "synth/scene.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -143,5 +145,130 @@ TEST(SceneDigest, CommittedConfigsGenerateTheSameProblemsAsBeforeScenes) {
   for (const auto& [k, v] : kExpected) EXPECT_TRUE(got.count(k)) << k << ": expected but not committed";
 }
 
+const char* kSweepHead = R"(
+seed = 5
+samples = 3
+solvers = ["epnp-all"]
+)";
+const char* kSweepTail = R"(
+[sweep]
+variable = "noise_px"
+values = [0.0, 2.0]
+outlier_ratio = 0.1
+)";
+
+SweepConfig parse(const std::string& scene_toml) {
+  return parse_sweep_config(std::string(kSweepHead) + scene_toml + kSweepTail, "t.toml");
+}
+
+std::string parse_error(const std::string& scene_toml) {
+  try {
+    parse(scene_toml);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Scene, PresetsAreScenes) {
+  const Scene paper = named_scene("paper"), reference = named_scene("reference");
+  EXPECT_EQ(paper.diameter(), 2.0);
+  EXPECT_EQ(reference.diameter(), std::sqrt(3.0));  // the cube's space diagonal, bit for bit
+  EXPECT_EQ(paper.keypoints, preset_keypoints(Preset::kPaper));
+  EXPECT_EQ(reference.keypoints.size(), 8u);
+  EXPECT_EQ(reference.keypoints[7], Eigen::Vector3d(0.5, 0.5, 0.5));
+  EXPECT_EQ(paper.canonical(), "paper");
+  EXPECT_EQ(named_scene("planar").keypoints.size(), 4u);
+  EXPECT_EQ(named_scene("planar").diameter(), 2 * std::sqrt(2.0));
+  // The shorthand and the scene it names.
+  EXPECT_EQ(parse("preset = \"reference\"\n").base.scene, reference);
+  EXPECT_EQ(parse("").base.scene, paper);
+  EXPECT_EQ(parse("[scene]\nname = \"paper\"\n").base.scene, paper);
+  Scene changed = paper;
+  changed.grid_stride = 4;
+  EXPECT_NE(changed.canonical(), "paper");
+}
+
+TEST(Scene, ABoxWithFarthestPointKeypointsOnAWideCamera) {
+  const SweepConfig c = parse(R"(
+[scene]
+name = "box12"
+[scene.object]
+shape = "box"
+half_extents = [1.5, 0.5, 0.25]
+[scene.keypoints]
+law = "farthest_point"
+count = 12
+[scene.camera]
+fx = 1400
+fy = 1400
+cx = 960
+cy = 540
+width = 1920
+height = 1080
+[scene.pose]
+translation_min = [-1, -1, 6]
+translation_max = [1, 1, 12]
+)");
+  const Scene& s = c.base.scene;
+  EXPECT_EQ(s.name, "box12");
+  EXPECT_EQ(s.object.shape, ObjectShape::kBox);
+  EXPECT_EQ(s.keypoints.size(), 12u);
+  EXPECT_DOUBLE_EQ(s.diameter(), 2 * std::sqrt(1.5 * 1.5 + 0.25 + 0.0625));
+  EXPECT_EQ(s.camera.width, 1920);
+  EXPECT_EQ(s.cells, CellLaw::kMask);  // the paper's, where the table says nothing
+  const ProblemRecord r = generate_problem_record(c, 1, 2);
+  EXPECT_EQ(r.preset, "box12");
+  EXPECT_EQ(r.problem.num_keypoints(), 12);
+  EXPECT_EQ(r.problem.camera.width, 1920);
+  EXPECT_EQ(r.problem.diameter, s.diameter());
+  EXPECT_EQ(r.problem.validate(), "");
+  // The scene is part of what a part file's fingerprint compares.
+  EXPECT_NE(c.fingerprint(), parse("").fingerprint());
+  // ... and written out, it reads back as the same scene.
+  EXPECT_EQ(parse(s.to_toml()).base.scene, s);
+}
+
+TEST(Scene, EveryBadValueIsNamed) {
+  const struct {
+    const char *toml, *expected;
+  } cases[] = {
+      {"[scene]\nfov = 3\n", "unknown key 'scene.fov'"},
+      {"[scene.camera]\nfov = 3\n", "unknown key 'scene.camera.fov'"},
+      {"[scene.camera]\nfx = -1\n", "scene.camera.fx' must be > 0"},
+      {"[scene.camera]\nwidth = 0\n", "key 'scene.camera.width' 0 is out of range"},
+      {"[scene.object]\nshape = \"cone\"\n", "key 'scene.object.shape': unknown object shape 'cone'"},
+      {"[scene.object]\nshape = \"box\"\n", "missing key 'scene.object.half_extents'"},
+      {"[scene.object]\nshape = \"box\"\nhalf_extents = [1, 0, 1]\n",
+       "scene.object.half_extents must be three"},
+      {"[scene.object]\nshape = \"sphere\"\nhalf_width = 1\n",
+       "key 'scene.object.half_width' is not a sphere's"},
+      {"[scene.object]\nshape = \"plane\"\nhalf_width = 1\nhalf_height = 1\n[scene.keypoints]\nlaw = "
+       "\"box_corners\"\n",
+       "'box_corners' needs a solid object"},
+      {"[scene.keypoints]\nlaw = \"farthest_point\"\ncount = 3\n",
+       "key 'scene.keypoints.count' 3 is out of range"},
+      {"[scene.keypoints]\nlaw = \"list\"\npoints = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\n",
+       "key 'scene.keypoints.points' holds 3 points"},
+      {"[scene.keypoints]\ncount = 5\n",
+       "'scene.keypoints.count' belongs to scene.keypoints.law 'farthest_point'"},
+      {"[scene.pose]\ntranslation_min = [0, 0, 0.5]\n", "scene.pose.translation_min z (0.5) must exceed"},
+      {"[scene.pose]\ntranslation_min = [3, 0, 4]\n", "must not exceed translation_max (axis x"},
+      {"[scene.pose]\nrotation = \"front_facing\"\nmax_tilt_deg = 95\n", "scene.pose.max_tilt_deg must be"},
+      {"[scene.pose]\nmax_tilt_deg = 30\n", "belongs to scene.pose.rotation 'front_facing'"},
+      {"[scene.cells]\nlaw = \"uniform\"\nstride = 4\n", "belongs to scene.cells.law 'mask'"},
+      {"[scene.cells]\nstride = 700\n", "scene.cells.stride must be an integer from 1 to"},
+      {"[scene.outliers]\nlaw = \"gauss\"\n", "unknown outlier law 'gauss'"},
+      {"[scene]\nname = \"reference\"\n", "scene.name 'reference' is the name of a preset"},
+      {"[scene]\nname = \"a,b\"\n", "scene.name 'a,b' must be 1 to 64"},
+      {"[scene]\npreset = \"cube\"\n", "key 'scene.preset': unknown scene 'cube'"},
+      {"preset = \"planar\"\n[scene]\n", "either as 'preset' or as a [scene] table"},
+      {"preset = \"cube\"\n", "unknown scene 'cube' (expected 'paper', 'reference', 'planar')"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = parse_error(c.toml);
+    EXPECT_NE(e.find(c.expected), std::string::npos) << c.toml << "\n gave: " << e;
+  }
+}
 }  // namespace
 }  // namespace pnpbench

@@ -314,7 +314,11 @@ TEST(Score, LevelRecordsNameTheirSweepOrNothing) {
   EXPECT_EQ(r.swept, "outlier_ratio");
   EXPECT_EQ(r.seed, 18446744073709551615ull);
   expect_error(level("level,0,1,2,0.5,paper,noise_px"), "lv.csv:2: 'level' record needs 5 fields");
-  expect_error(level("level,0,1,2,0.5,cube,noise_px,1"), "lv.csv:2: unknown preset 'cube'");
+  expect_error(level("level,0,1,2,0.5,cube!,noise_px,1"),
+               "lv.csv:2: scene name 'cube!' must be 1 to 64 letters, digits, '_', '-' or '.'");
+  // A scene of a config's own, by its name.
+  EXPECT_EQ(level("level,0,1,2,0.5,box12,noise_px,1").rc, 0);
+  EXPECT_EQ(read_problems_csv(tmp("lv.csv"))[0].preset, "box12");
   expect_error(level("level,0,1,2,0.5,paper,sigma,1"),
                "lv.csv:2: swept must be 'noise_px' or 'outlier_ratio'");
   expect_error(level("level,0,1,2,0.5,paper,noise_px,-1"), "lv.csv:2: seed '-1' is not an unsigned integer");
