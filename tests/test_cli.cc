@@ -376,9 +376,9 @@ TEST(Cli, SolverOptionsOutOfRangeAreRefusedWhenTheSolverIsMade) {
 
 // Issue 12: a sweep whose problems cannot be generated said "generator: generator: ...".
 TEST(Cli, AGeneratorErrorIsSaidOnce) {
-  write(tmp("gen_err.toml"), config_with("samples", "samples = 1\ncluster_size = 5000"));
+  write(tmp("gen_err.toml"), config_with("samples", "samples = 1\ncluster_size = 4000"));
   const Result r = run("sweep --quiet --config " + tmp("gen_err.toml") + " --out " + tmp("gen_err.csv"));
-  expect_error(r, "generator: no pose with at least 5000 mask cells");
+  expect_error(r, "generator: no pose with at least 4000 mask cells");
   EXPECT_EQ(r.out.find("generator: generator:"), std::string::npos) << r.out;
 }
 
