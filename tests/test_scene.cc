@@ -1,0 +1,274 @@
+// Scenes (synth/scene.h): the committed configs give the same problems as before scenes existed, bit for
+// bit. The expected digests were computed with the generator before the refactoring to scenes (commit
+// fdee8c2) and are fixed here: a change to the generator that moves one bit of one problem of a committed
+// config fails this test. To see the digests of the current code: PNPBENCH_PRINT_DIGESTS=1 test_scene.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "experiments/config.h"
+#include "experiments/problem_io.h"
+#include "experiments/solve.h"
+#include "nets/train.h"
+#include "synth/generator.h"
+#include "synth/scene.h"
+#include "tests/temp_path.h"
+
+namespace pnpbench {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::file_contents;
+using testing::temp_path;
+
+uint64_t fnv1a(const std::string& bytes, uint64_t h = 0xcbf29ce484222325ULL) {
+  for (unsigned char c : bytes) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
+std::string hex(uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+// The bytes of `pnpbench generate --samples N CONFIG`, hashed.
+uint64_t generate_digest(SweepConfig config, int64_t samples) {
+  config.samples = samples;
+  const std::string path = temp_path("digest.csv");
+  write_problems_csv(generate_problem_records(config), path);
+  const uint64_t h = fnv1a(file_contents(path));
+  std::remove(path.c_str());
+  return h;
+}
+
+// The training samples and validation problems of a training config, written as a problems file.
+uint64_t training_digest(const TrainConfig& config, int64_t samples) {
+  std::vector<ProblemRecord> records;
+  for (int64_t g = 0; g < samples; ++g) {
+    ProblemRecord r;
+    r.id = static_cast<long long>(records.size());
+    r.problem = training_sample(config, g);
+    records.push_back(r);
+  }
+  for (int l = 0; l < static_cast<int>(config.val_noise_px.size()); ++l)
+    for (int64_t i = 0; i < samples; ++i) {
+      ProblemRecord r;
+      r.id = static_cast<long long>(records.size());
+      r.problem = validation_problem(config, l, i);
+      records.push_back(r);
+    }
+  const std::string path = temp_path("digest_train.csv");
+  write_problems_csv(records, path);
+  const uint64_t h = fnv1a(file_contents(path));
+  std::remove(path.c_str());
+  return h;
+}
+
+bool is_train_config(const fs::path& path) { return path.filename().string().rfind("train_", 0) == 0; }
+
+// Every committed TOML under experiments/, relative to the source root, sorted.
+std::vector<std::string> committed_configs() {
+  std::vector<std::string> out;
+  const fs::path root = fs::path(PNPBENCH_SOURCE_DIR);
+  for (const auto& entry : fs::recursive_directory_iterator(root / "experiments"))
+    if (entry.is_regular_file() && entry.path().extension() == ".toml")
+      out.push_back(fs::relative(entry.path(), root).string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// 3 problems per level (sweeps), 3 training samples and 3 validation problems per level (trainings), and
+// 200 per level of the noise sweep (every problem index below 200 of its 31 levels).
+const std::map<std::string, std::string> kExpected = {
+    {"experiments/beyond/noise.toml", "87f45c8d4f483a5b"},
+    {"experiments/beyond/outliers.toml", "81141b09a8b80a16"},
+    {"experiments/noise_sweep.toml", "e27ad14a670a080d"},
+    {"experiments/noise_sweep.toml@200", "e32bfa583e7bd1ab"},
+    {"experiments/noise_sweep_nets.toml", "e27ad14a670a080d"},
+    {"experiments/noise_sweep_nets_bf16.toml", "e27ad14a670a080d"},
+    {"experiments/noiseless.toml", "dddeb65f330fc1d7"},
+    {"experiments/outlier_sweep.toml", "81141b09a8b80a16"},
+    {"experiments/overlap/seen.toml", "cb30d94ad2aaffe7"},
+    {"experiments/overlap/unseen.toml", "9181ea3e5b80b021"},
+    {"experiments/paper/clustering_noise.toml", "e27ad14a670a080d"},
+    {"experiments/paper/clustering_outliers.toml", "81141b09a8b80a16"},
+    {"experiments/paper/pvnet_noise.toml", "909e597b77fbde83"},
+    {"experiments/paper/pvnet_outliers.toml", "f6fd1c35d8bf8150"},
+    {"experiments/paper/ransac_noise.toml", "e27ad14a670a080d"},
+    {"experiments/paper/ransac_outliers.toml", "81141b09a8b80a16"},
+    {"experiments/paper/ransac_reference_noise.toml", "a455f55121fa34de"},
+    {"experiments/paper/ransac_reference_outliers.toml", "a219b88858f8a06f"},
+    {"experiments/recipe/train_grouped_point_lr1e-3.toml", "d6455da185adfdbc"},
+    {"experiments/recipe/train_grouped_point_lr1e-4.toml", "d6455da185adfdbc"},
+    {"experiments/train_grouped_point.toml", "d6455da185adfdbc"},
+    {"experiments/train_grouped_reference_point.toml", "67ab56035f125614"},
+    {"experiments/train_grouped_vector.toml", "4009db570dffd354"},
+    {"experiments/train_ungrouped_point.toml", "d6455da185adfdbc"},
+    {"experiments/train_ungrouped_wide_point.toml", "d6455da185adfdbc"},
+    {"experiments/vector_noise_sweep.toml", "909e597b77fbde83"},
+    {"experiments/vector_outlier_sweep.toml", "f6fd1c35d8bf8150"},
+};
+
+TEST(SceneDigest, CommittedConfigsGenerateTheSameProblemsAsBeforeScenes) {
+  const bool print = std::getenv("PNPBENCH_PRINT_DIGESTS") != nullptr;
+  std::map<std::string, std::string> got;
+  for (const std::string& rel : committed_configs()) {
+    const std::string path = std::string(PNPBENCH_SOURCE_DIR) + "/" + rel;
+    if (is_train_config(rel)) {
+      got[rel] = hex(training_digest(load_train_config(path), 3));
+    } else {
+      const SweepConfig c = load_sweep_config(path);
+      got[rel] = hex(generate_digest(c, 3));
+      if (rel == "experiments/noise_sweep.toml") got[rel + "@200"] = hex(generate_digest(c, 200));
+    }
+  }
+  if (print)
+    for (const auto& [k, v] : got) std::printf("    {\"%s\", \"%s\"},\n", k.c_str(), v.c_str());
+  ASSERT_GE(got.size(), 27u);
+  // Every committed config has its digest here, and none is left over from a config since removed.
+  for (const auto& [k, v] : got) {
+    auto it = kExpected.find(k);
+    if (it == kExpected.end()) {
+      ADD_FAILURE() << k << ": no expected digest (a new config? add {\"" << k << "\", \"" << v << "\"})";
+      continue;
+    }
+    EXPECT_EQ(v, it->second) << k << ": the generated problems changed";
+  }
+  for (const auto& [k, v] : kExpected) EXPECT_TRUE(got.count(k)) << k << ": expected but not committed";
+}
+
+const char* kSweepHead = R"(
+seed = 5
+samples = 3
+solvers = ["epnp-all"]
+)";
+const char* kSweepTail = R"(
+[sweep]
+variable = "noise_px"
+values = [0.0, 2.0]
+outlier_ratio = 0.1
+)";
+
+SweepConfig parse(const std::string& scene_toml) {
+  return parse_sweep_config(std::string(kSweepHead) + scene_toml + kSweepTail, "t.toml");
+}
+
+std::string parse_error(const std::string& scene_toml) {
+  try {
+    parse(scene_toml);
+  } catch (const std::runtime_error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
+
+TEST(Scene, PresetsAreScenes) {
+  const Scene paper = named_scene("paper"), reference = named_scene("reference");
+  EXPECT_EQ(paper.diameter(), 2.0);
+  EXPECT_EQ(reference.diameter(), std::sqrt(3.0));  // the cube's space diagonal, bit for bit
+  EXPECT_EQ(paper.keypoints, preset_keypoints(Preset::kPaper));
+  EXPECT_EQ(reference.keypoints.size(), 8u);
+  EXPECT_EQ(reference.keypoints[7], Eigen::Vector3d(0.5, 0.5, 0.5));
+  EXPECT_EQ(paper.canonical(), "paper");
+  EXPECT_EQ(named_scene("planar").keypoints.size(), 4u);
+  EXPECT_EQ(named_scene("planar").diameter(), 2 * std::sqrt(2.0));
+  // The shorthand and the scene it names.
+  EXPECT_EQ(parse("preset = \"reference\"\n").base.scene, reference);
+  EXPECT_EQ(parse("").base.scene, paper);
+  EXPECT_EQ(parse("[scene]\nname = \"paper\"\n").base.scene, paper);
+  Scene changed = paper;
+  changed.grid_stride = 4;
+  EXPECT_NE(changed.canonical(), "paper");
+}
+
+TEST(Scene, ABoxWithFarthestPointKeypointsOnAWideCamera) {
+  const SweepConfig c = parse(R"(
+[scene]
+name = "box12"
+[scene.object]
+shape = "box"
+half_extents = [1.5, 0.5, 0.25]
+[scene.keypoints]
+law = "farthest_point"
+count = 12
+[scene.camera]
+fx = 1400
+fy = 1400
+cx = 960
+cy = 540
+width = 1920
+height = 1080
+[scene.pose]
+translation_min = [-1, -1, 6]
+translation_max = [1, 1, 12]
+)");
+  const Scene& s = c.base.scene;
+  EXPECT_EQ(s.name, "box12");
+  EXPECT_EQ(s.object.shape, ObjectShape::kBox);
+  EXPECT_EQ(s.keypoints.size(), 12u);
+  EXPECT_DOUBLE_EQ(s.diameter(), 2 * std::sqrt(1.5 * 1.5 + 0.25 + 0.0625));
+  EXPECT_EQ(s.camera.width, 1920);
+  EXPECT_EQ(s.cells, CellLaw::kMask);  // the paper's, where the table says nothing
+  const ProblemRecord r = generate_problem_record(c, 1, 2);
+  EXPECT_EQ(r.preset, "box12");
+  EXPECT_EQ(r.problem.num_keypoints(), 12);
+  EXPECT_EQ(r.problem.camera.width, 1920);
+  EXPECT_EQ(r.problem.diameter, s.diameter());
+  EXPECT_EQ(r.problem.validate(), "");
+  // The scene is part of what a part file's fingerprint compares.
+  EXPECT_NE(c.fingerprint(), parse("").fingerprint());
+  // ... and written out, it reads back as the same scene.
+  EXPECT_EQ(parse(s.to_toml()).base.scene, s);
+}
+
+TEST(Scene, EveryBadValueIsNamed) {
+  const struct {
+    const char *toml, *expected;
+  } cases[] = {
+      {"[scene]\nfov = 3\n", "unknown key 'scene.fov'"},
+      {"[scene.camera]\nfov = 3\n", "unknown key 'scene.camera.fov'"},
+      {"[scene.camera]\nfx = -1\n", "scene.camera.fx' must be > 0"},
+      {"[scene.camera]\nwidth = 0\n", "key 'scene.camera.width' 0 is out of range"},
+      {"[scene.object]\nshape = \"cone\"\n", "key 'scene.object.shape': unknown object shape 'cone'"},
+      {"[scene.object]\nshape = \"box\"\n", "missing key 'scene.object.half_extents'"},
+      {"[scene.object]\nshape = \"box\"\nhalf_extents = [1, 0, 1]\n",
+       "scene.object.half_extents must be three"},
+      {"[scene.object]\nshape = \"sphere\"\nhalf_width = 1\n",
+       "key 'scene.object.half_width' is not a sphere's"},
+      {"[scene.object]\nshape = \"plane\"\nhalf_width = 1\nhalf_height = 1\n[scene.keypoints]\nlaw = "
+       "\"box_corners\"\n",
+       "'box_corners' needs a solid object"},
+      {"[scene.keypoints]\nlaw = \"farthest_point\"\ncount = 3\n",
+       "key 'scene.keypoints.count' 3 is out of range"},
+      {"[scene.keypoints]\nlaw = \"list\"\npoints = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\n",
+       "key 'scene.keypoints.points' holds 3 points"},
+      {"[scene.keypoints]\ncount = 5\n",
+       "'scene.keypoints.count' belongs to scene.keypoints.law 'farthest_point'"},
+      {"[scene.pose]\ntranslation_min = [0, 0, 0.5]\n", "scene.pose.translation_min z (0.5) must exceed"},
+      {"[scene.pose]\ntranslation_min = [3, 0, 4]\n", "must not exceed translation_max (axis x"},
+      {"[scene.pose]\nrotation = \"front_facing\"\nmax_tilt_deg = 95\n", "scene.pose.max_tilt_deg must be"},
+      {"[scene.pose]\nmax_tilt_deg = 30\n", "belongs to scene.pose.rotation 'front_facing'"},
+      {"[scene.cells]\nlaw = \"uniform\"\nstride = 4\n", "belongs to scene.cells.law 'mask'"},
+      {"[scene.cells]\nstride = 700\n", "scene.cells.stride must be an integer from 1 to"},
+      {"[scene.outliers]\nlaw = \"gauss\"\n", "unknown outlier law 'gauss'"},
+      {"[scene]\nname = \"reference\"\n", "scene.name 'reference' is the name of a preset"},
+      {"[scene]\nname = \"a,b\"\n", "scene.name 'a,b' must be 1 to 64"},
+      {"[scene]\npreset = \"cube\"\n", "key 'scene.preset': unknown scene 'cube'"},
+      {"preset = \"planar\"\n[scene]\n", "either as 'preset' or as a [scene] table"},
+      {"preset = \"cube\"\n", "unknown scene 'cube' (expected 'paper', 'reference', 'planar')"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = parse_error(c.toml);
+    EXPECT_NE(e.find(c.expected), std::string::npos) << c.toml << "\n gave: " << e;
+  }
+}
+}  // namespace
+}  // namespace pnpbench
