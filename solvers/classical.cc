@@ -1,6 +1,7 @@
 // Registration of the classical (non-learned) solvers.
 #include "solvers/epnp_all.h"
 #include "solvers/magsac.h"
+#include "solvers/opencv_family.h"
 #include "solvers/opengv_p3p.h"
 #include "solvers/ransac_epnp.h"
 #include "solvers/ransac_epnp_tuned.h"
@@ -49,6 +50,7 @@ void register_classical_solvers(SolverRegistry& registry) {
                 "(defaults: 8 px, 1000 it, 0.99)",
                 OpenGvP3pOptions::keys(),
                 [](const SolverParams& p) { return make_opengv_p3p(OpenGvP3pOptions::from_params(p)); }});
+  register_opencv_family(registry);
 }
 
 }  // namespace pnpbench

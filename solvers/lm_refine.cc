@@ -5,10 +5,14 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cfloat>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <opencv2/calib3d.hpp>
 #include <stdexcept>
+
+#include "solvers/opencv_pnp.h"
 
 namespace pnpbench {
 
@@ -18,6 +22,8 @@ std::string LmRefineOptions::check() const {
   if (max_iterations < 1) return "lm_iterations must be at least 1";
   if (final_step != "tukey" && final_step != "inliers" && final_step != "none")
     return "lm_final must be tukey, inliers or none";
+  if (backend != "ceres" && backend != "opencv-lm" && backend != "opencv-vvs")
+    return "lm_backend must be ceres, opencv-lm or opencv-vvs";
   return "";
 }
 
@@ -27,6 +33,14 @@ LmRefineOptions LmRefineOptions::from_params(const SolverParams& params) {
   o.scale_px = params.get_double("lm_scale_px", o.scale_px, 0, kMaxThresholdPx);
   o.max_iterations = params.get_int("lm_iterations", o.max_iterations, 1, kMaxLmIterations);
   o.final_step = params.get_string("lm_final", o.final_step);
+  o.backend = params.get_string("lm_backend", o.backend);
+  // OpenCV's refiners minimise plain least squares with no final step: a loss or step asked of them would
+  // be silently ignored.
+  if (o.backend != "ceres")
+    for (const char* key : {"lm_loss", "lm_final"})
+      if (params.has(key))
+        throw std::invalid_argument(std::string(key) + " is the Ceres refinement's; lm_backend " + o.backend +
+                                    " has none (its options: lm_scale_px, lm_iterations)");
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;
@@ -189,9 +203,60 @@ double final_cutoff(const std::vector<Eigen::Vector2d>& errors, double scale_px,
 
 }  // namespace
 
+namespace {
+
+// OpenCV's refiners on the correspondences within c = max(scale_px, 3 sigma) of the start pose.
+Estimate refine_pose_opencv(const Problem& problem, const Estimate& initial, const LmRefineOptions& options) {
+  const std::vector<Eigen::Vector2d> errors = reprojection_errors(problem, initial.pose());
+  const double c = final_cutoff(errors, options.scale_px, kInlierK);
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> img;
+  size_t i = 0;
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    const Eigen::Vector3d& X = problem.keypoints_obj[k];
+    for (int j = 0; j < problem.cluster_size(k); ++j, ++i) {
+      if (!(errors[i].allFinite() && errors[i].norm() < c)) continue;
+      const Correspondence& corr = problem.corr(k, j);
+      obj.emplace_back(X.x(), X.y(), X.z());
+      img.emplace_back(corr.x + corr.dx, corr.y + corr.dy);
+    }
+  }
+  Estimate est = initial;
+  // Fewer than 3 inliers cannot fix a pose (and OpenCV asserts 3): keep the start, as the Ceres step does.
+  if (obj.size() < 3) return est;
+  const Eigen::AngleAxisd aa(initial.R);
+  const Eigen::Vector3d r = aa.angle() * aa.axis();
+  cv::Mat rvec = (cv::Mat_<double>(3, 1) << r.x(), r.y(), r.z());
+  cv::Mat tvec = (cv::Mat_<double>(3, 1) << initial.t.x(), initial.t.y(), initial.t.z());
+  // OpenCV's default criteria (EPS + COUNT) with lm_iterations as the count and epsilon DBL_EPSILON: the
+  // default FLT_EPSILON stops solvePnPRefineLM short of exact (3e-8 of the diameter from RANSAC's start on
+  // exact inliers, tests/test_opencv_family.cc).
+  const cv::TermCriteria criteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, options.max_iterations,
+                                  DBL_EPSILON);
+  try {
+    if (options.backend == "opencv-vvs")
+      cv::solvePnPRefineVVS(obj, img, camera_matrix(problem.camera), cv::noArray(), rvec, tvec, criteria);
+    else
+      cv::solvePnPRefineLM(obj, img, camera_matrix(problem.camera), cv::noArray(), rvec, tvec, criteria);
+  } catch (const cv::Exception& e) {
+    est = Estimate{};
+    est.message = std::string("OpenCV refinement (") + options.backend + ") failed: " + e.what();
+    return est;
+  }
+  const Estimate refined = estimate_from_rvec(rvec, tvec);
+  est.R = refined.R;
+  est.t = refined.t;
+  est.invalid = false;  // a new pose: solve_batch judges it afresh
+  est.message.clear();
+  return est;
+}
+
+}  // namespace
+
 Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const LmRefineOptions& options) {
   if (!initial.success) return initial;
   if (problem.corr_type != CorrType::kPoint) throw std::invalid_argument("+lm needs point correspondences");
+  if (options.backend != "ceres") return refine_pose_opencv(problem, initial, options);
   Eigen::AngleAxisd aa(initial.R);
   double rotation[3], translation[3];
   for (int i = 0; i < 3; ++i) {

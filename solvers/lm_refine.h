@@ -3,6 +3,11 @@
 // and translation), with rho a Cauchy or Huber loss of scale `lm_scale_px`, then a final step that removes
 // what influence the outliers keep under that loss (`lm_final`), so that a start on exact inliers stays
 // exact. Point correspondences only; it starts from the base solver's pose and never runs without one.
+// `lm_backend` picks who refines: ceres (the above, the default), or OpenCV's own cv::solvePnPRefineLM
+// (opencv-lm) or cv::solvePnPRefineVVS (opencv-vvs, virtual visual servoing), which minimise plain least
+// squares: they refine on the correspondences within the final step's cut-off c = max(lm_scale_px, 3 sigma)
+// of the start pose (sigma estimated as below), for lm_iterations iterations; lm_loss and lm_final are
+// Ceres's and refused with them.
 #pragma once
 
 #include <memory>
@@ -21,8 +26,11 @@ struct LmRefineOptions {
   // "inliers" re-solves by least squares on the correspondences within c, "none" stops. c = max(scale_px,
   // k sigma), sigma the residuals' scale estimated robustly at the robust solution (lm_refine.cc).
   std::string final_step = "inliers";
+  std::string backend = "ceres";  // ceres | opencv-lm | opencv-vvs
   std::string check() const;
-  static std::vector<std::string> keys() { return {"lm_loss", "lm_scale_px", "lm_iterations", "lm_final"}; }
+  static std::vector<std::string> keys() {
+    return {"lm_loss", "lm_scale_px", "lm_iterations", "lm_final", "lm_backend"};
+  }
   static LmRefineOptions from_params(const SolverParams& params);
 };
 

@@ -1,7 +1,8 @@
 // The accuracy regression check shared by the solver tests: err3d_mean (over the diameter) of 200 problems
 // (or Regression::samples) at fixed (sigma, outlier ratio), seed kTestSeed, indices 1000..1199, against a
 // bound written beside the value measured when it was set. A solver that tunes per level (ransac-epnp-tuned)
-// is tuned first, as a sweep does, on kTuningSamples problems of the level drawn from another seed.
+// is tuned first, as a sweep does, on kTuningSamples problems of the level drawn from another seed. The
+// planar solvers (ippe, ransac-ippe, ippe-square) are measured on the planar versions of the same problems.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -14,6 +15,7 @@
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
 #include "solvers/registry.h"
+#include "tests/planar_problems.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench::testing {
@@ -55,7 +57,8 @@ inline void expect_err3d_mean_within_bound(const Regression& r) {
   const auto solver = make_level_solver(r.solver, problem_options(r.noise_px, r.outlier_ratio, r.corr_type));
   std::vector<SampleResult> results;
   for (int i = 0; i < r.samples; ++i) {
-    const Problem p = make_problem(r.noise_px, r.outlier_ratio, 1000 + i, r.corr_type);
+    // A planar solver's problems are the planar (or square) version of the scene's (planar_problems.h).
+    const Problem p = problem_for(r.solver, r.noise_px, r.outlier_ratio, 1000 + i, r.corr_type);
     results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
   }
   const LevelSummary s = summarize(results, FailurePolicy::kExclude);

@@ -18,6 +18,7 @@
 #include "solvers/registry.h"
 #include "tests/accuracy_regression.h"
 #include "tests/expect_error.h"
+#include "tests/planar_problems.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -588,8 +589,15 @@ TEST_P(EverySolverSweep, NumbersDependOnNeitherThreadsNorShardsNorBatches) {
       successes += x.success ? 1 : 0;
       spreads += std::isnan(x.spread) ? 0 : 1;
     }
-  EXPECT_GE(successes, 0.7 * problems) << "of " << problems << ": the comparison compares poses";
-  EXPECT_GE(spreads, 0.7 * problems) << "the repeats were solved and compared";
+  if (testing::is_planar_solver(name)) {
+    // The paper scene is not planar: a planar solver refuses every problem (test_opencv_family.cc), and
+    // its failures are what must not depend on threads, shards or batches. Its poses on planar problems
+    // are compared batch against single in SolverProperties.
+    EXPECT_EQ(successes, 0) << "of " << problems;
+  } else {
+    EXPECT_GE(successes, 0.7 * problems) << "of " << problems << ": the comparison compares poses";
+    EXPECT_GE(spreads, 0.7 * problems) << "the repeats were solved and compared";
+  }
   expect_same_numbers(a, run_sweep(c, two), "2 threads, batches of 3");
 
   std::vector<std::string> parts;

@@ -1,0 +1,81 @@
+// The rest of OpenCV 4.6's calib3d PnP family as solvers, each named after what it runs (docs/solvers.md):
+//   - on all correspondences, no robust estimator (like epnp-all): `iterative` (SOLVEPNP_ITERATIVE: DLT
+//     start then Levenberg-Marquardt), `sqpnp` (SOLVEPNP_SQPNP, globally optimal), `ippe` (SOLVEPNP_IPPE,
+//     coplanar keypoints only) and `ippe-square` (SOLVEPNP_IPPE_SQUARE, the 4 corners of a square in
+//     OpenCV's order only, on one point per keypoint: its cluster's mean or median);
+//   - cv::solvePnPRansac with each further flag it accepts (`ransac-ap3p`, `ransac-sqpnp`,
+//     `ransac-iterative`, `ransac-ippe`). OpenCV 4.6 draws the hypotheses of every flag but P3P and AP3P
+//     with EPnP on 5 points and refits the consensus set with the flag (P3P and AP3P: 4-point samples,
+//     EPnP refit); IPPE_SQUARE cannot refit more than 4 points and is left out;
+//   - OpenCV's USAC framework (cv::solvePnPRansac with cv::UsacParams, P3P minimal solver) with the settings
+//     of its presets USAC_DEFAULT, USAC_PARALLEL, USAC_FAST and USAC_ACCURATE (`usac-default`, ...), beside
+//     `magsac` (USAC_MAGSAC). The presets' own flags always seed USAC's generator with 0; these solvers pass
+//     the same settings through UsacParams, seeded by the problem, so that they are deterministic per
+//     problem and independent draws across problems.
+// A solver that cannot solve a problem (IPPE on non-coplanar keypoints, IPPE_SQUARE on anything but a
+// square's corners) fails it with the reason and never returns a pose.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solvers/opencv_pnp.h"
+#include "solvers/registry.h"
+#include "solvers/solver.h"
+
+namespace pnpbench {
+
+// Keypoints farther than this (over the diameter, RMS) from their best-fitting plane are not coplanar for
+// `ippe`, and corners farther than this (over the side) from a square's are not its corners for
+// `ippe-square`: a planar target's keypoints are coplanar to rounding.
+constexpr double kPlanarTolerance = 1e-6;
+
+// Empty when IPPE can solve `problem` (coplanar keypoints), else why not.
+std::string ippe_refusal(const Problem& problem);
+// Empty when IPPE_SQUARE can solve `problem` (exactly 4 keypoints at (-s/2, s/2, 0), (s/2, s/2, 0),
+// (s/2, -s/2, 0), (-s/2, -s/2, 0) for some s > 0, in that order), else why not.
+std::string ippe_square_refusal(const Problem& problem);
+
+// cv::solvePnP with `flag` on all correspondences (`iterative`, `sqpnp`, `ippe`).
+std::unique_ptr<Solver> make_opencv_pnp_all(const std::string& name, int flag);
+
+struct IppeSquareOptions {
+  std::string cluster_point = "median";  // median | mean: each keypoint's one image point from its cluster
+  std::string check() const;
+  static std::vector<std::string> keys() { return {"cluster_point"}; }
+  static IppeSquareOptions from_params(const SolverParams& params);
+};
+std::unique_ptr<Solver> make_ippe_square(const IppeSquareOptions& options);
+
+// cv::solvePnPRansac with `flag` (the options and defaults of ransac-epnp).
+std::unique_ptr<Solver> make_opencv_ransac(const std::string& name, int flag,
+                                           const OpenCvRansacOptions& options);
+
+// cv::UsacParams, by option: a preset's settings are the defaults (usac_preset_options).
+struct UsacOptions {
+  double threshold_px = 8.0;
+  int max_iterations = 1000;
+  double confidence = 0.99;
+  std::string sampler = "uniform";  // uniform | prosac | napsac | progressive-napsac
+  std::string score = "msac";       // ransac | msac | magsac | lmeds
+  std::string lo = "inner-iter";    // none | inner | inner-iter | gc | sigma
+  int lo_iterations = 15;
+  int lo_sample_size = 16;
+  bool parallel = false;
+  std::string check() const;
+  static std::vector<std::string> keys() {
+    return {"threshold_px", "max_iterations", "confidence",     "sampler", "score",
+            "lo",           "lo_iterations",  "lo_sample_size", "parallel"};
+  }
+  // `preset` (usac-default, usac-parallel, usac-fast, usac-accurate) gives the defaults; `params` the rest.
+  static UsacOptions from_params(const std::string& preset, const SolverParams& params);
+};
+// The defaults of a preset: OpenCV 4.6's settings for its flag (usac/ransac_solvers.cpp, setParameters).
+UsacOptions usac_preset_options(const std::string& preset);
+std::unique_ptr<Solver> make_usac(const std::string& name, const UsacOptions& options);
+
+// Registers every solver above (called by register_classical_solvers).
+void register_opencv_family(SolverRegistry& registry);
+
+}  // namespace pnpbench
