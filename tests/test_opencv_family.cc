@@ -170,7 +170,7 @@ std::vector<Problem> gross_outlier_problems() {
 // gross; its planar version for ransac-ippe) OpenCV's RANSAC solvers are exact to 1e-6 of the diameter on
 // every problem and every all-correspondence solver on the outlier-free version. USAC finds the whole
 // inlier set every time but its final polish stops short of exact (largest err3d of the 67 problems,
-// measured at commit "OpenCV family": usac-* 7.93e-5, magsac 8.31e-5; medians 6.9e-7 and 1.1e-6), and its
+// measured at 9e50fd3: usac-* 7.93e-5, magsac 8.31e-5; medians 6.9e-7 and 1.1e-6), and its
 // +lm is exact. ransac-ippe is exact on all but one (its 100 EPnP hypotheses on coplanar points found a
 // consensus of 248 of 475 there, err3d 1.95e-3).
 TEST(OpenCvFamily, ExactOnNoiselessProblemsWithGrossOutliers) {
@@ -261,7 +261,8 @@ TEST(LmBackend, CeresIsTheDefaultAndTheOthersRefineOtherwise) {
 }
 
 // Accuracy of each backend from ransac-epnp's start at two levels, 40 problems each (indices 1000..1039 as
-// the regression bounds): each bound at most 1.25x the value measured at commit "OpenCV family", beside it.
+// the regression bounds): each bound at most 1.25x the value measured at 9e50fd3, beside it. OpenCV's two
+// refiners reach the same least-squares minimum on the same consensus (0.5 % and 3.5 % above Ceres's).
 struct BackendLevel {
   const char* backend;
   double noise_px, outlier_ratio, bound, measured;
@@ -284,15 +285,19 @@ TEST_P(LmBackendAccuracy, Err3dMeanWithinBound) {
   EXPECT_LT(s.err3d_mean, b.bound) << "measured " << b.measured << " when the bound was set";
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Backends, LmBackendAccuracy,
-    ::testing::Values(BackendLevel{"opencv-lm", 5, 0.1, 1, 1}, BackendLevel{"opencv-lm", 15, 0.3, 1, 1},
-                      BackendLevel{"opencv-vvs", 5, 0.1, 1, 1}, BackendLevel{"opencv-vvs", 15, 0.3, 1, 1}),
-    [](const ::testing::TestParamInfo<BackendLevel>& info) {
-      return testing::test_name(std::string(info.param.backend) + "_s" +
-                                std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
-                                std::to_string(static_cast<int>(info.param.outlier_ratio * 100)));
-    });
+INSTANTIATE_TEST_SUITE_P(Backends, LmBackendAccuracy,
+                         ::testing::Values(BackendLevel{"ceres", 5, 0.1, 0.00287, 0.002299},
+                                           BackendLevel{"ceres", 15, 0.3, 0.00959, 0.007677},
+                                           BackendLevel{"opencv-lm", 5, 0.1, 0.00289, 0.002312},
+                                           BackendLevel{"opencv-lm", 15, 0.3, 0.00992, 0.007943},
+                                           BackendLevel{"opencv-vvs", 5, 0.1, 0.00289, 0.002312},
+                                           BackendLevel{"opencv-vvs", 15, 0.3, 0.00992, 0.007943}),
+                         [](const ::testing::TestParamInfo<BackendLevel>& info) {
+                           return testing::test_name(
+                               std::string(info.param.backend) + "_s" +
+                               std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
+                               std::to_string(static_cast<int>(info.param.outlier_ratio * 100)));
+                         });
 
 }  // namespace
 }  // namespace pnpbench

@@ -403,6 +403,168 @@ INSTANTIATE_TEST_SUITE_P(
                       ),
     testing::regression_test_name);
 
+// Issue 26: OpenCV's PnP family and its +lm, 40 problems each, at (0, 0), (5 px, 10 %) and (15 px, 30 %) for
+// the robust solvers (ransac-ippe at (15 px, 10 %): at 30 % it fails 1 of the 40) and (0, 0), (5 px, 0),
+// (15 px, 0) for the all-correspondence ones (their +lm also at (5 px, 10 %), but iterative+lm, whose base
+// fails 1 of those 40); each bound at most 1.25x the value measured (1e-9 at rounding). The planar solvers
+// run on the planar versions of the same problems (tests/planar_problems.h).
+INSTANTIATE_TEST_SUITE_P(
+    Family, AccuracyRegression,
+    ::testing::Values(Regression{"ransac-ap3p", 0, 0, 6.81e-08, 5.45e-08, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.453e-08 at 9e50fd3
+                      Regression{"ransac-ap3p", 5, 0.1, 0.0204, 0.0164, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01639 at 9e50fd3
+                      Regression{"ransac-ap3p", 15, 0.3, 0.133, 0.107, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.1069 at 9e50fd3
+                      Regression{"ransac-ap3p+lm", 0, 0, 1e-09, 1.06e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.063e-15 at 9e50fd3
+                      Regression{"ransac-ap3p+lm", 5, 0.1, 0.00288, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002305 at 9e50fd3
+                      Regression{"ransac-ap3p+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
+                      Regression{"ransac-sqpnp", 0, 0, 1.3e-07, 1.05e-07, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.046e-07 at 9e50fd3
+                      Regression{"ransac-sqpnp", 5, 0.1, 0.0169, 0.0136, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01358 at 9e50fd3
+                      Regression{"ransac-sqpnp", 15, 0.3, 0.0877, 0.0702, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.07019 at 9e50fd3
+                      Regression{"ransac-sqpnp+lm", 0, 0, 1e-09, 1.16e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.158e-15 at 9e50fd3
+                      Regression{"ransac-sqpnp+lm", 5, 0.1, 0.00287, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002299 at 9e50fd3
+                      Regression{"ransac-sqpnp+lm", 15, 0.3, 0.00961, 0.00769, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007689 at 9e50fd3
+                      Regression{"ransac-iterative", 0, 0, 5.31e-08, 4.25e-08, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 4.248e-08 at 9e50fd3
+                      Regression{"ransac-iterative", 5, 0.1, 0.0162, 0.013, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01302 at 9e50fd3
+                      Regression{"ransac-iterative", 15, 0.3, 0.0879, 0.0703, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.07032 at 9e50fd3
+                      Regression{"ransac-iterative+lm", 0, 0, 1e-09, 1.17e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.171e-15 at 9e50fd3
+                      Regression{"ransac-iterative+lm", 5, 0.1, 0.00287, 0.0023, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002299 at 9e50fd3
+                      Regression{"ransac-iterative+lm", 15, 0.3, 0.00959, 0.00768, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007677 at 9e50fd3
+                      Regression{"ransac-ippe", 0, 0, 4.33e-08, 3.46e-08, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 3.464e-08 at 9e50fd3
+                      Regression{"ransac-ippe", 5, 0.1, 0.292, 0.234, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.2343 at 9e50fd3
+                      Regression{"ransac-ippe", 15, 0.1, 0.48, 0.385, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.3847 at 9e50fd3
+                      Regression{"ransac-ippe+lm", 0, 0, 1e-09, 7.45e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.455e-16 at 9e50fd3
+                      Regression{"ransac-ippe+lm", 5, 0.1, 0.187, 0.15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.1503 at 9e50fd3
+                      Regression{"ransac-ippe+lm", 15, 0.1, 0.293, 0.235, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.2345 at 9e50fd3
+                      Regression{"usac-default", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
+                      Regression{"usac-default", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
+                      Regression{"usac-default", 15, 0.3, 0.0489, 0.0391, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.03913 at 9e50fd3
+                      Regression{"usac-default+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
+                      Regression{"usac-default+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
+                      Regression{"usac-default+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
+                      Regression{"usac-parallel", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
+                      Regression{"usac-parallel", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
+                      Regression{"usac-parallel", 15, 0.3, 0.0575, 0.046, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.04605 at 9e50fd3
+                      Regression{"usac-parallel+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
+                      Regression{"usac-parallel+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
+                      Regression{"usac-parallel+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
+                      Regression{"usac-fast", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
+                      Regression{"usac-fast", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
+                      Regression{"usac-fast", 15, 0.3, 0.0512, 0.041, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.04099 at 9e50fd3
+                      Regression{"usac-fast+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
+                      Regression{"usac-fast+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
+                      Regression{"usac-fast+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
+                      Regression{"usac-accurate", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
+                      Regression{"usac-accurate", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
+                      Regression{"usac-accurate", 15, 0.3, 0.054, 0.0433, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.04326 at 9e50fd3
+                      Regression{"usac-accurate+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
+                      Regression{"usac-accurate+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
+                      Regression{"usac-accurate+lm", 15, 0.3, 0.00958, 0.00767, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.007668 at 9e50fd3
+                      Regression{"iterative", 0, 0, 1e-09, 1.03e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 1.032e-15 at 9e50fd3
+                      Regression{"iterative", 5, 0, 0.00268, 0.00215, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002149 at 9e50fd3
+                      Regression{"iterative", 15, 0, 0.00806, 0.00645, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.006448 at 9e50fd3
+                      Regression{"iterative+lm", 0, 0, 1e-09, 5.7e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.704e-16 at 9e50fd3
+                      Regression{"iterative+lm", 5, 0, 0.00274, 0.0022, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002196 at 9e50fd3
+                      Regression{"iterative+lm", 15, 0, 0.00842, 0.00674, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.006737 at 9e50fd3
+                      Regression{"sqpnp", 0, 0, 1e-09, 8.6e-13, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 8.604e-13 at 9e50fd3
+                      Regression{"sqpnp", 5, 0, 0.006, 0.0048, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.004803 at 9e50fd3
+                      Regression{"sqpnp", 15, 0, 0.0495, 0.0396, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.03963 at 9e50fd3
+                      Regression{"sqpnp+lm", 0, 0, 1e-09, 7.41e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.412e-16 at 9e50fd3
+                      Regression{"sqpnp+lm", 5, 0, 0.00275, 0.0022, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.0022 at 9e50fd3
+                      Regression{"sqpnp+lm", 15, 0, 0.00836, 0.00669, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.006688 at 9e50fd3
+                      Regression{"sqpnp+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002309 at 9e50fd3
+                      Regression{"ippe", 0, 0, 1e-09, 2.18e-13, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 2.178e-13 at 9e50fd3
+                      Regression{"ippe", 5, 0, 0.0086, 0.00689, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.006887 at 9e50fd3
+                      Regression{"ippe", 15, 0, 0.076, 0.0608, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.06081 at 9e50fd3
+                      Regression{"ippe+lm", 0, 0, 1e-09, 7.21e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 7.213e-16 at 9e50fd3
+                      Regression{"ippe+lm", 5, 0, 0.00316, 0.00253, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002532 at 9e50fd3
+                      Regression{"ippe+lm", 15, 0, 0.00955, 0.00764, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.00764 at 9e50fd3
+                      Regression{"ippe+lm", 5, 0.1, 0.0482, 0.0386, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.03862 at 9e50fd3
+                      Regression{"ippe-square", 0, 0, 1e-09, 5.53e-15, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.532e-15 at 9e50fd3
+                      Regression{"ippe-square", 5, 0, 0.00487, 0.0039, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.003897 at 9e50fd3
+                      Regression{"ippe-square", 15, 0, 0.0145, 0.0116, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01162 at 9e50fd3
+                      Regression{"ippe-square+lm", 0, 0, 1e-09, 5.43e-16, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 5.431e-16 at 9e50fd3
+                      Regression{"ippe-square+lm", 5, 0, 0.00344, 0.00276, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002759 at 9e50fd3
+                      Regression{"ippe-square+lm", 15, 0, 0.0103, 0.00831, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.008313 at 9e50fd3
+                      Regression{"ippe-square+lm", 5, 0.1, 0.00342, 0.00274, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.002737 at 9e50fd3
+                      Regression{"ippe-square", 5, 0.1, 0.00715, 0.00573, CorrType::kPoint,
+                                 testing::kQuickSamples}  // measured 0.005726 at 9e50fd3
+                      ),
+    testing::regression_test_name);
+
 // The shipped networks (results/models/*.pnw): a retrained or damaged weight file, or a change to the
 // inference path, that loses accuracy fails here. Each bound is at most 1.25x the value measured with the
 // weights it guards (the test prints it: "measured err3d_mean ..."): the networks of issue 11 (net-grouped at
