@@ -227,6 +227,26 @@ TEST(OpenCvFamily, ExactOnNoiselessProblemsWithGrossOutliers) {
   }
 }
 
+// USAC draws from the problem's seed (UsacParams::randomGeneratorState), as magsac does: the same
+// correspondences under another seed are other draws, so at 40 % outliers some pose differs; under the
+// same seed every pose is the same.
+TEST(OpenCvFamily, UsacIsSeededByTheProblem) {
+  for (const char* name : {"usac-default", "usac-parallel", "usac-fast", "usac-accurate"}) {
+    const auto solver = make(name);
+    int differ = 0;
+    for (uint64_t i = 0; i < 5; ++i) {
+      const Problem p = make_problem(10.0, 0.4, 5000 + i);
+      Problem q = p;
+      q.seed ^= 0x9e3779b97f4a7c15ULL;
+      const Estimate a = timed_solve(*solver, p), b = timed_solve(*solver, q), c = timed_solve(*solver, p);
+      ASSERT_TRUE(a.success && b.success && c.success) << name;
+      EXPECT_EQ(a.t, c.t) << name;
+      differ += a.t != b.t ? 1 : 0;
+    }
+    EXPECT_GE(differ, 1) << name << ": another seed changed no pose";
+  }
+}
+
 // Each lm_backend is exact where its start is, on the same problems: the consensus at the start pose holds
 // only inliers, and a least-squares fit to exact inliers is exact.
 TEST(LmBackend, EachBackendIsExactOnNoiselessProblemsWithGrossOutliers) {
