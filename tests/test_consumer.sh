@@ -68,21 +68,21 @@ for v in 1.0 1.1; do
 done
 plugin=$tmp/plugin-1.0/libransac_sqpnp.so plugin2=$tmp/plugin-1.1/libransac_sqpnp.so
 pnpbench=$prefix/bin/pnpbench
-"$pnpbench" list | grep -q "^ransac-sqpnp$" && { echo "FAIL: ransac-sqpnp listed without the plugin"; exit 1; }
+"$pnpbench" list | grep -q "^example-sqpnp$" && { echo "FAIL: example-sqpnp listed without the plugin"; exit 1; }
 listed=$("$pnpbench" --plugin "$plugin" list)
-echo "$listed" | grep -q "^ransac-sqpnp$" || { echo "FAIL: the plugin's solver is not listed: $listed"; exit 1; }
-echo "$listed" | grep -qF "    from plugin $plugin (version ransac-sqpnp 1.0)" ||
+echo "$listed" | grep -q "^example-sqpnp$" || { echo "FAIL: the plugin's solver is not listed: $listed"; exit 1; }
+echo "$listed" | grep -qF "    from plugin $plugin (version example-sqpnp 1.0)" ||
   { echo "FAIL: list does not name the plugin: $listed"; exit 1; }
 cat >"$tmp/plugged.toml" <<'TOML'
 name = "plugged"
 seed = 5
 samples = 12
-solvers = ["ransac-sqpnp", "ransac-epnp", "ransac-sqpnp+lm"]
+solvers = ["example-sqpnp", "ransac-epnp", "example-sqpnp+lm"]
 [sweep]
 variable = "outlier_ratio"
 values = [0.0, 0.3]
 noise_px = 2
-[solver_options."ransac-sqpnp"]
+[solver_options."example-sqpnp"]
 iterations = 200
 TOML
 sweep() { "$pnpbench" --plugin "$1" sweep --quiet --config "$tmp/plugged.toml" "${@:2}"; }
@@ -94,16 +94,16 @@ diff <(cut -d, -f1-18,20- "$tmp/whole.csv") <(cut -d, -f1-18,20- "$tmp/merged.cs
   { echo "FAIL: the merged shards differ from the unsharded sweep"; exit 1; }
 # Its numbers are a solver's: two levels each of it and its +lm, and at 2 px every problem solved with err3d
 # under 1 % of the diameter.
-[ "$(grep -c '^ransac-sqpnp' "$tmp/whole.csv")" = 4 ] || { echo "FAIL: rows of ransac-sqpnp"; cat "$tmp/whole.csv"; exit 1; }
-awk -F, '$1 == "ransac-sqpnp" && ($7 != 0 || $9 > 0.01) { bad = 1 } END { exit bad }' "$tmp/whole.csv" ||
-  { echo "FAIL: ransac-sqpnp's numbers"; cat "$tmp/whole.csv"; exit 1; }
+[ "$(grep -c '^example-sqpnp' "$tmp/whole.csv")" = 4 ] || { echo "FAIL: rows of example-sqpnp"; cat "$tmp/whole.csv"; exit 1; }
+awk -F, '$1 == "example-sqpnp" && ($7 != 0 || $9 > 0.01) { bad = 1 } END { exit bad }' "$tmp/whole.csv" ||
+  { echo "FAIL: example-sqpnp's numbers"; cat "$tmp/whole.csv"; exit 1; }
 # Another build of the plugin is another sweep: merge refuses to mix their parts.
 sweep "$plugin2" --shard 3/3 --out "$tmp/part3-v2.csv" 2>/dev/null
 [ "$(grep '^# fingerprint' "$tmp/part3.csv")" != "$(grep '^# fingerprint' "$tmp/part3-v2.csv")" ] ||
   { echo "FAIL: the plugin's version does not enter the fingerprint"; exit 1; }
 out=$("$pnpbench" merge --out "$tmp/mixed.csv" "$tmp"/part{1,2}.csv "$tmp/part3-v2.csv" 2>&1) &&
   { echo "FAIL: merge mixed two builds of the plugin"; exit 1; }
-echo "$out" | grep -qF "solver 'ransac-sqpnp' is of another build here" || { echo "FAIL: merge said: $out"; exit 1; }
+echo "$out" | grep -qF "solver 'example-sqpnp' is of another build here" || { echo "FAIL: merge said: $out"; exit 1; }
 echo "plugin: listed, swept, sharded and merged; two builds refused"
 
 # The learned solvers of an installed binary read the installed weights (PREFIX/share/pnpbench/models) before

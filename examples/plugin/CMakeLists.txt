@@ -1,4 +1,4 @@
-# An example solver plugin (solvers/plugin.h, docs/adding_a_solver.md): ransac-sqpnp, built against an
+# An example solver plugin (solvers/plugin.h, docs/adding_a_solver.md): example-sqpnp, built against an
 # installed pnpbench and loaded by its binary at run time:
 #   cmake -S examples/plugin -B build-plugin -DCMAKE_PREFIX_PATH=PREFIX && cmake --build build-plugin
 #   PREFIX/bin/pnpbench --plugin build-plugin/libransac_sqpnp.so list

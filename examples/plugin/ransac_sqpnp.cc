@@ -1,5 +1,6 @@
-// An example solver plugin: ransac-sqpnp, OpenCV's solvePnPRansac with the SOLVEPNP_SQPNP flag (RANSAC
-// samples with EPnP, and SQPnP fits the consensus set), which pnpbench does not register itself. Built
+// An example solver plugin: example-sqpnp, OpenCV's solvePnPRansac with the SOLVEPNP_SQPNP flag (RANSAC
+// samples with EPnP, and SQPnP fits the consensus set): the method of the built-in ransac-sqpnp, written
+// from outside the binary to show how, under its own name (a plugin may not take a built-in's). Built
 // against the installed package (CMakeLists.txt beside this file) and loaded with `pnpbench --plugin
 // libransac_sqpnp.so`.
 #include <opencv2/calib3d.hpp>
@@ -17,7 +18,7 @@ namespace {
 class RansacSqpnp final : public pnpbench::Solver {
  public:
   explicit RansacSqpnp(const pnpbench::OpenCvRansacOptions& options) : options_(options) {}
-  std::string name() const override { return "ransac-sqpnp"; }
+  std::string name() const override { return "example-sqpnp"; }
   bool accepts(pnpbench::CorrType type) const override { return type == pnpbench::CorrType::kPoint; }
   pnpbench::Estimate solve(const pnpbench::Problem& problem) const override {
     // pnpbench's own helper, the one ransac-epnp calls with SOLVEPNP_EPNP: the plugin finds it in the binary.
@@ -30,10 +31,10 @@ class RansacSqpnp final : public pnpbench::Solver {
 
 void register_solvers(pnpbench::SolverRegistry& registry) {
   pnpbench::SolverInfo info;
-  info.name = "ransac-sqpnp";
+  info.name = "example-sqpnp";
   info.description =
-      "OpenCV solvePnPRansac with SOLVEPNP_SQPNP: EPnP samples, SQPnP on the inliers (defaults: 100 it, 8 "
-      "px, 0.99; example plugin, examples/plugin/)";
+      "OpenCV solvePnPRansac with SOLVEPNP_SQPNP, as ransac-sqpnp: EPnP samples, SQPnP on the inliers "
+      "(defaults: 100 it, 8 px, 0.99; example plugin, examples/plugin/)";
   // The same options as ransac-epnp, with their ranges: from_params throws "solver option 'iterations' ... is
   // out of range (allowed: 1 to 1000000)" for a bad one, and the registry refuses keys not listed here.
   info.option_keys = pnpbench::OpenCvRansacOptions::keys();
@@ -46,4 +47,4 @@ void register_solvers(pnpbench::SolverRegistry& registry) {
 
 }  // namespace
 
-PNPBENCH_PLUGIN("ransac-sqpnp " RANSAC_SQPNP_VERSION, register_solvers);
+PNPBENCH_PLUGIN("example-sqpnp " RANSAC_SQPNP_VERSION, register_solvers);
