@@ -4,6 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -166,6 +169,33 @@ TEST(TrainConfig, TheRecordOfAnyNameAndPathReadsBack) {
   // Plain names are written as before, so that the records of existing files still compare equal.
   c.name = "net-grouped-point";
   EXPECT_NE(c.to_toml().find("name = \"net-grouped-point\"\n"), std::string::npos);
+}
+
+// A resumed run compares the checkpoint's recorded to_toml() with its config's, and the shipped trainings
+// run for days from checkpoints written by earlier builds: every shipped training config must give exactly
+// the record it gave before scenes came to training configs (tests/data/train_records/, written by that
+// build; PNPBENCH_WRITE_TRAIN_RECORDS=1 rewrites them from this one, for a deliberate change only).
+TEST(TrainConfig, ShippedConfigsGiveTheirRecordedToToml) {
+  namespace fs = std::filesystem;
+  const fs::path root = PNPBENCH_SOURCE_DIR, records = root / "tests/data/train_records";
+  const bool write = std::getenv("PNPBENCH_WRITE_TRAIN_RECORDS") != nullptr;
+  int checked = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(root / "experiments")) {
+    const std::string file = entry.path().filename().string();
+    if (!entry.is_regular_file() || file.rfind("train_", 0) != 0 || entry.path().extension() != ".toml")
+      continue;
+    std::string stem = fs::relative(entry.path(), root / "experiments").string();
+    std::replace(stem.begin(), stem.end(), '/', '_');
+    const fs::path record = records / stem;
+    const std::string got = load_train_config(entry.path().string()).to_toml();
+    if (write) {
+      fs::create_directories(records);
+      std::ofstream(record, std::ios::binary) << got;
+    }
+    EXPECT_EQ(got, testing::file_contents(record.string())) << entry.path() << " against " << record;
+    ++checked;
+  }
+  EXPECT_GE(checked, 7);  // the five of experiments/ and the two of experiments/recipe/
 }
 
 TEST(TrainConfig, MultiStepSchedule) {
