@@ -216,7 +216,10 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       out.back().level = static_cast<int>(f.integer(2, "level", 0, INT_MAX));
       out.back().noise_px = f.number(3, "noise_px");
       out.back().outlier_ratio = f.number(4, "outlier_ratio");
-      if (f.size() == 8) read_sweep_of_level(f, &out.back());
+      if (f.size() == 8) {
+        read_sweep_of_level(f, &out.back());
+        p.scene = out.back().preset;
+      }
     } else if (kind == "keypoint") {
       f.expect_fields(6, "keypoint,PROBLEM,K,X,Y,Z");
       const long long k = f.integer(2, "keypoint index", 0, INT_MAX - 1);

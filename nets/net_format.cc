@@ -2,13 +2,32 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
 #include "common/file_io.h"
+#include "common/toml_config.h"
 #include "synth/generator.h"
+#include "synth/scene_toml.h"
 
 namespace pnpbench {
+namespace {
+
+// A camera value as a person reads it: the shortest form that reads back (800, 320.5).
+std::string format_double(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  for (int digits = 1; digits <= 17; ++digits) {
+    char shorter[32];
+    std::snprintf(shorter, sizeof shorter, "%.*g", digits, v);
+    if (std::strtod(shorter, nullptr) == v) return shorter;
+  }
+  return buf;
+}
+
+}  // namespace
 
 const char* const kNormalisation =
     "protocol-v1: x'=(x-320)/640 y'=(y-240)/480 dx'=dx/640 dy'=dy/480; vector: unit direction * 0.5; "
@@ -63,24 +82,56 @@ std::string NetContract::check(const Problem& problem) const {
   if (problem.corr_type != corr_type)
     return "the network was trained on " + to_string(corr_type) + " correspondences, the problem has " +
            to_string(problem.corr_type);
-  const Camera c;
+  const std::string trained = "the network was trained on scene '" + scene.name + "'";
+  if (!problem.scene.empty() && problem.scene != scene.name)
+    return trained + ", the problem is of scene '" + problem.scene + "'";
+  const std::string of = problem.scene.empty() ? "the problem (of no named scene)"
+                                               : "the problem of scene '" + problem.scene + "'";
+  const Camera& c = scene.camera;
   const Camera& p = problem.camera;
   if (p.fx != c.fx || p.fy != c.fy || p.cx != c.cx || p.cy != c.cy || p.width != c.width ||
       p.height != c.height)
-    return "the network was trained for the protocol camera (640 x 480, f = 800, centred principal point)";
-  const std::vector<Eigen::Vector3d> kps = preset_keypoints(preset);
+    return trained + " and its camera (" + std::to_string(c.width) + " x " + std::to_string(c.height) +
+           ", fx " + format_double(c.fx) + ", fy " + format_double(c.fy) + ", cx " + format_double(c.cx) +
+           ", cy " + format_double(c.cy) + "); " + of + " has another camera";
+  const std::vector<Eigen::Vector3d>& kps = scene.keypoints;
   if (problem.num_keypoints() != static_cast<int>(kps.size()))
-    return "the network needs " + std::to_string(kps.size()) + " keypoint clusters, the problem has " +
-           std::to_string(problem.num_keypoints());
+    return trained + ": the network needs " + std::to_string(kps.size()) + " keypoint clusters, " + of +
+           " has " + std::to_string(problem.num_keypoints());
   for (size_t k = 0; k < kps.size(); ++k)
     if ((problem.keypoints_obj[k] - kps[k]).norm() > 1e-9)
-      return "the problem's keypoints are not those of the '" + to_string(preset) +
-             "' preset the network was trained on";
+      return trained + ": the keypoints of " + of + " are not those of scene '" + scene.name + "'";
   if (static_cast<int>(problem.cluster_begin.size()) != problem.num_keypoints() + 1)
     return "the problem's cluster offsets do not match its keypoints";
   for (int k = 0; k < problem.num_keypoints(); ++k)
     if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
   return "";
+}
+
+void put_scene_entries(const Scene& scene, std::map<std::string, std::string>* meta) {
+  (*meta)["scene"] = scene.to_toml();
+  if (scene.canonical() == scene.name) {
+    (*meta)["preset"] = scene.name;
+  } else {
+    meta->erase("preset");
+  }
+}
+
+Scene scene_of_entries(const std::map<std::string, std::string>& meta) {
+  const auto scene = meta.find("scene");
+  if (scene != meta.end()) {
+    const toml::table root = toml_config::parse(scene->second, "the 'scene' entry");
+    const toml::table* table = root["scene"].as_table();
+    if (!table) throw std::runtime_error("the 'scene' entry holds no [scene] table");
+    return read_scene_table(*table, "the 'scene' entry");
+  }
+  const auto preset = meta.find("preset");
+  if (preset == meta.end()) throw std::runtime_error("network file has no 'scene' nor 'preset' entry");
+  try {
+    return named_scene(preset->second);  // a file of before scenes: paper or reference
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error("the 'preset' entry: " + std::string(e.what()));
+  }
 }
 
 void encode_problem(const Problem& problem, NetArch arch, int m_pad, float* dst) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "synth/problem.h"
+#include "synth/scene.h"
 
 namespace pnpbench {
 
@@ -42,14 +43,24 @@ Eigen::Matrix3d rotation_from_quaternion(double w, double x, double y, double z)
 // Pose of a raw network output of kNetOutputs values.
 Pose decode_pose(const float* out);
 
-// What a network was trained for; a problem that does not fit it is refused with a message.
+// What a network was trained for; a problem that does not fit it is refused with a message. The scene is
+// the one its training config gave (the weight file's `scene` entry; a file of before scenes names a
+// preset). A problem fits when its correspondence type is the network's, its scene (Problem::scene) is the
+// network's scene by name, or it names none, and its camera and keypoints are the scene's. (The network's
+// input normalisation and output translation box are the protocol's, kNormalisation, whatever the scene.)
 struct NetContract {
   NetArch arch = NetArch::kGrouped;
   CorrType corr_type = CorrType::kPoint;
-  Preset preset = Preset::kPaper;
-  // Empty when `problem` can be fed to the network, else why not.
+  Scene scene = named_scene("paper");
+  // Empty when `problem` can be fed to the network, else why not (naming both scenes where they differ).
   std::string check(const Problem& problem) const;
 };
+
+// The weight-file entries of a network's scene: `scene` (Scene::to_toml()), and `preset` for a named scene
+// left as it is (what files of before scenes hold, and all that they hold). scene_of_entries reads them
+// back; throws std::runtime_error naming the bad entry.
+void put_scene_entries(const Scene& scene, std::map<std::string, std::string>* meta);
+Scene scene_of_entries(const std::map<std::string, std::string>& meta);
 
 // Writes the network input of `problem` as [n][m_pad][net_input_dim] floats into `dst`. Clusters with
 // fewer than m_pad candidates are padded by repeating their own candidates, which no max-pool can see.

@@ -44,8 +44,8 @@ class NetSolver : public Solver {
 
  protected:
   // The network's poses as decoded; solve_batch judges them (a non-finite one is a failure there). Each
-  // problem goes to the first network whose contract it fits (its correspondence type and its preset's
-  // keypoints); a problem that fits none fails with the reason.
+  // problem goes to the first network whose contract it fits (its correspondence type and its scene); a
+  // problem that fits none fails with the reason (the two scenes, where they differ).
   std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
                                        PoseValidity) const override {
     set_torch_threads(threads > 0 ? threads : 1);
@@ -242,8 +242,8 @@ std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, i
   set_torch_threads(threads);
   torch::manual_seed(0);
   LoadedNet net;
-  net.contract = NetContract{arch, type, Preset::kPaper};
-  net.net = PoseNet(arch, static_cast<int>(preset_keypoints(Preset::kPaper).size()));
+  net.contract = NetContract{arch, type, named_scene("paper")};
+  net.net = PoseNet(arch, static_cast<int>(net.contract.scene.keypoints.size()));
   net.net->eval();
   std::vector<LoadedNet> nets;
   nets.push_back(std::move(net));

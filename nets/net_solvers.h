@@ -1,7 +1,7 @@
 // The learned solvers net-grouped, net-ungrouped and net-ungrouped-wide (Hu et al., CVPR 2020): one forward
 // pass of a network trained by `pnpbench train` regresses the pose from the correspondence clusters.
-// They assume the protocol camera and the keypoints of the preset the weights were trained on, and refuse
-// (with a message) any problem that does not fit the weights.
+// A weight file records the scene its network was trained on; a solver serves the problems of that scene
+// only (its name, camera and keypoints) and refuses any other with a message naming both scenes.
 #pragma once
 
 #include <string>

@@ -351,11 +351,15 @@ LoadedNet load_weights(const std::string& path) {
   try {
     loaded.contract.arch = parse_net_arch(file.get("arch"));
     loaded.contract.corr_type = parse_corr_type(file.get("corr_type"));
-    loaded.contract.preset = parse_preset(file.get("preset"));
+    loaded.contract.scene = scene_of_entries(file.meta);
     if (file.get("normalisation") != kNormalisation)
       throw std::runtime_error("inputs normalised as '" + file.get("normalisation") +
                                "', this build encodes '" + kNormalisation + "'");
     const int n = static_cast<int>(parse_integer(file.get("num_keypoints"), "num_keypoints", 1, 1000));
+    if (n != static_cast<int>(loaded.contract.scene.keypoints.size()))
+      throw std::runtime_error("num_keypoints " + std::to_string(n) + " differs from the " +
+                               std::to_string(loaded.contract.scene.keypoints.size()) +
+                               " keypoints of scene '" + loaded.contract.scene.name + "'");
     loaded.net = PoseNet(loaded.contract.arch, n);
   } catch (const std::exception& e) {
     throw std::runtime_error(path + ": " + e.what());
@@ -373,7 +377,7 @@ void save_weights(const PoseNet& net, const NetContract& contract, std::map<std:
   file.meta = std::move(meta);
   file.meta["arch"] = to_string(contract.arch);
   file.meta["corr_type"] = to_string(contract.corr_type);
-  file.meta["preset"] = to_string(contract.preset);
+  put_scene_entries(contract.scene, &file.meta);
   file.meta["normalisation"] = kNormalisation;
   file.meta["num_keypoints"] = std::to_string(net->num_keypoints());
   file.payload = module_to_bytes(net);

@@ -35,8 +35,8 @@ struct Batch {
   std::vector<float> target;  // [B, n, 3]
 };
 
-torch::Tensor keypoints_tensor(Preset preset) {
-  const std::vector<Eigen::Vector3d> kps = preset_keypoints(preset);
+torch::Tensor keypoints_tensor(const Scene& scene) {
+  const std::vector<Eigen::Vector3d>& kps = scene.keypoints;
   torch::Tensor t = torch::empty({static_cast<int64_t>(kps.size()), 3}, torch::kFloat32);
   for (size_t k = 0; k < kps.size(); ++k)
     for (int i = 0; i < 3; ++i) t[k][i] = static_cast<float>(kps[k][i]);
@@ -52,14 +52,14 @@ class Trainer {
  public:
   explicit Trainer(const TrainConfig& config)
       : c_(config),
-        n_(static_cast<int>(preset_keypoints(config.preset).size())),
+        n_(static_cast<int>(config.scene.keypoints.size())),
         dim_(net_input_dim(config.arch)),
-        keypoints_(keypoints_tensor(config.preset)) {
+        keypoints_(keypoints_tensor(config.scene)) {
     set_torch_threads(c_.threads);
     torch::manual_seed(c_.seed);
     net_ = PoseNet(c_.arch, n_);
     optimizer_ = std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(c_.lr));
-    contract_ = NetContract{c_.arch, c_.corr_type, c_.preset};
+    contract_ = NetContract{c_.arch, c_.corr_type, c_.scene};
     params_ = params_of(net_);
     grads_ = NetParams(c_.arch, n_);
     adam_ = make_adam_state(params_);

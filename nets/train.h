@@ -10,6 +10,7 @@
 
 #include "nets/net_format.h"
 #include "nets/train_kernels.h"
+#include "synth/scene.h"
 
 namespace pnpbench {
 
@@ -17,7 +18,9 @@ struct TrainConfig {
   std::string name;
   NetArch arch = NetArch::kGrouped;
   CorrType corr_type = CorrType::kPoint;
-  Preset preset = Preset::kPaper;
+  // The scene the network is trained on (docs/reference.md, "Scenes"): the config's `preset` or [scene]
+  // table, as for a sweep. Its weight file records it, and the network serves that scene's problems only.
+  Scene scene = named_scene("paper");
   int cluster_size = 200;  // m of the training problems
   uint64_t seed = 0;       // initialisation and data stream
   int64_t samples = 0;     // budget (rounded up to whole batches)
@@ -40,7 +43,9 @@ struct TrainConfig {
   std::string check() const;
   int64_t total_steps() const { return (samples + batch_size - 1) / batch_size; }
   double lr_at(int64_t step) const;
-  // Every field, one `key = value` line each: what a weight file records and a checkpoint must match.
+  // Every field, one `key = value` line each: what a weight file records and a checkpoint must match. A named
+  // scene left as it is is the line `preset = "NAME"` (so the records of the configs before scenes are
+  // unchanged), any other scene its [scene] table, after the other keys.
   std::string to_toml() const;
 };
 

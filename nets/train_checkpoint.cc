@@ -76,8 +76,7 @@ TrainCheckpoint read_train_checkpoint(const std::string& path) {
     throw std::runtime_error(path + ": adam_step " + std::to_string(c.adam_step) + " differs from step " +
                              std::to_string(c.step) + " (Adam takes one step per training step)");
   c.adam_state = std::move(entry("adam_state"));
-  const size_t floats =
-      NetParams(c.config.arch, static_cast<int>(preset_keypoints(c.config.preset).size())).size();
+  const size_t floats = NetParams(c.config.arch, static_cast<int>(c.config.scene.keypoints.size())).size();
   if (c.adam_state.size() != 2 * floats * sizeof(float))
     throw std::runtime_error(path + ": adam_state holds " + std::to_string(c.adam_state.size()) +
                              " bytes, this network needs " + std::to_string(2 * floats * sizeof(float)));

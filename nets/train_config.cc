@@ -15,6 +15,7 @@
 #include "common/toml_config.h"
 #include "synth/generator.h"
 #include "synth/rng.h"
+#include "synth/scene_toml.h"
 
 namespace pnpbench {
 
@@ -23,7 +24,7 @@ using toml_config::fail;
 Problem training_sample(const TrainConfig& config, int64_t g) {
   Rng rng(derive_seed(config.seed, 0x6e6f697365ULL, static_cast<uint64_t>(g)));
   GeneratorOptions opts;
-  opts.scene = preset_scene(config.preset);
+  opts.scene = config.scene;
   opts.corr_type = config.corr_type;
   opts.cluster_size = config.cluster_size;
   opts.noise_px = rng.uniform(0.0, config.noise_max_px);
@@ -33,7 +34,7 @@ Problem training_sample(const TrainConfig& config, int64_t g) {
 
 Problem validation_problem(const TrainConfig& config, int level, int64_t i) {
   GeneratorOptions opts;
-  opts.scene = preset_scene(config.preset);
+  opts.scene = config.scene;
   opts.corr_type = config.corr_type;
   opts.cluster_size = config.cluster_size;
   opts.noise_px = config.val_noise_px.at(level);
@@ -53,7 +54,8 @@ std::string toml_double(double v) {
 namespace {
 
 // Sizes beyond which a run would need more memory or time than is sensible on one machine: refused up front.
-constexpr int64_t kMaxClusterSize = 4800;  // the paper preset's grid has 80 x 60 cells
+constexpr int64_t kMaxClusterSize =
+    4800;  // the paper scene's grid has 80 x 60 cells (a scene's own: check())
 constexpr int64_t kMaxBatchSize = 4096;
 constexpr int64_t kMaxSamples = 10'000'000'000;  // 10^10: about four months at 1000 samples/s
 constexpr int64_t kMaxThreads = 256;
@@ -73,8 +75,8 @@ std::string TrainConfig::check() const {
     return range_error("cluster_size", 1, kMaxClusterSize);
   if (samples < 1 || samples > kMaxSamples) return range_error("samples", 1, kMaxSamples);
   if (batch_size < 1 || batch_size > kMaxBatchSize) return range_error("batch_size", 1, kMaxBatchSize);
-  const double batch_bytes = 2.0 * batch_size * static_cast<double>(preset_keypoints(preset).size()) *
-                             cluster_size * net_input_dim(arch) * sizeof(float);
+  const double batch_bytes = 2.0 * batch_size * static_cast<double>(scene.keypoints.size()) * cluster_size *
+                             net_input_dim(arch) * sizeof(float);
   if (batch_bytes > kMaxBatchBytes)
     return "batch_size x cluster_size too large: two batches of input would take " +
            std::to_string(static_cast<int64_t>(batch_bytes / (1 << 20))) + " MiB (at most " +
@@ -112,7 +114,7 @@ std::string TrainConfig::check() const {
     return "out, log and checkpoint must be three different files (out = '" + out + "', log = '" + log +
            "', checkpoint = '" + checkpoint + "')";
   GeneratorOptions g;
-  g.scene = preset_scene(preset);
+  g.scene = scene;
   g.corr_type = corr_type;
   g.cluster_size = cluster_size;
   g.noise_px = noise_max_px;
@@ -171,8 +173,12 @@ std::string TrainConfig::to_toml() const {
     return s + "]";
   };
   os << "name = " << toml_string(name) << "\narch = \"" << to_string(arch) << "\"\ncorr_type = \""
-     << to_string(corr_type) << "\"\npreset = \"" << to_string(preset)
-     << "\"\ncluster_size = " << cluster_size << "\nseed = " << seed << "\nsamples = " << samples
+     << to_string(corr_type) << "\"\n";
+  // A named scene as it is: its name, as every record before scenes; any other: its table, at the end.
+  const std::string scene_id = scene.canonical();
+  const bool named = scene_id == scene.name;
+  if (named) os << "preset = \"" << scene.name << "\"\n";
+  os << "cluster_size = " << cluster_size << "\nseed = " << seed << "\nsamples = " << samples
      << "\nbatch_size = " << batch_size << "\nlr = " << toml_double(lr)
      << "\nlr_milestones = " << list(lr_milestones) << "\nlr_gamma = " << toml_double(lr_gamma)
      << "\nnoise_max_px = " << toml_double(noise_max_px) << "\noutlier_max = " << toml_double(outlier_max)
@@ -182,6 +188,7 @@ std::string TrainConfig::to_toml() const {
      << "\nval_outlier_ratio = " << toml_double(val_outlier_ratio)
      << "\nval_noise_px = " << list(val_noise_px) << "\nout = " << toml_string(out)
      << "\nlog = " << toml_string(log) << "\ncheckpoint = " << toml_string(checkpoint) << "\n";
+  if (!named) os << scene.to_toml();
   return os.str();
 }
 
@@ -211,7 +218,8 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
                                        "val_noise_px",
                                        "out",
                                        "log",
-                                       "checkpoint"};
+                                       "checkpoint",
+                                       "scene"};
   toml_config::reject_unknown_keys(root, known, "", source);
   // Required: what the run is. Optional: everything with a protocol default.
   const std::set<std::string> required = {"name", "arch", "corr_type", "seed", "samples", "out", "log"};
@@ -244,12 +252,10 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
     c.arch = parse_net_arch(s);
     str("corr_type", &s);
     c.corr_type = parse_corr_type(s);
-    s = "paper";
-    str("preset", &s);
-    c.preset = parse_preset(s);
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
+  c.scene = read_config_scene(root, source);
   integer("cluster_size", 1, kMaxClusterSize, &c.cluster_size);
   int64_t seed = 0;
   integer("seed", 0, std::numeric_limits<int64_t>::max(), &seed);

@@ -160,6 +160,7 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
   p.camera = scene.camera;
   p.keypoints_obj = scene.keypoints;
   p.diameter = scene.diameter();
+  p.scene = scene.name;
   p.seed = mix64(problem_seed ^ 0x5eed50172e5ULL);
   const Camera& cam = p.camera;
   const int n = p.num_keypoints(), m = options.cluster_size;

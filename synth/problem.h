@@ -52,6 +52,10 @@ struct Problem {
   // correspondences (RANSAC) see them. Empty: cluster-major. Repeatability sweeps shuffle it.
   std::vector<int> flat_order;
   double diameter = 2.0;
+  // The name of the scene the problem was drawn from (synth/scene.h; a problems file's level record gives
+  // it), empty when unknown (a hand-built problem). Analysis only: learned solvers serve a problem with a
+  // network of its scene only (nets/net_format.h, NetContract).
+  std::string scene;
   uint64_t seed = 0;     // derived seed of this problem, for solvers that draw random numbers
   int mask_redraws = 0;  // poses rejected because the visible mask held fewer than m cells
 

@@ -21,6 +21,7 @@
 #include "nets/local_mlp.h"
 #include "nets/net_format.h"
 #include "nets/net_solvers.h"
+#include "nets/pose_net.h"
 #include "nets/train.h"
 #include "solvers/registry.h"
 #include "tests/expect_error.h"
@@ -281,12 +282,72 @@ TEST_F(Nets, ProblemsThatDoNotFitTheWeightsFailWithTheReason) {
   Problem cube = make_problem(1.0, 0.1, 0, CorrType::kPoint, Preset::kReference, kM);
   e = net->solve(cube);
   EXPECT_FALSE(e.success);
-  EXPECT_NE(e.message.find("'paper' preset"), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("trained on scene 'paper', the problem is of scene 'reference'"),
+            std::string::npos)
+      << e.message;
   Problem cam = small_problem(1.0, 0);
   cam.camera.fx = 500;
   e = net->solve(cam);
   EXPECT_FALSE(e.success);
-  EXPECT_NE(e.message.find("protocol camera"), std::string::npos) << e.message;
+  EXPECT_NE(e.message.find("the problem of scene 'paper' has another camera"), std::string::npos)
+      << e.message;
+  // A problem of no named scene (hand-built) is judged by its camera and keypoints alone.
+  cube.scene.clear();
+  e = net->solve(cube);
+  EXPECT_FALSE(e.success);
+  EXPECT_NE(e.message.find("the keypoints of the problem (of no named scene) are not those of scene 'paper'"),
+            std::string::npos)
+      << e.message;
+  Problem unnamed = small_problem(1.0, 0);
+  unnamed.scene.clear();
+  EXPECT_TRUE(net->solve(unnamed).success);
+}
+
+// Issue 24: a network knows its scene. net-grouped trained on the paper scene refuses a planar problem
+// naming both scenes; one trained on the planar scene serves it, records the scene in its weight file, and
+// refuses the paper scene's problems in turn.
+TEST_F(Nets, NetGroupedOnASceneItWasNotTrainedOnRefusesNamingBothScenes) {
+  GeneratorOptions opts;
+  opts.scene = named_scene("planar");
+  opts.cluster_size = kM;
+  opts.noise_px = 1.0;
+  const Problem planar = generate_problem(opts, 3, 0, 0);
+  const Estimate e = solver("net-grouped", grouped_->out)->solve(planar);
+  EXPECT_FALSE(e.success);
+  EXPECT_NE(e.message.find("net-grouped: the network was trained on scene 'paper', the problem is of scene "
+                           "'planar'"),
+            std::string::npos)
+      << e.message;
+  TrainConfig c = tiny_config("grouped_planar", NetArch::kGrouped, 10);
+  c.scene = named_scene("planar");
+  train(c, {false, 0, false});
+  EXPECT_EQ(read_net_file(c.out).meta.at("scene"), named_scene("planar").to_toml());
+  EXPECT_EQ(read_net_file(c.out).meta.at("preset"), "planar");
+  const auto on_planar = solver("net-grouped", c.out);
+  EXPECT_TRUE(on_planar->solve(planar).success) << on_planar->solve(planar).message;
+  const Estimate back = on_planar->solve(small_problem(1.0, 0));
+  EXPECT_FALSE(back.success);
+  EXPECT_NE(back.message.find("trained on scene 'planar', the problem is of scene 'paper'"),
+            std::string::npos)
+      << back.message;
+}
+
+// A weight file of before scenes records only `preset` (paper or reference): it still loads, as that
+// named scene.
+TEST_F(Nets, WeightFilesOfBeforeScenesLoadAsTheirPresetsScene) {
+  TrainConfig reference = tiny_config("grouped_reference_old", NetArch::kGrouped, 4);
+  reference.scene = named_scene("reference");
+  train(reference, {false, 0, false});
+  NetFile file = read_net_file(reference.out);
+  ASSERT_EQ(file.meta.erase("scene"), 1u);
+  EXPECT_EQ(file.meta.at("preset"), "reference");
+  const std::string old = tmp("old_reference.pnw");
+  write_net_file(file, old);
+  const LoadedNet net = load_weights(old);
+  EXPECT_EQ(net.contract.scene, named_scene("reference"));
+  EXPECT_EQ(net.contract.scene.name, "reference");
+  const Problem cube = make_problem(1.0, 0.1, 0, CorrType::kPoint, Preset::kReference, kM);
+  EXPECT_TRUE(solver("net-grouped", old)->solve(cube).success);
 }
 
 TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
@@ -395,7 +456,7 @@ TEST(TrainRun, BadValuesStopARunBeforeItWritesAnything) {
 // preset with no network fails with the reason.
 TEST_F(Nets, ShippedNetworksServeTheProblemsOfTheirPreset) {
   TrainConfig reference = tiny_config("grouped_reference", NetArch::kGrouped, 20);
-  reference.preset = Preset::kReference;
+  reference.scene = named_scene("reference");
   train(reference, {false, 0, false});
   const std::string dir = tmp("models");
   std::filesystem::create_directories(dir);
@@ -412,7 +473,9 @@ TEST_F(Nets, ShippedNetworksServeTheProblemsOfTheirPreset) {
     const auto only_paper = SolverRegistry::instance().make("net-grouped", SolverParams{});
     const Estimate e = only_paper->solve(cube);
     EXPECT_FALSE(e.success);
-    EXPECT_NE(e.message.find("not those of the 'paper' preset"), std::string::npos) << e.message;
+    EXPECT_NE(e.message.find("trained on scene 'paper', the problem is of scene 'reference'"),
+              std::string::npos)
+        << e.message;
   }
   std::filesystem::copy_file(reference.out, dir + "/net-grouped-reference-point.pnw",
                              std::filesystem::copy_options::overwrite_existing);

@@ -198,6 +198,75 @@ TEST(TrainConfig, ShippedConfigsGiveTheirRecordedToToml) {
   EXPECT_GE(checked, 7);  // the five of experiments/ and the two of experiments/recipe/
 }
 
+// Issue 24: `pnpbench train` trains on any scene its config gives, by `preset` or a [scene] table, read by
+// the sweep configs' reader; the record names a named scene as before and writes any other as its table.
+TEST(TrainConfig, TrainsOnTheSceneOfItsConfig) {
+  const std::string base =
+      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\ncluster_size = 20\n";
+  const TrainConfig planar = parse_train_config(base + "preset = \"planar\"\n", "t.toml");
+  EXPECT_EQ(planar.scene, named_scene("planar"));
+  EXPECT_NE(planar.to_toml().find("\npreset = \"planar\"\n"), std::string::npos) << planar.to_toml();
+  EXPECT_EQ(planar.to_toml().find("[scene]"), std::string::npos);
+  EXPECT_EQ(training_sample(planar, 0).num_keypoints(), 4);
+  EXPECT_EQ(training_sample(planar, 0).scene, "planar");
+  EXPECT_EQ(validation_problem(planar, 1, 2).keypoints_obj, named_scene("planar").keypoints);
+
+  const std::string table =
+      "[scene]\nname = \"box12\"\n[scene.object]\nshape = \"box\"\nhalf_extents = [1.0, 0.5, 0.25]\n"
+      "[scene.keypoints]\nlaw = \"farthest_point\"\ncount = 12\n[scene.camera]\nwidth = 1920\n"
+      "height = 1080\ncx = 960.0\ncy = 540.0\n";
+  const TrainConfig box = parse_train_config(base + table, "t.toml");
+  EXPECT_EQ(box.scene.name, "box12");
+  EXPECT_EQ(box.scene.keypoints.size(), 12u);
+  EXPECT_EQ(box.scene.camera.width, 1920);
+  EXPECT_EQ(box.to_toml().find("preset ="), std::string::npos);
+  EXPECT_NE(box.to_toml().find(box.scene.to_toml()), std::string::npos);
+  // The record reads back as the same config (a checkpoint of this run resumes).
+  const TrainConfig back = parse_train_config(box.to_toml(), "record");
+  EXPECT_EQ(back.scene, box.scene);
+  EXPECT_EQ(back.to_toml(), box.to_toml());
+  const Problem p = training_sample(box, 3);
+  EXPECT_EQ(p.scene, "box12");
+  EXPECT_EQ(p.keypoints_obj, box.scene.keypoints);
+  EXPECT_EQ(p.camera.width, 1920);
+
+  expect_error([&] { parse_train_config(base + "preset = \"planar\"\n" + table, "t.toml"); }, "t.toml:");
+  expect_error([&] { parse_train_config(base + "preset = \"cube\"\n", "t.toml"); }, "unknown scene 'cube'");
+  expect_error([&] { parse_train_config(base + "[scene.camera]\nfx = -1.0\n", "t.toml"); },
+               "scene.camera.fx");
+}
+
+// A weight file records its network's scene as a [scene] table (and a named scene's name as `preset`, all
+// that files of before scenes hold); both read back as the scene.
+TEST(NetFormat, WeightFileEntriesRecordTheScene) {
+  for (const std::string& name : scene_names()) {
+    std::map<std::string, std::string> meta;
+    put_scene_entries(named_scene(name), &meta);
+    EXPECT_EQ(meta.at("preset"), name);
+    EXPECT_EQ(meta.at("scene"), named_scene(name).to_toml());
+    EXPECT_EQ(scene_of_entries(meta), named_scene(name));
+    meta.erase("scene");
+    EXPECT_EQ(scene_of_entries(meta), named_scene(name));
+  }
+  Scene box = named_scene("paper");
+  box.name = "box12";
+  box.object.shape = ObjectShape::kBox;
+  box.object.half_extents = {1.0, 0.5, 0.25};
+  box.keypoint_spec.law = KeypointLaw::kFarthestPoint;
+  box.keypoint_spec.count = 12;
+  box.keypoints = scene_keypoints(box.object, box.keypoint_spec);
+  std::map<std::string, std::string> meta = {{"preset", "paper"}};
+  put_scene_entries(box, &meta);
+  EXPECT_EQ(meta.count("preset"), 0u);  // an older build must not read it as the paper scene
+  const Scene back = scene_of_entries(meta);
+  EXPECT_EQ(back, box);
+  EXPECT_EQ(back.name, "box12");
+  expect_error([&] { scene_of_entries({}); }, "no 'scene' nor 'preset' entry");
+  expect_error([&] { scene_of_entries({{"preset", "cube"}}); }, "unknown scene 'cube'");
+  expect_error([&] { scene_of_entries({{"scene", "[scene]\nname = 3\n"}}); }, "the 'scene' entry");
+}
+
 TEST(TrainConfig, MultiStepSchedule) {
   TrainConfig c;
   c.samples = 3200;  // 100 steps of 32
@@ -238,7 +307,7 @@ TrainCheckpoint tiny_checkpoint(const std::string& name) {
   ck.loss_sum = 0.1;  // not a short binary fraction: the hex form must keep every bit
   ck.loss_count = 4;
   ck.adam_step = 4;
-  const size_t floats = NetParams(c.arch, static_cast<int>(preset_keypoints(c.preset).size())).size();
+  const size_t floats = NetParams(c.arch, static_cast<int>(c.scene.keypoints.size())).size();
   ck.adam_state.assign(2 * floats * sizeof(float), '\x01');
   ck.payload = "not a LibTorch archive: only the network loader reads it";
   return ck;

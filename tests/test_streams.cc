@@ -84,7 +84,7 @@ TEST(Streams, TrainingSamplesAreNotSweepProblems) {
     std::unordered_set<std::string> drawn;
     for (int l = 0; l < 2; ++l) {
       GeneratorOptions opts;
-      opts.scene = preset_scene(c.preset);
+      opts.scene = c.scene;
       opts.corr_type = c.corr_type;
       opts.cluster_size = c.cluster_size;
       for (uint64_t seed : {c.seed, c.val_seed})
