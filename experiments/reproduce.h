@@ -66,8 +66,8 @@ struct ReproduceReport {
 
 // Why `name` cannot run on the problems of `config`, or "" when it can: it is
 // registered, make() succeeds with the config's options, it accepts the correspondence type, and it solves
-// at least one of a few noiseless problems of the config's protocol (a network trained on another preset
-// refuses all of them).
+// at least one of a few noiseless problems of the config's scene (a network trained on another scene
+// refuses all of them, naming both scenes).
 std::string solver_unavailable_reason(const SweepConfig& config, const std::string& name);
 
 // Throws std::runtime_error when the config directory holds no config, a config is malformed, two configs

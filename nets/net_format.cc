@@ -15,14 +15,17 @@
 namespace pnpbench {
 namespace {
 
-// A camera value as a person reads it: the shortest form that reads back (800, 320.5).
+// A camera value as a person reads it: the shortest form that reads back (800, 320.5, 1e-20).
 std::string format_double(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   for (int digits = 1; digits <= 17; ++digits) {
     char shorter[32];
     std::snprintf(shorter, sizeof shorter, "%.*g", digits, v);
-    if (std::strtod(shorter, nullptr) == v) return shorter;
+    // 800, not 8e+02: an exponent only where the number needs one.
+    if (std::strtod(shorter, nullptr) == v &&
+        (std::strchr(shorter, 'e') == nullptr || std::abs(v) >= 1e15 || std::abs(v) < 1e-4))
+      return shorter;
   }
   return buf;
 }

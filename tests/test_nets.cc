@@ -21,7 +21,6 @@
 #include "nets/local_mlp.h"
 #include "nets/net_format.h"
 #include "nets/net_solvers.h"
-#include "nets/pose_net.h"
 #include "nets/train.h"
 #include "solvers/registry.h"
 #include "tests/expect_error.h"
@@ -343,11 +342,17 @@ TEST_F(Nets, WeightFilesOfBeforeScenesLoadAsTheirPresetsScene) {
   EXPECT_EQ(file.meta.at("preset"), "reference");
   const std::string old = tmp("old_reference.pnw");
   write_net_file(file, old);
-  const LoadedNet net = load_weights(old);
-  EXPECT_EQ(net.contract.scene, named_scene("reference"));
-  EXPECT_EQ(net.contract.scene.name, "reference");
+  const auto net = solver("net-grouped", old);
   const Problem cube = make_problem(1.0, 0.1, 0, CorrType::kPoint, Preset::kReference, kM);
-  EXPECT_TRUE(solver("net-grouped", old)->solve(cube).success);
+  EXPECT_TRUE(net->solve(cube).success) << net->solve(cube).message;
+  const Estimate e = net->solve(small_problem(1.0, 0));
+  EXPECT_NE(e.message.find("trained on scene 'reference', the problem is of scene 'paper'"),
+            std::string::npos)
+      << e.message;
+  // Its cube problems without a scene name: judged as the reference scene's by their keypoints.
+  Problem unnamed = cube;
+  unnamed.scene.clear();
+  EXPECT_TRUE(net->solve(unnamed).success);
 }
 
 TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {

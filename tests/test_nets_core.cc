@@ -267,6 +267,34 @@ TEST(NetFormat, WeightFileEntriesRecordTheScene) {
   expect_error([&] { scene_of_entries({{"scene", "[scene]\nname = 3\n"}}); }, "the 'scene' entry");
 }
 
+// A network serves the problems of its scene only: a problem of another scene is refused naming both, one
+// of no named scene is judged by its camera and keypoints.
+TEST(NetFormat, TheContractRefusesAnotherSceneNamingBoth) {
+  const NetContract paper{NetArch::kGrouped, CorrType::kPoint, named_scene("paper")};
+  GeneratorOptions opts;
+  opts.cluster_size = 10;
+  Problem p = generate_problem(opts, 1, 0, 0);
+  EXPECT_EQ(paper.check(p), "");
+  opts.scene = named_scene("planar");
+  Problem planar = generate_problem(opts, 1, 0, 0);
+  EXPECT_EQ(paper.check(planar),
+            "the network was trained on scene 'paper', the problem is of scene 'planar'");
+  planar.scene.clear();
+  EXPECT_EQ(
+      paper.check(planar),
+      "the network was trained on scene 'paper': the network needs 8 keypoint clusters, the problem (of no "
+      "named scene) has 4");
+  // Same name, another camera: refused, the camera named.
+  p.camera.width = 1920;
+  EXPECT_NE(paper.check(p).find("the network was trained on scene 'paper' and its camera (640 x 480, fx 800, "
+                                "fy 800, cx 320, cy 240); the problem of scene 'paper' has another camera"),
+            std::string::npos)
+      << paper.check(p);
+  const NetContract flat{NetArch::kGrouped, CorrType::kPoint, named_scene("planar")};
+  planar.scene = "planar";
+  EXPECT_EQ(flat.check(planar), "");
+}
+
 TEST(TrainConfig, MultiStepSchedule) {
   TrainConfig c;
   c.samples = 3200;  // 100 steps of 32
