@@ -1,5 +1,6 @@
 #include "experiments/metrics.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -30,6 +31,40 @@ PoseErrors pose_errors(const Problem& problem, const Pose& est) {
   return e;
 }
 
+bool planar_mirror_pose(const Problem& problem, Pose* mirror) {
+  const int n = problem.num_keypoints();
+  if (n < 3) return false;
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& X : problem.keypoints_obj) c += X;
+  c /= n;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (const Eigen::Vector3d& X : problem.keypoints_obj) cov += (X - c) * (X - c).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);  // eigenvalues ascending
+  const Eigen::Vector3d ev = eig.eigenvalues();
+  // Collinear points have no plane; points off any plane have no mirror pose.
+  if (!(ev(2) > 0) || !(ev(1) > 1e-12 * ev(2)) || ev(0) > 1e-12 * ev(2)) return false;
+  const Eigen::Vector3d normal = eig.eigenvectors().col(0).normalized();
+  const Pose& gt = problem.cam_from_obj;
+  const Eigen::Vector3d centre = gt.apply(c);
+  if (!(centre.z() > 0)) return false;
+  const Eigen::Vector3d v = centre.normalized();
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  mirror->R = (I - 2 * v * v.transpose()) * gt.R * (I - 2 * normal * normal.transpose());
+  // t' minimises sum_k |A_k (R' X_k + t')|^2, A_k = [1 0 -u_k; 0 1 -w_k], (u_k, w_k) the truth's normalised
+  // projection of X_k.
+  Eigen::Matrix3d AtA = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d Atb = Eigen::Vector3d::Zero();
+  for (const Eigen::Vector3d& X : problem.keypoints_obj) {
+    const Eigen::Vector3d p = gt.apply(X);
+    Eigen::Matrix<double, 2, 3> A;
+    A << 1, 0, -p.x() / p.z(), 0, 1, -p.y() / p.z();
+    AtA += A.transpose() * A;
+    Atb -= A.transpose() * (A * (mirror->R * X));
+  }
+  mirror->t = AtA.ldlt().solve(Atb);
+  return mirror->t.allFinite();
+}
+
 FailurePolicy parse_failure_policy(const std::string& s) {
   if (s == "exclude") return FailurePolicy::kExclude;
   if (s == "fallback") return FailurePolicy::kFallback;
@@ -55,6 +90,12 @@ SampleResult score(const Problem& problem, const Estimate& estimate, int64_t ind
   r.ms = estimate.ms;
   if (estimate.success) {
     r.errors = pose_errors(problem, estimate.pose());
+    Pose mirror;
+    if (problem.has_ground_truth && planar_mirror_pose(problem, &mirror)) {
+      const Pose est = estimate.pose();
+      r.flipped =
+          problem.pose_distance(est, mirror) < problem.pose_distance(est, problem.cam_from_obj) ? 1 : 0;
+    }
   } else if (policy == FailurePolicy::kFallback) {
     r.errors = pose_errors(problem, fallback_pose());
   }
@@ -76,9 +117,13 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
   std::vector<double> e3, e2, rot, trans;
   double sum3 = 0, sum2 = 0, ms = 0, spread = 0;
   int64_t spreads = 0;
-  int64_t add = 0, rep = 0;
+  int64_t add = 0, rep = 0, judged = 0, flipped = 0;
   for (const SampleResult& r : results) {
     ms += r.ms;
+    if (r.success && r.flipped >= 0) {
+      ++judged;
+      flipped += r.flipped;
+    }
     if (std::isfinite(r.spread)) {
       spread += r.spread;
       ++spreads;
@@ -109,6 +154,7 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
   s.rep_5px = s.samples ? static_cast<double>(rep) / n : kNaN;
   s.ms_per_solve = s.samples ? ms / n : kNaN;
   s.repeat_spread = spreads ? spread / static_cast<double>(spreads) : kNaN;
+  s.flipped = judged ? static_cast<double>(flipped) / static_cast<double>(judged) : kNaN;
   return s;
 }
 

@@ -21,7 +21,11 @@ namespace {
 constexpr const char* kPartMagic = "# pnpbench sweep part v2";
 constexpr const char* kPartMagicV1 = "# pnpbench sweep part v1";
 constexpr const char* kChecksumPrefix = "# checksum fnv1a64 ";
+// flipped (-1, 0, 1: SampleResult::flipped) came after the first v2 parts: theirs have 12 columns and read
+// as -1 (not judged).
 constexpr const char* kPartColumns =
+    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread,invalid,flipped";
+constexpr const char* kPartColumnsBeforeFlipped =
     "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread,invalid";
 
 // FNV-1a 64 of every line of a part but the checksum line, each with its '\n', in file order.
@@ -108,8 +112,8 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
         out << s << ',' << l << ',' << x.index << ',' << (x.success ? 1 : 0) << ','
             << format_exact(x.errors.err3d) << ',' << format_exact(x.errors.err2d_px) << ','
             << format_exact(x.errors.rot_deg) << ',' << format_exact(x.errors.trans_pct) << ',' << x.inliers
-            << ',' << format_exact(x.ms) << ',' << format_exact(x.spread) << ',' << (x.invalid ? 1 : 0)
-            << '\n';
+            << ',' << format_exact(x.ms) << ',' << format_exact(x.spread) << ',' << (x.invalid ? 1 : 0) << ','
+            << x.flipped << '\n';
   // The checksum covers every other line, so that merge refuses an edited row, note or header.
   LineChecksum sum;
   sum.add(kPartMagic);
@@ -167,7 +171,9 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         break;
       }
     }
-    if (line != kPartColumns) throw fail("expected the column header '" + std::string(kPartColumns) + "'");
+    if (line != kPartColumns && line != kPartColumnsBeforeFlipped)
+      throw fail("expected the column header '" + std::string(kPartColumns) + "'");
+    const size_t columns = line == kPartColumns ? 13 : 12;
     for (const char* key : {"fingerprint", "shard", "name", "samples", "seed", "pose_validity"})
       if (!header.count(key)) throw fail(std::string("header line '# ") + key + "' missing");
     SweepConfig config;
@@ -259,8 +265,9 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       SampleResult x;
       size_t s = 0, l = 0;
       try {
-        if (f.size() != 12)
-          throw std::invalid_argument("expected 12 fields, got " + std::to_string(f.size()));
+        if (f.size() != columns)
+          throw std::invalid_argument("expected " + std::to_string(columns) + " fields, got " +
+                                      std::to_string(f.size()));
         s = static_cast<size_t>(parse_integer(f[0], "solver_idx", 0, solvers - 1));
         l = static_cast<size_t>(parse_integer(f[1], "level_idx", 0, levels - 1));
         x.index = parse_integer(f[2], "index", 0, merged.config.samples - 1);
@@ -273,6 +280,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         x.ms = parse_real(f[9], "ms");
         x.spread = parse_real(f[10], "spread");
         x.invalid = parse_integer(f[11], "invalid", 0, 1) == 1;
+        if (columns == 13) x.flipped = static_cast<int>(parse_integer(f[12], "flipped", -1, 1));
         if (!in_shard(x.index, k, n))
           throw std::invalid_argument("problem " + std::to_string(x.index) + " does not belong to shard " +
                                       header["shard"]);

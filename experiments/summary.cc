@@ -90,6 +90,7 @@ const std::vector<Column>& columns() {
       text("solver_note", &SummaryRow::solver_note),
       text("swept", &SummaryRow::swept),
       optional_count("invalid", &SummaryRow::invalid),
+      number("flipped", &SummaryRow::flipped),
   };
   return kColumns;
 }
@@ -162,6 +163,7 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.solver_note = r.notes.empty() ? "" : r.notes[s][l];
       row.swept = to_string(c.axis.variable);
       row.invalid = m.invalid;
+      row.flipped = m.flipped;
       rows.push_back(std::move(row));
     }
   }

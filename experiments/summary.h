@@ -29,6 +29,10 @@ struct SummaryRow {
   // Poses that broke the validity rule (docs/reference.md, "Pose validity"); -1, written as an empty cell, in
   // a file written before the column existed, whose count is unknown.
   int64_t invalid = -1;
+  // Of a planar target: the fraction of the level's solved problems whose estimate is nearer the mirror pose
+  // than the truth (experiments/metrics.h, planar_mirror_pose); `nan` for other scenes and in a file written
+  // before the column existed.
+  double flipped = NAN;
   // The cell of `column` (one of summary_columns()) as the writer writes it.
   std::string cell(const std::string& column) const;
 };

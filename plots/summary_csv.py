@@ -6,13 +6,14 @@ COLUMNS is the Python copy of the one column list in experiments/summary.cc (sum
 import csv
 import math
 
-# Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied) and "invalid" (poses that
-# broke the validity rule; empty where not recorded) are missing from files written before they existed; the
+# Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied), "invalid" (poses that
+# broke the validity rule; empty where not recorded) and "flipped" (planar targets: the fraction of solved
+# problems nearer the mirror pose; nan elsewhere) are missing from files written before they existed; the
 # others before them are what the scripts read.
 COLUMNS = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "samples", "failures", "failure_rate",
            "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75", "err2d_mean_px", "err2d_median_px",
            "rot_deg_median", "trans_pct_median", "add_01d", "rep_5px", "ms_per_solve", "seed", "repeat_spread",
-           "solver_note", "swept", "invalid"]
+           "solver_note", "swept", "invalid", "flipped"]
 AXES = ("noise_px", "outlier_ratio")
 REQUIRED = COLUMNS[:COLUMNS.index("err3d_q75") + 1]
 

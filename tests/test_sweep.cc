@@ -420,6 +420,109 @@ TEST(Metrics, FailuresAreExcludedOrScoredAsTheFallbackPose) {
   EXPECT_DOUBLE_EQ(fb.add_01d, 0.75);
 }
 
+// Issue 24, the planar ambiguity: a square target of half-size 1 on the optical axis at depth `depth`, tilted
+// by theta about the camera's x axis. The line of sight is the optical axis and the normal the object's z, so
+// the mirror rotation is diag(1, 1, -1) Rx(theta) diag(1, 1, -1) = Rx(-theta): the same tilt the other way.
+Problem tilted_square(double theta, double depth = 20.0) {
+  Problem p;
+  p.keypoints_obj = {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}};
+  p.diameter = 2 * std::sqrt(2.0);
+  p.cam_from_obj.R = Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  p.cam_from_obj.t = Eigen::Vector3d(0, 0, depth);
+  return p;
+}
+
+double reprojection_px(const Problem& p, const Pose& pose) {
+  double e = 0;
+  for (const Eigen::Vector3d& X : p.keypoints_obj)
+    e += (p.camera.project(pose.apply(X)) - p.camera.project(p.cam_from_obj.apply(X))).norm();
+  return e / p.num_keypoints();
+}
+
+TEST(Metrics, PlanarMirrorPoseOfAKnownTilt) {
+  const double theta = 0.6;
+  const Problem p = tilted_square(theta);
+  Pose m;
+  ASSERT_TRUE(planar_mirror_pose(p, &m));
+  const Eigen::Matrix3d expected = Eigen::AngleAxisd(-theta, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_LT((m.R - expected).norm(), 1e-12) << m.R;
+  // By symmetry about the y-z plane the translation stays on it, near the target's centre. The mirror pose
+  // is 0.4 diameters from the truth yet explains its projections almost as well: 2.27 px (measured) for a
+  // target 80 px wide, and the error is of second order in the target's size over its depth: at twice the
+  // depth a quarter (0.57 px).
+  EXPECT_NEAR(m.t.x(), 0, 1e-12);
+  EXPECT_LT((m.t - p.cam_from_obj.t).norm(), 0.1) << m.t.transpose();
+  EXPECT_NEAR(p.pose_distance(m, p.cam_from_obj), 0.40, 0.01);
+  EXPECT_NEAR(reprojection_px(p, m), 2.27, 0.01);
+  const Problem far = tilted_square(theta, 40.0);
+  Pose mf;
+  ASSERT_TRUE(planar_mirror_pose(far, &mf));
+  EXPECT_NEAR(reprojection_px(far, mf) / reprojection_px(p, m), 0.25, 0.01);
+  // The truth tilted by 0.2 rad, a sixth of the mirror's 1.2, with the truth's translation, fits worse
+  // (3.83 px).
+  Pose wrong = p.cam_from_obj;
+  wrong.R = Eigen::AngleAxisd(theta - 0.2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  EXPECT_LT(reprojection_px(p, m), reprojection_px(p, wrong));
+  // Off the axis, in general position: the mirror normal is the truth's rotated by 180 degrees about the
+  // line of sight to the centre, and R' is a rotation.
+  Problem off = tilted_square(0.3);
+  off.cam_from_obj.R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix();
+  off.cam_from_obj.t = Eigen::Vector3d(3, -2, 20);
+  Pose mo;
+  ASSERT_TRUE(planar_mirror_pose(off, &mo));
+  const Eigen::Vector3d v = off.cam_from_obj.t.normalized(), n = off.cam_from_obj.R.col(2);
+  EXPECT_LT((mo.R.col(2) - (2 * n.dot(v) * v - n)).norm(), 1e-12);
+  EXPECT_NEAR(mo.R.determinant(), 1.0, 1e-12);
+  EXPECT_LT((mo.R.transpose() * mo.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_LT(reprojection_px(off, mo), 5.0);
+  // Facing the camera the two coincide.
+  Problem facing = tilted_square(0.0);
+  ASSERT_TRUE(planar_mirror_pose(facing, &mo));
+  EXPECT_LT((mo.R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  // The 8 corners of a box are no planar target; 4 collinear points have no plane.
+  Problem box = tilted_square(theta);
+  box.keypoints_obj.push_back({0, 0, 1});
+  EXPECT_FALSE(planar_mirror_pose(box, &mo));
+  Problem line = tilted_square(theta);
+  line.keypoints_obj = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}};
+  EXPECT_FALSE(planar_mirror_pose(line, &mo));
+}
+
+TEST(Metrics, FlippedMarksEstimatesNearerTheMirrorPose) {
+  const Problem p = tilted_square(0.6, 10.0);
+  Pose mirror;
+  ASSERT_TRUE(planar_mirror_pose(p, &mirror));
+  auto estimate = [](const Pose& pose) {
+    Estimate e;
+    e.success = true;
+    e.R = pose.R;
+    e.t = pose.t;
+    return e;
+  };
+  Pose near_truth = p.cam_from_obj;
+  near_truth.t.x() += 0.01;
+  Pose near_mirror = mirror;
+  near_mirror.t.y() += 0.01;
+  const SampleResult a = score(p, estimate(mirror), 0, FailurePolicy::kExclude);
+  const SampleResult b = score(p, estimate(near_mirror), 1, FailurePolicy::kExclude);
+  const SampleResult c = score(p, estimate(near_truth), 2, FailurePolicy::kExclude);
+  const SampleResult d = score(p, Estimate{}, 3, FailurePolicy::kFallback);
+  EXPECT_EQ(a.flipped, 1);
+  EXPECT_EQ(b.flipped, 1);
+  EXPECT_EQ(c.flipped, 0);
+  EXPECT_EQ(d.flipped, -1);  // a failure is not judged, not even its fallback pose
+  // The fraction of the solved problems: 2 of 3, whatever the policy.
+  EXPECT_DOUBLE_EQ(summarize({a, b, c, d}, FailurePolicy::kExclude).flipped, 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(summarize({a, b, c, d}, FailurePolicy::kFallback).flipped, 2.0 / 3.0);
+  EXPECT_TRUE(std::isnan(summarize({d}, FailurePolicy::kExclude).flipped));
+  // Not a planar target: not judged.
+  Problem box = p;
+  box.keypoints_obj.push_back({0, 0, 1});
+  const SampleResult e = score(box, estimate(mirror), 0, FailurePolicy::kExclude);
+  EXPECT_EQ(e.flipped, -1);
+  EXPECT_TRUE(std::isnan(summarize({e}, FailurePolicy::kExclude).flipped));
+}
+
 TEST(Metrics, PoseErrorsOfKnownPerturbations) {
   Problem p;
   p.keypoints_obj = {{1, 1, 1}, {-1, 1, 1}, {1, -1, 1}, {1, 1, -1}};
@@ -543,6 +646,7 @@ void expect_same_numbers(const SweepResults& a, const SweepResults& b, const std
         EXPECT_EQ(x.index, y.index);
         EXPECT_EQ(x.success, y.success);
         EXPECT_EQ(x.invalid, y.invalid);
+        EXPECT_EQ(x.flipped, y.flipped);
         EXPECT_EQ(x.inliers, y.inliers);
         EXPECT_TRUE(same_number(x.errors.err3d, y.errors.err3d))
             << x.errors.err3d << " vs " << y.errors.err3d;
@@ -614,6 +718,81 @@ INSTANTIATE_TEST_SUITE_P(AllSolvers, EverySolverSweep, ::testing::ValuesIn(every
                          [](const ::testing::TestParamInfo<std::string>& info) {
                            return testing::test_name(info.param);
                          });
+
+}  // namespace
+}  // namespace pnpbench
+
+namespace pnpbench {
+namespace {
+
+// A sweep of the planar scene writes the flipped fraction, the paper scene's is nan; parts carry the flags
+// through a merge, and parts written before the column (12 columns) still merge, as not judged.
+TEST(Metrics, PlanarSweepsWriteFlippedAndOldPartsStillMerge) {
+  const std::string planar_config = R"(
+name = "planar_small"
+preset = "planar"
+seed = 4
+samples = 40
+cluster_size = 50
+solvers = ["epnp-all", "ransac-p3p"]
+[sweep]
+variable = "noise_px"
+values = [2, 40]
+outlier_ratio = 0.0
+)";
+  const SweepConfig planar = parse_sweep_config(planar_config, "planar.toml");
+  const SweepResults r = run_sweep(planar, quiet());
+  int judged = 0;
+  for (const auto& solver : r.results)
+    for (const auto& level : solver)
+      for (const SampleResult& x : level) {
+        EXPECT_EQ(x.flipped >= 0, x.success);
+        judged += x.flipped >= 0;
+      }
+  EXPECT_GT(judged, 100);
+  const std::vector<SummaryRow> rows = summary_rows(r);
+  ASSERT_EQ(rows.size(), 4u);
+  for (const SummaryRow& row : rows) {
+    EXPECT_GE(row.flipped, 0.0) << row.solver;
+    EXPECT_LE(row.flipped, 1.0) << row.solver;
+  }
+  // At 40 px of noise on a 4-point target some estimates fall nearer the mirror; at 2 px fewer do.
+  EXPECT_GT(rows[1].flipped, 0.0);
+  EXPECT_LT(rows[0].flipped, rows[1].flipped);
+  write_summary_csv(rows, temp_path("planar.csv"));
+  const SummaryTable back = read_summary_csv(temp_path("planar.csv"));
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(back.rows[i].flipped, rows[i].flipped, 1e-9);
+  SweepConfig paper = planar;
+  paper.base.scene = named_scene("paper");
+  paper.samples = 5;
+  for (const SummaryRow& row : summary_rows(run_sweep(paper, quiet()))) EXPECT_TRUE(std::isnan(row.flipped));
+  // The flags survive a part file; a part of before the column reads as not judged.
+  write_part_csv(r, temp_path("flip_part.csv"));
+  expect_same_numbers(merge_parts({temp_path("flip_part.csv")}), r, "part round trip");
+  std::istringstream in(file_contents(temp_path("flip_part.csv")));
+  std::string old, line;
+  bool rows_started = false;
+  while (std::getline(in, line)) {
+    if (line.rfind("solver_idx,", 0) == 0) {
+      rows_started = true;
+      line = line.substr(0, line.rfind(','));
+    } else if (rows_started && !line.empty()) {
+      line = line.substr(0, line.rfind(','));
+    }
+    old += line + "\n";
+  }
+  std::ofstream(temp_path("old_part.csv")) << with_checksum(old);
+  const SweepResults merged = merge_parts({temp_path("old_part.csv")});
+  for (const auto& solver : merged.results)
+    for (const auto& level : solver)
+      for (const SampleResult& x : level) EXPECT_EQ(x.flipped, -1);
+  for (const SummaryRow& row : summary_rows(merged)) EXPECT_TRUE(std::isnan(row.flipped));
+  // A summary CSV without the column reads as nan.
+  std::ofstream(temp_path("old_summary.csv"))
+      << "solver,corr_type,preset,noise_px,outlier_ratio,failure_rate,err3d_mean,err3d_median\n"
+         "x,point,planar,5,0,0,1,1\n";
+  EXPECT_TRUE(std::isnan(read_summary_csv(temp_path("old_summary.csv")).rows[0].flipped));
+}
 
 }  // namespace
 }  // namespace pnpbench
