@@ -343,7 +343,8 @@ TEST(SummaryCsv, TheInvalidColumnRoundTripsAndIsUnknownInOlderFiles) {
   const std::string path = pnpbench::testing::temp_path("validity_summary.csv");
   write_summary_csv({row, unknown}, path);
   const SummaryTable table = read_summary_csv(path);
-  EXPECT_EQ(table.columns.back(), "invalid");
+  EXPECT_EQ(table.columns, summary_columns());
+  EXPECT_NE(std::find(table.columns.begin(), table.columns.end(), "invalid"), table.columns.end());
   ASSERT_EQ(table.rows.size(), 2u);
   EXPECT_EQ(table.rows[0].invalid, 17);
   EXPECT_EQ(table.rows[1].invalid, -1) << "an empty cell: not recorded";
