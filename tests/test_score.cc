@@ -376,3 +376,42 @@ TEST(Score, LevelRecordsNameTheirSweepOrNothing) {
 
 }  // namespace
 }  // namespace pnpbench
+
+namespace pnpbench {
+namespace {
+
+// Issue 24: the planar scene's problems files name their scene (each problem read back knows it), and
+// `score` judges flipped estimates from the problems alone, as the sweep does.
+TEST(Score, PlanarProblemsFilesKeepTheirSceneAndScoreFlippedAsTheSweep) {
+  write_text(tmp("planar.toml"), R"(seed = 5
+samples = 30
+preset = "planar"
+cluster_size = 40
+solvers = ["ransac-p3p"]
+[sweep]
+variable = "noise_px"
+values = [1, 20]
+outlier_ratio = 0.1
+)");
+  ASSERT_EQ(run_cli("generate --config " + tmp("planar.toml") + " --out " + tmp("planar_p.csv")).rc, 0);
+  const std::vector<ProblemRecord> records = read_problems_csv(tmp("planar_p.csv"));
+  ASSERT_EQ(records.size(), 60u);
+  for (const ProblemRecord& r : records) EXPECT_EQ(r.problem.scene, "planar");
+  const testing::CliResult solved =
+      run_cli("solve --solver ransac-p3p --in " + tmp("planar_p.csv") + " --out " + tmp("planar_e.csv"));
+  ASSERT_EQ(solved.rc, 0) << solved.out;
+  ASSERT_EQ(run_cli("score --problems " + tmp("planar_p.csv") + " --estimates " + tmp("planar_e.csv") +
+                    " --out " + tmp("planar_s.csv"))
+                .rc,
+            0);
+  ASSERT_EQ(run_cli("sweep --quiet --config " + tmp("planar.toml") + " --out " + tmp("planar_w.csv")).rc, 0);
+  expect_rows_equal_but_timing(tmp("planar_w.csv"), tmp("planar_s.csv"), "ransac-p3p");
+  const SummaryTable t = read_summary_csv(tmp("planar_s.csv"));
+  ASSERT_EQ(t.rows.size(), 2u);
+  // ransac-p3p's 4-point samples of a 4-keypoint target repeat a keypoint 9 times in 10: it flips often.
+  EXPECT_GT(t.rows[1].flipped, 0.0);
+  EXPECT_LE(t.rows[1].flipped, 1.0);
+}
+
+}  // namespace
+}  // namespace pnpbench
