@@ -16,8 +16,10 @@
 #include <string>
 #include <vector>
 
+#include "experiments/config.h"
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
+#include "experiments/reproduce.h"
 #include "nets/local_mlp.h"
 #include "nets/net_format.h"
 #include "nets/net_solvers.h"
@@ -317,6 +319,16 @@ TEST_F(Nets, NetGroupedOnASceneItWasNotTrainedOnRefusesNamingBothScenes) {
                            "'planar'"),
             std::string::npos)
       << e.message;
+  // reproduce leaves it out of a planar sweep with that reason.
+  SweepConfig sweep = parse_sweep_config(
+      "seed = 1\nsamples = 4\npreset = \"planar\"\ncluster_size = 16\nsolvers = [\"net-grouped\"]\n"
+      "[solver_options.net-grouped]\nweights = \"" +
+          grouped_->out + "\"\n[sweep]\nvariable = \"noise_px\"\nvalues = [1]\noutlier_ratio = 0.1\n",
+      "planar.toml");
+  const std::string why = solver_unavailable_reason(sweep, "net-grouped");
+  EXPECT_NE(why.find("the network was trained on scene 'paper', the problem is of scene 'planar'"),
+            std::string::npos)
+      << why;
   TrainConfig c = tiny_config("grouped_planar", NetArch::kGrouped, 10);
   c.scene = named_scene("planar");
   train(c, {false, 0, false});
