@@ -230,8 +230,12 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   out.shard_count = options.shard_count;
   out.results.assign(solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
   out.notes.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
+  // A run's extra solvers (Python ones) are not in the registry: their version is their `python` option,
+  // which the config and so the fingerprint carry already.
   for (const std::string& name : config.solvers)
-    out.digests.push_back(registry.weights_digest(name, config.solver_params(name)));
+    out.digests.push_back(options.extra_solvers.count(name)
+                              ? std::string()
+                              : registry.weights_digest(name, config.solver_params(name)));
   for (int level = 0; level < config.num_levels(); ++level) out.levels.push_back(config.level(level));
 
   std::vector<int64_t> indices;
