@@ -90,6 +90,12 @@ std::vector<std::string> committed_configs() {
 const std::map<std::string, std::string> kExpected = {
     {"experiments/beyond/noise.toml", "87f45c8d4f483a5b"},
     {"experiments/beyond/outliers.toml", "81141b09a8b80a16"},
+    {"experiments/family/noise.toml", "87f45c8d4f483a5b"},
+    {"experiments/family/opencv_lm_noise.toml", "87f45c8d4f483a5b"},
+    {"experiments/family/opencv_lm_outliers.toml", "81141b09a8b80a16"},
+    {"experiments/family/opencv_vvs_noise.toml", "87f45c8d4f483a5b"},
+    {"experiments/family/opencv_vvs_outliers.toml", "81141b09a8b80a16"},
+    {"experiments/family/outliers.toml", "81141b09a8b80a16"},
     {"experiments/noise_sweep.toml", "e27ad14a670a080d"},
     {"experiments/noise_sweep.toml@200", "e32bfa583e7bd1ab"},
     {"experiments/noise_sweep_nets.toml", "e27ad14a670a080d"},
