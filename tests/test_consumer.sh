@@ -30,7 +30,10 @@ grep -q "pnpbench_DIR:PATH=$prefix/lib/cmake/pnpbench" "$tmp/consumer/CMakeCache
   { echo "FAIL: the consumer did not find pnpbench under $prefix"; grep pnpbench_DIR "$tmp/consumer/CMakeCache.txt"; exit 1; }
 "$tmp/consumer/consumer"
 
-"$prefix/bin/pnpbench" list | grep -q "^ransac-epnp$" || { echo "FAIL: the installed pnpbench does not list ransac-epnp"; exit 1; }
+# `list` is captured first: under pipefail, `pnpbench list | grep -q` fails when grep stops reading early and the
+# writer dies of SIGPIPE, which a longer solver list makes likely.
+installed_list=$("$prefix/bin/pnpbench" list)
+grep -q "^ransac-epnp$" <<<"$installed_list" || { echo "FAIL: the installed pnpbench does not list ransac-epnp"; exit 1; }
 
 # Every installed header compiles on its own in a project that only finds the package and links its target:
 # one translation unit per header, the list generated from the prefix so that a new header is covered.
@@ -68,7 +71,7 @@ for v in 1.0 1.1; do
 done
 plugin=$tmp/plugin-1.0/libransac_sqpnp.so plugin2=$tmp/plugin-1.1/libransac_sqpnp.so
 pnpbench=$prefix/bin/pnpbench
-"$pnpbench" list | grep -q "^example-sqpnp$" && { echo "FAIL: example-sqpnp listed without the plugin"; exit 1; }
+grep -q "^example-sqpnp$" <<<"$installed_list" && { echo "FAIL: example-sqpnp listed without the plugin"; exit 1; }
 listed=$("$pnpbench" --plugin "$plugin" list)
 echo "$listed" | grep -q "^example-sqpnp$" || { echo "FAIL: the plugin's solver is not listed: $listed"; exit 1; }
 echo "$listed" | grep -qF "    from plugin $plugin (version example-sqpnp 1.0)" ||
@@ -108,7 +111,7 @@ echo "plugin: listed, swept, sharded and merged; two builds refused"
 
 # The learned solvers of an installed binary read the installed weights (PREFIX/share/pnpbench/models) before
 # the source tree's, and $PNPBENCH_MODELS_DIR alone where it is set.
-if "$prefix/bin/pnpbench" list | grep -q "^net-grouped$"; then
+if grep -q "^net-grouped$" <<<"$installed_list"; then
   models=$prefix/share/pnpbench/models
   [ -f "$models/net-grouped-point.pnw" ] || { echo "FAIL: $models/net-grouped-point.pnw not installed"; exit 1; }
   "$prefix/bin/pnpbench" generate --config "$src/experiments/noise_sweep.toml" --samples 1 --out "$tmp/p.csv" \
