@@ -12,13 +12,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 # Left out (PNPBENCH_SANITIZE_ALL=1 runs them): the accuracy bounds, the CTest groups */AccuracyRegression/*
-# (test_solvers) and Levels/PvnetAccuracy/* (test_pvnet). Each runs one solver on 200 problems for a
+# (test_solvers), Levels/PvnetAccuracy/* (test_pvnet) and Backends/LmBackendAccuracy/* (test_opencv_family:
+# 40 problems of ransac-epnp+lm per refinement backend). Each runs one solver on 200 problems for a
 # statistic, and under ASan they are slow: ransac-epnp+lm at 5 px / 0.1 took 163 s here, at 15 px / 0.3
 # 296 s (its timeout is 300 s); the 29 of them took 585 of the suite's 1425 test-seconds. They add no code
 # path: SolverProperties.* runs every registered solver (the +lm ones included) through solve, failure and
 # batch on a few problems, and PvnetVoting.* / PvnetUncertainty.* / PvnetDegenerate.* run the PVNet solvers'
 # paths. Every one of them still runs in the plain build of scripts/test.sh.
-excluded='/(AccuracyRegression|PvnetAccuracy)/'
+excluded='/(AccuracyRegression|PvnetAccuracy|LmBackendAccuracy)/'
 ctest_args=(-E "$excluded")
 [ "${PNPBENCH_SANITIZE_ALL:-0}" = 1 ] && ctest_args=()
 
