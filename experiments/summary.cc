@@ -1,5 +1,7 @@
 #include "experiments/summary.h"
 
+#include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -29,10 +31,35 @@ Column text(const char* name, std::string SummaryRow::*field) {
           [field](const std::string& s, SummaryRow* r) { r->*field = s; }, SummaryColumnKind::kText};
 }
 
-Column number(const char* name, double SummaryRow::*field, int digits = kSummaryDigits) {
+// What a number column may hold. pnpbench writes no negative number; NaN means "no successful solve".
+enum class Domain {
+  kLevel,     // a sweep level (noise_px, outlier_ratio): finite, >= 0; a row's key
+  kMeasure,   // an error, a time, a spread: >= 0 or NaN
+  kFraction,  // a rate: in [0, 1] or NaN
+};
+
+double read_number(const std::string& s, const std::string& label, Domain domain) {
+  const double v = parse_real(s, label);
+  if (domain == Domain::kLevel) {
+    if (!(std::isfinite(v) && v >= 0))
+      throw std::invalid_argument(label + " " + quoted_excerpt(s) + " is not a level: a finite number >= 0");
+    // A level is a row's key at the precision pnpbench writes it, so that two rows the writer would
+    // write alike are one level (a second row for it is refused) and a file reads back as written.
+    return std::strtod(format_number(v).c_str(), nullptr);
+  } else if (!std::isnan(v) && (v < 0 || (domain == Domain::kFraction && v > 1))) {
+    throw std::invalid_argument(label + " " + quoted_excerpt(s) +
+                                (domain == Domain::kFraction ? " is not a rate in [0, 1] (or nan)"
+                                                             : " is negative (a measure is >= 0, or nan)"));
+  }
+  return v;
+}
+
+Column number(const char* name, double SummaryRow::*field, Domain domain, int digits = kSummaryDigits) {
   const std::string label = std::string("column '") + name + "'";
   return {name, [field, digits](const SummaryRow& r) { return format_number(r.*field, digits); },
-          [field, label](const std::string& s, SummaryRow* r) { r->*field = parse_real(s, label); },
+          [field, label, domain](const std::string& s, SummaryRow* r) {
+            r->*field = read_number(s, label, domain);
+          },
           SummaryColumnKind::kNumber};
 }
 
@@ -69,28 +96,28 @@ const std::vector<Column>& columns() {
       text("solver", &SummaryRow::solver),
       text("corr_type", &SummaryRow::corr_type),
       text("preset", &SummaryRow::preset),
-      number("noise_px", &SummaryRow::noise_px),
-      number("outlier_ratio", &SummaryRow::outlier_ratio),
+      number("noise_px", &SummaryRow::noise_px, Domain::kLevel),
+      number("outlier_ratio", &SummaryRow::outlier_ratio, Domain::kLevel),
       count("samples", &SummaryRow::samples),
       count("failures", &SummaryRow::failures),
-      number("failure_rate", &SummaryRow::failure_rate),
-      number("err3d_mean", &SummaryRow::err3d_mean),
-      number("err3d_median", &SummaryRow::err3d_median),
-      number("err3d_q25", &SummaryRow::err3d_q25),
-      number("err3d_q75", &SummaryRow::err3d_q75),
-      number("err2d_mean_px", &SummaryRow::err2d_mean_px),
-      number("err2d_median_px", &SummaryRow::err2d_median_px),
-      number("rot_deg_median", &SummaryRow::rot_deg_median),
-      number("trans_pct_median", &SummaryRow::trans_pct_median),
-      number("add_01d", &SummaryRow::add_01d),
-      number("rep_5px", &SummaryRow::rep_5px),
-      number("ms_per_solve", &SummaryRow::ms_per_solve, 4),
+      number("failure_rate", &SummaryRow::failure_rate, Domain::kFraction),
+      number("err3d_mean", &SummaryRow::err3d_mean, Domain::kMeasure),
+      number("err3d_median", &SummaryRow::err3d_median, Domain::kMeasure),
+      number("err3d_q25", &SummaryRow::err3d_q25, Domain::kMeasure),
+      number("err3d_q75", &SummaryRow::err3d_q75, Domain::kMeasure),
+      number("err2d_mean_px", &SummaryRow::err2d_mean_px, Domain::kMeasure),
+      number("err2d_median_px", &SummaryRow::err2d_median_px, Domain::kMeasure),
+      number("rot_deg_median", &SummaryRow::rot_deg_median, Domain::kMeasure),
+      number("trans_pct_median", &SummaryRow::trans_pct_median, Domain::kMeasure),
+      number("add_01d", &SummaryRow::add_01d, Domain::kFraction),
+      number("rep_5px", &SummaryRow::rep_5px, Domain::kFraction),
+      number("ms_per_solve", &SummaryRow::ms_per_solve, Domain::kMeasure, 4),
       seed("seed", &SummaryRow::seed),
-      number("repeat_spread", &SummaryRow::repeat_spread),
+      number("repeat_spread", &SummaryRow::repeat_spread, Domain::kMeasure),
       text("solver_note", &SummaryRow::solver_note),
       text("swept", &SummaryRow::swept),
       optional_count("invalid", &SummaryRow::invalid),
-      number("flipped", &SummaryRow::flipped),
+      number("flipped", &SummaryRow::flipped, Domain::kFraction),
   };
   return kColumns;
 }

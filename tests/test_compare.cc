@@ -123,6 +123,15 @@ TEST(Compare, MissingRowIsARegressionAndAnExtraRowIsNot) {
   EXPECT_EQ(r.rows_only_in_new, 1);
 }
 
+TEST(Compare, AnAcceptedFileHasNoRegressionAgainstItself) {
+  // NaN errors (no successful solve) and infinite ones are measures; against itself neither regresses.
+  const std::string path = tmp("self.csv");
+  write(path, planted(0, 8, "nan") + "ransac-epnp,point,paper,20,0.1,1,inf,x,inf\n");
+  const CompareReport report = compare_summary_files(path, path, CompareOptions{});
+  EXPECT_TRUE(report.ok()) << format_compare_report(report);
+  EXPECT_EQ(report.rows_compared, 5);
+}
+
 TEST(Compare, MalformedFilesAreNamed) {
   auto error_of = [](const std::string& text) {
     try {
@@ -144,6 +153,21 @@ TEST(Compare, MalformedFilesAreNamed) {
   EXPECT_LT(huge.size(), 300u);
   EXPECT_NE(error_of(std::string(kHeader) + kRows + "ransac-epnp,point,paper,0,0.1,0,0.001,x,0.002\n")
                 .find("a second row for solver 'ransac-epnp'"),
+            std::string::npos);
+  // A fuzz finding: a negative error or a NaN level made a file regress against itself. pnpbench writes
+  // neither; the reader names them.
+  EXPECT_NE(error_of(planted(1, 8, "-0.5")).find("column 'err3d_mean' '-0.5' is negative"),
+            std::string::npos);
+  EXPECT_NE(error_of(planted(1, 5, "1.5")).find("column 'failure_rate' '1.5' is not a rate in [0, 1]"),
+            std::string::npos);
+  for (const char* level : {"nan", "inf", "-1"})
+    EXPECT_NE(
+        error_of(planted(1, 3, level)).find("column 'noise_px' '" + std::string(level) + "' is not a level"),
+        std::string::npos)
+        << level;
+  // Levels are keys at the precision pnpbench writes (9 significant digits): two that write alike are one.
+  EXPECT_NE(error_of(planted(1, 3, "0.1234567891") + "ransac-epnp,point,paper,0.1234567892,0.1,0,1,x,1\n")
+                .find("a second row for solver 'ransac-epnp' at noise_px 0.123457"),
             std::string::npos);
   try {
     read_summary_csv(tmp("does-not-exist.csv"));
