@@ -195,7 +195,7 @@ TEST(TrainConfig, ShippedConfigsGiveTheirRecordedToToml) {
     EXPECT_EQ(got, testing::file_contents(record.string())) << entry.path() << " against " << record;
     ++checked;
   }
-  EXPECT_GE(checked, 7);  // the five of experiments/ and the two of experiments/recipe/
+  EXPECT_GE(checked, 8);  // the six of experiments/ and the two of experiments/recipe/
 }
 
 // Issue 24: `pnpbench train` trains on any scene its config gives, by `preset` or a [scene] table, read by

@@ -117,6 +117,7 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/planar/outliers.toml", "a7be3d7585c20a39"},
     {"experiments/recipe/train_grouped_point_lr1e-3.toml", "d6455da185adfdbc"},
     {"experiments/recipe/train_grouped_point_lr1e-4.toml", "d6455da185adfdbc"},
+    {"experiments/train_grouped_planar_point.toml", "7302b9b07830f42b"},
     {"experiments/train_grouped_point.toml", "d6455da185adfdbc"},
     {"experiments/train_grouped_reference_point.toml", "67ab56035f125614"},
     {"experiments/train_grouped_vector.toml", "4009db570dffd354"},
