@@ -2,6 +2,7 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <opencv2/calib3d.hpp>
@@ -85,11 +86,12 @@ class IppeSquareSolver final : public Solver {
   bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
   Estimate solve(const Problem& problem) const override {
     require_points(problem, "ippe-square");
-    const std::string why = ippe_square_refusal(problem);
+    std::array<int, 4> order;
+    const std::string why = ippe_square_order(problem, &order);
     if (!why.empty()) return failure(why);
     std::vector<cv::Point3d> obj;
     std::vector<cv::Point2d> img;
-    for (int k = 0; k < 4; ++k) {
+    for (const int k : order) {  // the keypoints in OpenCV's order of the corners
       const Eigen::Vector3d& X = problem.keypoints_obj[k];
       obj.emplace_back(X.x(), X.y(), X.z());
       const int m = problem.cluster_size(k);
@@ -226,32 +228,48 @@ std::string ippe_refusal(const Problem& problem) {
   return "";
 }
 
-std::string ippe_square_refusal(const Problem& problem) {
+std::string ippe_square_order(const Problem& problem, std::array<int, 4>* order) {
   const int n = problem.num_keypoints();
-  const char* order = "(-s/2, s/2, 0), (s/2, s/2, 0), (s/2, -s/2, 0), (-s/2, -s/2, 0)";
-  if (n != 4)
-    return "IPPE_SQUARE needs exactly the 4 corners of a square, " + std::string(order) + ", got " +
-           std::to_string(n) + " keypoints";
+  const std::string square =
+      "the 4 corners of a square, (-s/2, s/2, 0), (s/2, s/2, 0), (s/2, -s/2, 0), (-s/2, -s/2, 0) in any "
+      "order";
+  if (n != 4) return "IPPE_SQUARE needs exactly " + square + ", got " + std::to_string(n) + " keypoints";
   const std::vector<Eigen::Vector3d>& X = problem.keypoints_obj;
-  const double s = X[1].x() - X[0].x();
-  if (!(s > 0))
-    return "IPPE_SQUARE needs the 4 corners of a square in OpenCV's order " + std::string(order) +
-           ": keypoint 1 is not to the right of keypoint 0";
-  const Eigen::Vector3d expected[4] = {
-      {-s / 2, s / 2, 0}, {s / 2, s / 2, 0}, {s / 2, -s / 2, 0}, {-s / 2, -s / 2, 0}};
-  for (int k = 0; k < 4; ++k) {
-    const double off = (X[k] - expected[k]).norm();
-    if (!(off <= kPlanarTolerance * s)) {
-      char buf[160];
-      std::snprintf(buf, sizeof buf,
-                    "keypoint %d is (%.6g, %.6g, %.6g), %.3g of the side from (%.6g, %.6g, 0)", k, X[k].x(),
-                    X[k].y(), X[k].z(), off / s, expected[k].x(), expected[k].y());
-      return "IPPE_SQUARE needs the 4 corners of a square in OpenCV's order " + std::string(order) + ": " +
-             buf;
-    }
+  const double s = 2 * std::abs(X[0].x());
+  if (!(s > 0) || !std::isfinite(s)) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.6g", X[0].x());
+    return "IPPE_SQUARE needs " + square + ": keypoint 0 has x = " + buf + " (s/2 is |x| of keypoint 0)";
   }
+  // OpenCV's order of the corners (SOLVEPNP_IPPE_SQUARE's object points).
+  const Eigen::Vector3d corner[4] = {
+      {-s / 2, s / 2, 0}, {s / 2, s / 2, 0}, {s / 2, -s / 2, 0}, {-s / 2, -s / 2, 0}};
+  std::array<int, 4> found = {-1, -1, -1, -1};
+  for (int k = 0; k < 4; ++k) {
+    int nearest = 0;
+    for (int j = 1; j < 4; ++j)
+      if ((X[k] - corner[j]).norm() < (X[k] - corner[nearest]).norm()) nearest = j;
+    const double off = (X[k] - corner[nearest]).norm();
+    char buf[200];
+    if (!(off <= kPlanarTolerance * s)) {
+      std::snprintf(
+          buf, sizeof buf,
+          "keypoint %d is (%.6g, %.6g, %.6g), %.3g of the side from the nearest corner (%.6g, %.6g, 0)", k,
+          X[k].x(), X[k].y(), X[k].z(), off / s, corner[nearest].x(), corner[nearest].y());
+      return "IPPE_SQUARE needs " + square + ": " + buf;
+    }
+    if (found[nearest] >= 0) {
+      std::snprintf(buf, sizeof buf, "keypoints %d and %d are the same corner (%.6g, %.6g, 0)",
+                    found[nearest], k, corner[nearest].x(), corner[nearest].y());
+      return "IPPE_SQUARE needs " + square + ": " + buf;
+    }
+    found[nearest] = k;
+  }
+  if (order) *order = found;
   return "";
 }
+
+std::string ippe_square_refusal(const Problem& problem) { return ippe_square_order(problem, nullptr); }
 
 std::unique_ptr<Solver> make_opencv_pnp_all(const std::string& name, int flag) {
   return std::make_unique<OpenCvPnpAllSolver>(name, flag);
@@ -364,7 +382,8 @@ void register_opencv_family(SolverRegistry& registry) {
   registry.add(
       {"ippe-square",
        "OpenCV solvePnP SOLVEPNP_IPPE_SQUARE on each keypoint's cluster median (cluster_point); the 4 "
-       "corners of a square in OpenCV's order only (fails other problems)",
+       "corners of a square centred on the origin in the plane z = 0, in any order, only (fails other "
+       "problems)",
        IppeSquareOptions::keys(),
        [](const SolverParams& p) { return make_ippe_square(IppeSquareOptions::from_params(p)); }});
   const struct {

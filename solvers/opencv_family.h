@@ -2,7 +2,7 @@
 //   - on all correspondences, no robust estimator (like epnp-all): `iterative` (SOLVEPNP_ITERATIVE: DLT
 //     start then Levenberg-Marquardt), `sqpnp` (SOLVEPNP_SQPNP, globally optimal), `ippe` (SOLVEPNP_IPPE,
 //     coplanar keypoints only) and `ippe-square` (SOLVEPNP_IPPE_SQUARE, the 4 corners of a square in
-//     OpenCV's order only, on one point per keypoint: its cluster's mean or median);
+//     any order (passed in OpenCV's), on one point per keypoint: its cluster's mean or median);
 //   - cv::solvePnPRansac with each further flag it accepts (`ransac-ap3p`, `ransac-sqpnp`,
 //     `ransac-iterative`, `ransac-ippe`). OpenCV 4.6 draws the hypotheses of every flag but P3P and AP3P
 //     with EPnP on 5 points and refits the consensus set with the flag (P3P and AP3P: 4-point samples,
@@ -16,6 +16,7 @@
 // square's corners) fails it with the reason and never returns a pose.
 #pragma once
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -34,7 +35,9 @@ constexpr double kPlanarTolerance = 1e-6;
 // Empty when IPPE can solve `problem` (coplanar keypoints), else why not.
 std::string ippe_refusal(const Problem& problem);
 // Empty when IPPE_SQUARE can solve `problem` (exactly 4 keypoints at (-s/2, s/2, 0), (s/2, s/2, 0),
-// (s/2, -s/2, 0), (-s/2, -s/2, 0) for some s > 0, in that order), else why not.
+// (s/2, -s/2, 0), (-s/2, -s/2, 0) for some s > 0, in any order), else why not. `order`, where given, gets
+// the keypoint at each of those corners, in OpenCV's order.
+std::string ippe_square_order(const Problem& problem, std::array<int, 4>* order);
 std::string ippe_square_refusal(const Problem& problem);
 
 // cv::solvePnP with `flag` on all correspondences (`iterative`, `sqpnp`, `ippe`).

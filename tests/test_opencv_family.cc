@@ -54,33 +54,43 @@ TEST(OpenCvFamily, IppeRefusesNonCoplanarKeypoints) {
   }
 }
 
-TEST(OpenCvFamily, IppeSquareRefusesAnythingButASquaresCornersInOpenCvsOrder) {
+TEST(OpenCvFamily, IppeSquareRefusesAnythingButASquaresCorners) {
   const Problem p = make_problem(1.0, 0.0, 0);
   const auto message = [](const Problem& q) {
     const Estimate e = timed_solve(*make("ippe-square"), q);
     EXPECT_FALSE(e.success);
     return e.message;
   };
-  const std::string order = "(-s/2, s/2, 0), (s/2, s/2, 0), (s/2, -s/2, 0), (-s/2, -s/2, 0)";
-  EXPECT_EQ(message(p),
-            "IPPE_SQUARE needs exactly the 4 corners of a square, " + order + ", got 8 keypoints");
-  EXPECT_EQ(message(planar_version(p)),
-            "IPPE_SQUARE needs exactly the 4 corners of a square, " + order + ", got 8 keypoints");
-  // The corners in another order (2 and 3 swapped), a rectangle, a square off the plane z = 0, mirrored.
-  EXPECT_EQ(message(with_keypoints(p, {{-1, 1, 0}, {1, 1, 0}, {-1, -1, 0}, {1, -1, 0}})),
-            "IPPE_SQUARE needs the 4 corners of a square in OpenCV's order " + order +
-                ": keypoint 2 is (-1, -1, 0), 1 of the side from (1, -1, 0)");
+  const std::string square =
+      "IPPE_SQUARE needs the 4 corners of a square, (-s/2, s/2, 0), (s/2, s/2, 0), (s/2, -s/2, 0), (-s/2, "
+      "-s/2, "
+      "0) in any order";
+  EXPECT_EQ(message(p), "IPPE_SQUARE needs exactly" + square.substr(std::string("IPPE_SQUARE needs").size()) +
+                            ", got 8 keypoints");
+  EXPECT_EQ(message(planar_version(p)), "IPPE_SQUARE needs exactly" +
+                                            square.substr(std::string("IPPE_SQUARE needs").size()) +
+                                            ", got 8 keypoints");
+  // A rectangle, a square off the plane z = 0, a corner twice, no side.
   EXPECT_EQ(message(with_keypoints(p, {{-1, 0.5, 0}, {1, 0.5, 0}, {1, -0.5, 0}, {-1, -0.5, 0}})),
-            "IPPE_SQUARE needs the 4 corners of a square in OpenCV's order " + order +
-                ": keypoint 0 is (-1, 0.5, 0), 0.25 of the side from (-1, 1, 0)");
+            square + ": keypoint 0 is (-1, 0.5, 0), 0.25 of the side from the nearest corner (-1, 1, 0)");
   EXPECT_EQ(message(with_keypoints(p, {{-1, 1, 1}, {1, 1, 1}, {1, -1, 1}, {-1, -1, 1}})),
-            "IPPE_SQUARE needs the 4 corners of a square in OpenCV's order " + order +
-                ": keypoint 0 is (-1, 1, 1), 0.5 of the side from (-1, 1, 0)");
-  EXPECT_EQ(message(with_keypoints(p, {{1, 1, 0}, {-1, 1, 0}, {-1, -1, 0}, {1, -1, 0}})),
-            "IPPE_SQUARE needs the 4 corners of a square in OpenCV's order " + order +
-                ": keypoint 1 is not to the right of keypoint 0");
+            square + ": keypoint 0 is (-1, 1, 1), 0.5 of the side from the nearest corner (-1, 1, 0)");
+  EXPECT_EQ(message(with_keypoints(p, {{-1, 1, 0}, {1, 1, 0}, {1, -1, 0}, {1, -1, 0}})),
+            square + ": keypoints 2 and 3 are the same corner (1, -1, 0)");
+  EXPECT_EQ(message(with_keypoints(p, {{0, 1, 0}, {1, 1, 0}, {1, -1, 0}, {-1, -1, 0}})),
+            square + ": keypoint 0 has x = 0 (s/2 is |x| of keypoint 0)");
+  // The corners in OpenCV's order, in another (2 and 3 swapped) and in the planar preset's (counterclockwise
+  // from (-s/2, -s/2)): the same object, so the same pose.
   const Estimate e = timed_solve(*make("ippe-square"), square_version(p));
-  EXPECT_TRUE(e.success) << e.message;
+  ASSERT_TRUE(e.success) << e.message;
+  for (const std::vector<Eigen::Vector3d>& corners :
+       std::vector<std::vector<Eigen::Vector3d>>{{{-1, 1, 0}, {1, 1, 0}, {-1, -1, 0}, {1, -1, 0}},
+                                                 {{-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}}}) {
+    const Problem q = with_keypoints(p, corners);
+    const Estimate f = timed_solve(*make("ippe-square"), q);
+    ASSERT_TRUE(f.success) << f.message;
+    EXPECT_LT(pose_errors(q, f.pose()).err3d, 0.05) << corners[0].transpose();
+  }
 }
 
 TEST(OpenCvFamily, BadOptionsAreRefusedWhenMade) {
