@@ -21,10 +21,10 @@ namespace {
 constexpr int kInferenceBatch = 256;
 
 // The (preset, correspondence type) pairs a learned solver looks for shipped weights of, in this order.
-constexpr std::pair<Preset, CorrType> kShippedContracts[] = {{Preset::kPaper, CorrType::kPoint},
-                                                             {Preset::kPaper, CorrType::kVector},
-                                                             {Preset::kReference, CorrType::kPoint},
-                                                             {Preset::kReference, CorrType::kVector}};
+// The named scenes and types a shipped weight file may serve (the paper scene's are required).
+constexpr std::pair<const char*, CorrType> kShippedContracts[] = {
+    {"paper", CorrType::kPoint},      {"paper", CorrType::kVector}, {"reference", CorrType::kPoint},
+    {"reference", CorrType::kVector}, {"planar", CorrType::kPoint}, {"planar", CorrType::kVector}};
 constexpr int kMaxInferenceBatch = 4096;
 
 class NetSolver : public Solver {
@@ -145,12 +145,12 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
     nets.push_back(load_for(arch, params.get_string("weights", "")));
   } else {
     std::string missing;
-    for (const auto& [preset, type] : kShippedContracts) {
-      const std::string path = default_weights_path(arch, type, preset);
+    for (const auto& [scene, type] : kShippedContracts) {
+      const std::string path = default_weights_path(arch, type, scene);
       if (std::filesystem::exists(path)) {
         nets.push_back(load_for(arch, path));
-      } else if (preset == Preset::kPaper) {  // the reference preset's networks are optional
-        missing += "\n  " + path + " (made by `" + default_weights_command(arch, type, preset) + "`)";
+      } else if (std::string(scene) == "paper") {  // the other scenes' networks are optional
+        missing += "\n  " + path + " (made by `" + default_weights_command(arch, type, scene) + "`)";
       }
     }
     if (nets.empty()) {
@@ -167,8 +167,8 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
 std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) {
   if (params.has("weights")) return {params.get_string("weights", "")};
   std::vector<std::string> paths;
-  for (const auto& [preset, type] : kShippedContracts)
-    if (std::string path = default_weights_path(arch, type, preset); std::filesystem::exists(path))
+  for (const auto& [scene, type] : kShippedContracts)
+    if (std::string path = default_weights_path(arch, type, scene); std::filesystem::exists(path))
       paths.push_back(std::move(path));
   return paths;
 }
@@ -190,20 +190,20 @@ std::vector<std::string> weights_dirs() {
   return dirs;
 }
 
-// The stem of the shipped files and configs: net-ARCH-TYPE on the paper preset, net-ARCH-reference-TYPE on
-// the reference one.
-std::string preset_infix(Preset preset) { return preset == Preset::kPaper ? "" : to_string(preset) + "-"; }
+// The stem of the shipped files and configs: net-ARCH-TYPE on the paper scene, net-ARCH-SCENE-TYPE on the
+// other named ones.
+std::string scene_infix(const std::string& scene) { return scene == "paper" ? "" : scene + "-"; }
 
-std::string default_weights_path(NetArch arch, CorrType type, Preset preset) {
-  const std::string file = solver_name(arch) + "-" + preset_infix(preset) + to_string(type) + ".pnw";
+std::string default_weights_path(NetArch arch, CorrType type, const std::string& scene) {
+  const std::string file = solver_name(arch) + "-" + scene_infix(scene) + to_string(type) + ".pnw";
   const std::vector<std::string> dirs = weights_dirs();
   for (const std::string& dir : dirs)
     if (std::filesystem::exists(dir + "/" + file)) return dir + "/" + file;
   return dirs.back() + "/" + file;
 }
 
-std::string default_weights_command(NetArch arch, CorrType type, Preset preset) {
-  std::string infix = preset_infix(preset);
+std::string default_weights_command(NetArch arch, CorrType type, const std::string& scene) {
+  std::string infix = scene_infix(scene);
   std::replace(infix.begin(), infix.end(), '-', '_');
   return "pnpbench train --config experiments/train_" + config_stem(arch) + "_" + infix + to_string(type) +
          ".toml";
@@ -223,8 +223,8 @@ void register_net_solvers(SolverRegistry& registry) {
     const NetArch arch = archs[i];
     registry.add({solver_name(arch),
                   std::string(what[i]) + "; option weights=FILE (default results/models/" +
-                      solver_name(arch) + "-TYPE.pnw and, for the reference preset, " + solver_name(arch) +
-                      "-reference-TYPE.pnw), precision=fp32|bf16",
+                      solver_name(arch) + "-TYPE.pnw and, for the reference and planar scenes, " +
+                      solver_name(arch) + "-SCENE-TYPE.pnw), precision=fp32|bf16",
                   {"weights", "batch", "precision"},
                   [arch](const SolverParams& p) { return make_net_solver(arch, p); },
                   bound[i],

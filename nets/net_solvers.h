@@ -19,12 +19,13 @@ void register_net_solvers(SolverRegistry& registry);
 // PREFIX/share/pnpbench/models beside an installed binary (PREFIX/bin/..., `cmake --install`), then the
 // source tree's results/models/ (a path compiled in).
 std::vector<std::string> weights_dirs();
-// The shipped weights of an architecture, correspondence type and preset: net-ARCH-TYPE.pnw (paper preset)
-// or net-ARCH-reference-TYPE.pnw in the first of those directories that holds it (the last directory's path
-// where none does), and the command that makes them. Without a `weights` option a learned solver loads
-// every shipped file of its architecture and serves each problem with the one its preset and type fit.
-std::string default_weights_path(NetArch arch, CorrType type, Preset preset = Preset::kPaper);
-std::string default_weights_command(NetArch arch, CorrType type, Preset preset = Preset::kPaper);
+// The shipped weights of an architecture, correspondence type and named scene (synth/scene.h:
+// scene_names()): net-ARCH-TYPE.pnw (the paper scene) or net-ARCH-SCENE-TYPE.pnw (reference, planar) in the
+// first of those directories that holds it (the last directory's path where none does), and the command that
+// makes them. Without a `weights` option a learned solver loads every shipped file of its architecture and
+// serves each problem with the one its scene and type fit.
+std::string default_weights_path(NetArch arch, CorrType type, const std::string& scene = "paper");
+std::string default_weights_command(NetArch arch, CorrType type, const std::string& scene = "paper");
 
 // Batched-inference throughput of a freshly initialised network of `arch` on `problems` problems
 // (noise 5 px, 10 % outliers, m = 200): `repeats` timings of one solve_batch over all of them, at the solver

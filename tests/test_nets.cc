@@ -512,11 +512,13 @@ TEST_F(Nets, ShippedNetworksServeTheProblemsOfTheirPreset) {
 }
 
 TEST(NetSolvers, DefaultWeightsNameTheFileAndTheCommand) {
-  EXPECT_NE(default_weights_path(NetArch::kGrouped, CorrType::kPoint, Preset::kReference)
+  EXPECT_NE(default_weights_path(NetArch::kGrouped, CorrType::kPoint, "reference")
                 .find("results/models/net-grouped-reference-point.pnw"),
             std::string::npos);
-  EXPECT_EQ(default_weights_command(NetArch::kGrouped, CorrType::kPoint, Preset::kReference),
+  EXPECT_EQ(default_weights_command(NetArch::kGrouped, CorrType::kPoint, "reference"),
             "pnpbench train --config experiments/train_grouped_reference_point.toml");
+  EXPECT_EQ(default_weights_command(NetArch::kGrouped, CorrType::kPoint, "planar"),
+            "pnpbench train --config experiments/train_grouped_planar_point.toml");
   EXPECT_NE(default_weights_path(NetArch::kGrouped, CorrType::kVector)
                 .find("results/models/net-grouped-vector.pnw"),
             std::string::npos);
