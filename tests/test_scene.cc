@@ -112,9 +112,10 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/paper/ransac_outliers.toml", "81141b09a8b80a16"},
     {"experiments/paper/ransac_reference_noise.toml", "a455f55121fa34de"},
     {"experiments/paper/ransac_reference_outliers.toml", "a219b88858f8a06f"},
-    // The planar scene's sweeps, new with it: recorded when they were added (issue 24).
+    // The planar scene's sweeps and the box scene's, new with scenes: recorded when they were added (issue 24).
     {"experiments/planar/noise.toml", "2ff4415caf4c132c"},
     {"experiments/planar/outliers.toml", "a7be3d7585c20a39"},
+    {"experiments/scenes/box12_hd_noise.toml", "bf0efd6f76cad457"},
     {"experiments/recipe/train_grouped_point_lr1e-3.toml", "d6455da185adfdbc"},
     {"experiments/recipe/train_grouped_point_lr1e-4.toml", "d6455da185adfdbc"},
     {"experiments/train_grouped_planar_point.toml", "7302b9b07830f42b"},
