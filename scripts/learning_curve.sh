@@ -15,7 +15,8 @@ cd "$(dirname "$0")/.."
 echo "model,samples,lr,val_err3d_sigma5,val_err3d_sigma15,gain_sigma5_pct,gain_sigma15_pct"
 for log in results/models/recipe/*.log.csv results/models/net-grouped-point.log.csv \
   results/models/net-grouped-vector.log.csv results/models/net-ungrouped-point.log.csv \
-  results/models/net-ungrouped-wide-point.log.csv; do
+  results/models/net-ungrouped-wide-point.log.csv results/models/net-grouped-reference-point.log.csv \
+  results/models/net-grouped-planar-point.log.csv; do
   [ -f "$log" ] || continue
   m=${log#results/models/}
   m=${m%.log.csv}

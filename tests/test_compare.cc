@@ -158,8 +158,12 @@ TEST(Compare, MalformedFilesAreNamed) {
   // neither; the reader names them.
   EXPECT_NE(error_of(planted(1, 8, "-0.5")).find("column 'err3d_mean' '-0.5' is negative"),
             std::string::npos);
-  EXPECT_NE(error_of(planted(1, 5, "1.5")).find("column 'failure_rate' '1.5' is not a rate in [0, 1]"),
-            std::string::npos);
+  // A failure rate is of all problems, never nan: a baseline of nan could not be regressed from (issue 28).
+  for (const char* rate : {"1.5", "nan", "-0.1"})
+    EXPECT_NE(error_of(planted(1, 5, rate))
+                  .find("column 'failure_rate' '" + std::string(rate) + "' is not a rate in [0, 1]"),
+              std::string::npos)
+        << rate;
   for (const char* level : {"nan", "inf", "-1"})
     EXPECT_NE(
         error_of(planted(1, 3, level)).find("column 'noise_px' '" + std::string(level) + "' is not a level"),
