@@ -7,7 +7,8 @@ One figure per CSV, written beside it (or into --out-dir) as NAME.png and NAME.s
 variable (the one of noise_px and outlier_ratio that varies), y the 3D error over the object diameter,
 linear on the left and log on the right; per solver the median as a line, the interquartile range as a
 band and the mean dashed. A lower panel shows the failure rate where a solver failed at all. One legend,
-right of the panels, with one entry per solver. Columns are looked up by name. Needs matplotlib (Debian:
+right of the panels, with one entry per solver. Where any solver returned the mirror pose of a planar target
+(the `flipped` column), a last panel shows that fraction. Columns are looked up by name. Needs matplotlib (Debian:
 python3-matplotlib).
 
 --solvers draws only the solvers named, in that order (each must be in at least one of the CSVs; a CSV
@@ -181,12 +182,17 @@ def draw(path, out_dir, names=None, rows=None):
     variable = swept_variable(rows)
     solvers = chosen_solvers(path, rows, variable, names)
     failing = any(number(r["failure_rate"]) > 0 for rs in solvers.values() for r in rs)
+    # A planar scene's `flipped` column (empty or nan elsewhere, absent in older CSVs): a panel of its own
+    # where any solver returned a mirror pose.
+    flipping = any(math.isfinite(number(r.get("flipped") or "nan")) and number(r.get("flipped") or "nan") > 0
+                   for rs in solvers.values() for r in rs)
+    lower = (["failure_rate"] if failing else []) + (["flipped"] if flipping else [])
     style = style_of(list(solvers))
     same = coincident({name: series(rs, variable, "err3d_median") for name, rs in solvers.items()})
     member = turns(solvers, same)
 
-    fig = plt.figure(figsize=(12, 5.8 if failing else 4.4))
-    grid = fig.add_gridspec(2 if failing else 1, 2, height_ratios=[3, 1] if failing else [1])
+    fig = plt.figure(figsize=(12, 4.4 + 1.4 * len(lower)))
+    grid = fig.add_gridspec(1 + len(lower), 2, height_ratios=[3] + [1] * len(lower))
     upper = [fig.add_subplot(grid[0, 0])]
     upper.append(fig.add_subplot(grid[0, 1], sharex=upper[0]))
     # The axes follow the medians and quartiles: a mean that a few wild poses blow up (RANSAC can return a
@@ -245,21 +251,24 @@ def draw(path, out_dir, names=None, rows=None):
         else:
             ax.set_ylim(bottom=0, top=top)
             ax.set_title("linear scale" + note, fontsize=9)
-        if not failing:
+        if not lower:
             ax.set_xlabel(x_label(rows, variable))
 
-    if failing:
-        ax = fig.add_subplot(grid[1, :], sharex=upper[0])
-        rates = {name: series(rs, variable, "failure_rate") for name, rs in solvers.items()}
-        rates = {name: (x, [100 * v for v in rate]) for name, (x, rate) in rates.items() if any(v > 0 for v in rate)}
+    labels = {"failure_rate": "failures (%)", "flipped": "flipped poses (%\nof the solved)"}
+    for row, column in enumerate(lower, start=1):
+        ax = fig.add_subplot(grid[row, :], sharex=upper[0])
+        rates = {name: series(rs, variable, column) for name, rs in solvers.items()}
+        rates = {name: (x, [100 * v for v in rate]) for name, (x, rate) in rates.items()
+                 if any(math.isfinite(v) and v > 0 for v in rate)}
         rate_turns = turns(rates, coincident(rates))
         for name, (x, rate) in rates.items():
             color, marker = style[name]
             plot_in_turns(ax, x, rate, rate_turns[name], color=color, marker=marker, markersize=3, linewidth=1.2)
-        ax.set_ylabel("failures (%)")
+        ax.set_ylabel(labels[column], fontsize=9 if column == "flipped" else None)
         ax.set_ylim(bottom=0)
         ax.grid(True, alpha=0.3)
-        ax.set_xlabel(x_label(rows, variable))
+        if row == len(lower):
+            ax.set_xlabel(x_label(rows, variable))
 
     fig.suptitle(title_of(path, rows, variable), fontsize=11)
     # One legend entry per solver, right of the panels: measured first, the figure made taller where the

@@ -619,6 +619,23 @@ class PlotSweepTest(unittest.TestCase):
                     exact = int((abs(pixels - c) < 2).all(axis=1).sum())
                     self.assertGreater(exact, 200, f"{png}: colour {c} of {name}")
 
+    def test_a_planar_sweeps_flipped_poses_get_a_panel_of_their_own(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            header, rows = read_csv(data("table_noise.csv"))  # has failures: one lower panel already
+            header = [c for c in header if c != "flipped"] + ["flipped"]
+            flipped = [dict(r, flipped=repr(0.1 * i) if r["solver"] == "ransac-p3p" else "nan")
+                       for i, r in enumerate(rows)]
+            unflipped = [dict(r, flipped="nan") for r in rows]
+            write_csv(os.path.join(tmp, "flipped_noise.csv"), header, flipped)
+            write_csv(os.path.join(tmp, "unflipped_noise.csv"), header, unflipped)
+            for name in ("flipped_noise.csv", "unflipped_noise.csv"):
+                self.assertEqual(self.plot(tmp, os.path.join(tmp, name)).returncode, 0)
+            # 4.4 in and 1.4 in per lower panel, at 110 dpi: failures and flips, then failures only.
+            self.assertEqual(png_size(os.path.join(tmp, "flipped_noise.png")), (1320, 792))
+            self.assertEqual(png_size(os.path.join(tmp, "unflipped_noise.png")), (1320, 638))
+            self.assertIn("of the solved)", svg_texts(os.path.join(tmp, "flipped_noise.svg")))
+            self.assertNotIn("of the solved)", svg_texts(os.path.join(tmp, "unflipped_noise.svg")))
+
     def test_the_same_csv_gives_the_same_files(self):
         with tempfile.TemporaryDirectory() as a, tempfile.TemporaryDirectory() as b:
             for d in (a, b):
