@@ -61,7 +61,9 @@ CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable
       if (worse) report.regressions.push_back({key, metric, base, value});
     }
     const double base = base_row.failure_rate, value = now_row.failure_rate;
-    if (value > base + options.tolerance + options.abs_epsilon || (std::isnan(value) && !std::isnan(base)))
+    // nan: a level without problems. Failures where there were no problems before are a regression too.
+    if (value > base + options.tolerance + options.abs_epsilon || (std::isnan(value) && !std::isnan(base)) ||
+        (std::isnan(base) && value > options.tolerance + options.abs_epsilon))
       report.regressions.push_back({key, "failure_rate", base, value});
   }
   for (const auto& kv : now_rows) report.rows_only_in_new += baseline_keys.count(kv.first) ? 0 : 1;

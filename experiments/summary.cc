@@ -35,8 +35,7 @@ Column text(const char* name, std::string SummaryRow::*field) {
 enum class Domain {
   kLevel,     // a sweep level (noise_px, outlier_ratio): finite, >= 0; a row's key
   kMeasure,   // an error, a time, a spread: >= 0 or NaN
-  kFraction,  // a fraction of the solved problems: in [0, 1], or NaN when none was solved
-  kRate,      // a fraction of all problems (failure_rate): in [0, 1]
+  kFraction,  // a fraction: in [0, 1], or NaN when there was nothing to count (no problem, or none solved)
 };
 
 double read_number(const std::string& s, const std::string& label, Domain domain) {
@@ -47,9 +46,6 @@ double read_number(const std::string& s, const std::string& label, Domain domain
     // A level is a row's key at the precision pnpbench writes it, so that two rows the writer would
     // write alike are one level (a second row for it is refused) and a file reads back as written.
     return std::strtod(format_number(v).c_str(), nullptr);
-  } else if (domain == Domain::kRate) {
-    if (!(v >= 0 && v <= 1))
-      throw std::invalid_argument(label + " " + quoted_excerpt(s) + " is not a rate in [0, 1]");
   } else if (!std::isnan(v) && (v < 0 || (domain == Domain::kFraction && v > 1))) {
     throw std::invalid_argument(label + " " + quoted_excerpt(s) +
                                 (domain == Domain::kFraction ? " is not a rate in [0, 1] (or nan)"
@@ -104,7 +100,7 @@ const std::vector<Column>& columns() {
       number("outlier_ratio", &SummaryRow::outlier_ratio, Domain::kLevel),
       count("samples", &SummaryRow::samples),
       count("failures", &SummaryRow::failures),
-      number("failure_rate", &SummaryRow::failure_rate, Domain::kRate),
+      number("failure_rate", &SummaryRow::failure_rate, Domain::kFraction),
       number("err3d_mean", &SummaryRow::err3d_mean, Domain::kMeasure),
       number("err3d_median", &SummaryRow::err3d_median, Domain::kMeasure),
       number("err3d_q25", &SummaryRow::err3d_q25, Domain::kMeasure),
@@ -324,6 +320,10 @@ SummaryTable read_summary_csv(const std::string& path) {
         throw fail(e.what());
       }
     }
+    // failure_rate is nan only for a level without problems (summarize()); a baseline of nan beside problems
+    // could never regress (issue 28).
+    if (std::isnan(row.failure_rate) && row.samples > 0)
+      throw fail("column 'failure_rate' is nan at a level of " + std::to_string(row.samples) + " samples");
     if (swept_given && row.swept.empty()) swept_given = false;
     const Key key{row.solver, row.corr_type, row.preset, row.noise_px, row.outlier_ratio};
     if (!keys.insert(key).second)

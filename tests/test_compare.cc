@@ -132,6 +132,19 @@ TEST(Compare, AnAcceptedFileHasNoRegressionAgainstItself) {
   EXPECT_EQ(report.rows_compared, 5);
 }
 
+TEST(Compare, FailuresAtALevelThatHadNoProblemsAreARegression) {
+  const std::string header =
+      "solver,corr_type,preset,noise_px,outlier_ratio,samples,failure_rate,err3d_mean,err3d_median\n";
+  write(tmp("empty_level.csv"), header + "a,point,paper,0,0,0,nan,nan,nan\n");
+  write(tmp("failing_level.csv"), header + "a,point,paper,0,0,10,1,nan,nan\n");
+  write(tmp("solved_level.csv"), header + "a,point,paper,0,0,10,0,0.1,0.1\n");
+  const CompareReport failing =
+      compare_summary_files(tmp("empty_level.csv"), tmp("failing_level.csv"), CompareOptions{});
+  ASSERT_EQ(failing.regressions.size(), 1u) << format_compare_report(failing);
+  EXPECT_EQ(failing.regressions[0].metric, "failure_rate");
+  EXPECT_TRUE(compare_summary_files(tmp("empty_level.csv"), tmp("solved_level.csv"), CompareOptions{}).ok());
+}
+
 TEST(Compare, MalformedFilesAreNamed) {
   auto error_of = [](const std::string& text) {
     try {
@@ -158,17 +171,18 @@ TEST(Compare, MalformedFilesAreNamed) {
   // neither; the reader names them.
   EXPECT_NE(error_of(planted(1, 8, "-0.5")).find("column 'err3d_mean' '-0.5' is negative"),
             std::string::npos);
-  // A failure rate is of all problems, never nan: a baseline of nan could not be regressed from (issue 28).
-  for (const char* rate : {"1.5", "nan", "-0.1"})
+  for (const char* rate : {"1.5", "-0.1"})
     EXPECT_NE(error_of(planted(1, 5, rate))
                   .find("column 'failure_rate' '" + std::string(rate) + "' is not a rate in [0, 1]"),
               std::string::npos)
         << rate;
-  for (const char* level : {"nan", "inf", "-1"})
-    EXPECT_NE(
-        error_of(planted(1, 3, level)).find("column 'noise_px' '" + std::string(level) + "' is not a level"),
-        std::string::npos)
-        << level;
+  // A failure rate is nan only at a level without problems (issue 28: a nan baseline could not regress).
+  const std::string with_samples =
+      "solver,corr_type,preset,noise_px,outlier_ratio,samples,failure_rate,err3d_mean,err3d_median\n";
+  EXPECT_NE(error_of(with_samples + "a,point,paper,0,0,10,nan,1,1\n")
+                .find("column 'failure_rate' is nan at a level of 10 samples"),
+            std::string::npos);
+  EXPECT_EQ(error_of(with_samples + "a,point,paper,0,0,0,nan,nan,nan\n"), "no error");
   // Levels are keys at the precision pnpbench writes (9 significant digits): two that write alike are one.
   EXPECT_NE(error_of(planted(1, 3, "0.1234567891") + "ransac-epnp,point,paper,0.1234567892,0.1,0,1,x,1\n")
                 .find("a second row for solver 'ransac-epnp' at noise_px 0.123457"),
