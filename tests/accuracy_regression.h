@@ -25,6 +25,7 @@ struct Regression {
   double noise_px, outlier_ratio, bound, measured;
   CorrType corr_type = CorrType::kPoint;
   int samples = 200;  // problems 1000 .. 1000 + samples - 1
+  Preset preset = Preset::kPaper;
 };
 
 // The bounds added for issue 15 (every solver at a few levels) use 40 problems, to keep each test near a
@@ -32,7 +33,8 @@ struct Regression {
 constexpr int kQuickSamples = 40;
 
 inline void PrintTo(const Regression& r, std::ostream* os) {
-  *os << r.solver << " at sigma " << r.noise_px << " px, outlier ratio " << r.outlier_ratio;
+  *os << r.solver << " at sigma " << r.noise_px << " px, outlier ratio " << r.outlier_ratio << ", preset "
+      << to_string(r.preset);
 }
 
 constexpr int kTuningSamples = 2;
@@ -54,17 +56,19 @@ inline void expect_err3d_mean_within_bound(const Regression& r) {
   register_all_solvers();
   if (!learned_solvers_built() && !SolverRegistry::instance().contains(r.solver))
     GTEST_SKIP() << r.solver << ": " << unregistered_solvers_note();
-  const auto solver = make_level_solver(r.solver, problem_options(r.noise_px, r.outlier_ratio, r.corr_type));
+  const auto solver =
+      make_level_solver(r.solver, problem_options(r.noise_px, r.outlier_ratio, r.corr_type, r.preset));
   std::vector<SampleResult> results;
   for (int i = 0; i < r.samples; ++i) {
     // A planar solver's problems are the planar (or square) version of the scene's (planar_problems.h).
-    const Problem p = problem_for(r.solver, r.noise_px, r.outlier_ratio, 1000 + i, r.corr_type);
+    const Problem p = problem_for(r.solver, r.noise_px, r.outlier_ratio, 1000 + i, r.corr_type, r.preset);
     results.push_back(score(p, timed_solve(*solver, p), i, FailurePolicy::kExclude));
   }
   const LevelSummary s = summarize(results, FailurePolicy::kExclude);
   // The value a bound is set from (at most 1.25x it), printed so that a retraining can re-measure them all.
-  std::printf("measured err3d_mean %.5g: %s at sigma %g, r %g, %d problems (bound %g)\n", s.err3d_mean,
-              r.solver, r.noise_px, r.outlier_ratio, r.samples, r.bound);
+  std::printf("measured err3d_mean %.5g: %s at sigma %g, r %g, preset %s, %s, %d problems (bound %g)\n",
+              s.err3d_mean, r.solver, r.noise_px, r.outlier_ratio, to_string(r.preset).c_str(),
+              to_string(r.corr_type).c_str(), r.samples, r.bound);
   EXPECT_EQ(s.failures, 0);
   EXPECT_LT(s.err3d_mean, r.bound) << r.solver << " at sigma " << r.noise_px << ", r " << r.outlier_ratio
                                    << " (measured " << r.measured << " when the bound was set)";
@@ -81,7 +85,8 @@ inline std::string regression_test_name(const ::testing::TestParamInfo<Regressio
   return test_name(std::string(info.param.solver) + "_s" +
                    std::to_string(static_cast<int>(info.param.noise_px)) + "_r" +
                    std::to_string(static_cast<int>(info.param.outlier_ratio * 100)) +
-                   (info.param.corr_type == CorrType::kVector ? "_vector" : ""));
+                   (info.param.corr_type == CorrType::kVector ? "_vector" : "") +
+                   (info.param.preset == Preset::kPaper ? "" : "_" + to_string(info.param.preset)));
 }
 
 }  // namespace pnpbench::testing

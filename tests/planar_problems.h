@@ -93,8 +93,8 @@ inline bool is_square_solver(std::string name) { return name.rfind("ippe-square"
 // make_problem for solver `name`: the planar version for a planar solver, the square one for ippe-square,
 // the textured plane for ransac-ippe.
 inline Problem problem_for(const std::string& name, double noise_px, double outlier_ratio, uint64_t index = 0,
-                           CorrType type = CorrType::kPoint) {
-  const Problem p = make_problem(noise_px, outlier_ratio, index, type);
+                           CorrType type = CorrType::kPoint, Preset preset = Preset::kPaper) {
+  const Problem p = make_problem(noise_px, outlier_ratio, index, type, preset);
   if (is_square_solver(name)) return square_version(p);
   if (name.rfind("ransac-ippe", 0) == 0) return planar_points_version(p);
   if (is_planar_solver(name)) return planar_version(p);

@@ -1102,7 +1102,13 @@ class CheckProseTest(unittest.TestCase):
         # first plain v(...) mark of results/README.md quotes by 10 %, and the check names that line.
         with open(os.path.join(ROOT, "results", "README.md")) as f:
             text = f.read()
-        m = SIMPLE_MARK.search(text)
+        # The first such mark on a CSV without a per-problem errors file beside it: an edited CSV with one
+        # would no longer be of its errors file's run, which claims.py and paired.py refuse (exit 2).
+        def has_errors_file(mark):
+            stem = os.path.join(ROOT, mark.group("path"))[:-len(".csv")]
+            return any(os.path.exists(stem + ext) for ext in (".errors.csv", ".errors.csv.xz"))
+
+        m = next((m for m in SIMPLE_MARK.finditer(text) if not has_errors_file(m)), None)
         self.assertIsNotNone(m, "results/README.md quotes no value with a plain v(...) mark")
         shutil.copytree(os.path.join(ROOT, "results"), os.path.join(self.tmp, "results"),
                         ignore=shutil.ignore_patterns("models"))

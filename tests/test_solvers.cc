@@ -569,7 +569,7 @@ INSTANTIATE_TEST_SUITE_P(
 // inference path, that loses accuracy fails here. Each bound is at most 1.25x the value measured with the
 // weights it guards (the test prints it: "measured err3d_mean ..."): the networks of issue 11 (net-grouped at
 // 6 000 000 samples, point and vector; the two ablations at 1 280 000 each), measured at the commits that
-// shipped them.
+// shipped them. Regression::preset selects the reference preset's network once it ships (issue 23).
 INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
                          ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.0726, 0.058111},
                                            Regression{"net-grouped", 20, 0.1, 0.0950, 0.076037},
