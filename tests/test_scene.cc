@@ -112,7 +112,7 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/paper/ransac_outliers.toml", "81141b09a8b80a16"},
     {"experiments/paper/ransac_reference_noise.toml", "a455f55121fa34de"},
     {"experiments/paper/ransac_reference_outliers.toml", "a219b88858f8a06f"},
-    // The planar scene's sweeps and the box scene's, new with scenes: recorded when they were added (issue 24).
+    // The planar and box scenes' sweeps, new with scenes: recorded when they were added (issue 24).
     {"experiments/planar/noise.toml", "2ff4415caf4c132c"},
     {"experiments/planar/outliers.toml", "a7be3d7585c20a39"},
     {"experiments/scenes/box12_hd_noise.toml", "bf0efd6f76cad457"},
