@@ -6,10 +6,12 @@
 #include <filesystem>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include "nets/hybrid_lm.h"
 #include "nets/pose_net.h"
 #include "synth/generator.h"
+#include "synth/scene.h"
 
 #ifndef PNPBENCH_SOURCE_DIR
 #error "PNPBENCH_SOURCE_DIR must name the source tree (set by nets/CMakeLists.txt)"
@@ -20,11 +22,15 @@ namespace {
 
 constexpr int kInferenceBatch = 256;
 
-// The (preset, correspondence type) pairs a learned solver looks for shipped weights of, in this order.
-// The named scenes and types a shipped weight file may serve (the paper scene's are required).
-constexpr std::pair<const char*, CorrType> kShippedContracts[] = {
-    {"paper", CorrType::kPoint},      {"paper", CorrType::kVector}, {"reference", CorrType::kPoint},
-    {"reference", CorrType::kVector}, {"planar", CorrType::kPoint}, {"planar", CorrType::kVector}};
+// The (named scene, correspondence type) pairs a learned solver looks for shipped weights of, in this order:
+// every named scene (synth/scene.h; the paper scene's files are required, the others optional), point then
+// vector.
+std::vector<std::pair<std::string, CorrType>> shipped_contracts() {
+  std::vector<std::pair<std::string, CorrType>> contracts;
+  for (const std::string& scene : scene_names())
+    for (const CorrType type : {CorrType::kPoint, CorrType::kVector}) contracts.emplace_back(scene, type);
+  return contracts;
+}
 constexpr int kMaxInferenceBatch = 4096;
 
 class NetSolver : public Solver {
@@ -145,11 +151,11 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
     nets.push_back(load_for(arch, params.get_string("weights", "")));
   } else {
     std::string missing;
-    for (const auto& [scene, type] : kShippedContracts) {
+    for (const auto& [scene, type] : shipped_contracts()) {
       const std::string path = default_weights_path(arch, type, scene);
       if (std::filesystem::exists(path)) {
         nets.push_back(load_for(arch, path));
-      } else if (std::string(scene) == "paper") {  // the other scenes' networks are optional
+      } else if (scene == "paper") {  // the other scenes' networks are optional
         missing += "\n  " + path + " (made by `" + default_weights_command(arch, type, scene) + "`)";
       }
     }
@@ -167,7 +173,7 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
 std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) {
   if (params.has("weights")) return {params.get_string("weights", "")};
   std::vector<std::string> paths;
-  for (const auto& [scene, type] : kShippedContracts)
+  for (const auto& [scene, type] : shipped_contracts())
     if (std::string path = default_weights_path(arch, type, scene); std::filesystem::exists(path))
       paths.push_back(std::move(path));
   return paths;

@@ -184,8 +184,7 @@ def draw(path, out_dir, names=None, rows=None):
     failing = any(number(r["failure_rate"]) > 0 for rs in solvers.values() for r in rs)
     # A planar scene's `flipped` column (empty or nan elsewhere, absent in older CSVs): a panel of its own
     # where any solver returned a mirror pose.
-    flipping = any(math.isfinite(number(r.get("flipped") or "nan")) and number(r.get("flipped") or "nan") > 0
-                   for rs in solvers.values() for r in rs)
+    flipping = any(number(r.get("flipped") or "") > 0 for rs in solvers.values() for r in rs)  # nan > 0 is false
     lower = (["failure_rate"] if failing else []) + (["flipped"] if flipping else [])
     style = style_of(list(solvers))
     same = coincident({name: series(rs, variable, "err3d_median") for name, rs in solvers.items()})
@@ -259,7 +258,7 @@ def draw(path, out_dir, names=None, rows=None):
         ax = fig.add_subplot(grid[row, :], sharex=upper[0])
         rates = {name: series(rs, variable, column) for name, rs in solvers.items()}
         rates = {name: (x, [100 * v for v in rate]) for name, (x, rate) in rates.items()
-                 if any(math.isfinite(v) and v > 0 for v in rate)}
+                 if any(v > 0 for v in rate)}
         rate_turns = turns(rates, coincident(rates))
         for name, (x, rate) in rates.items():
             color, marker = style[name]

@@ -265,11 +265,9 @@ std::string ippe_square_order(const Problem& problem, std::array<int, 4>* order)
     }
     found[nearest] = k;
   }
-  if (order) *order = found;
+  *order = found;
   return "";
 }
-
-std::string ippe_square_refusal(const Problem& problem) { return ippe_square_order(problem, nullptr); }
 
 std::unique_ptr<Solver> make_opencv_pnp_all(const std::string& name, int flag) {
   return std::make_unique<OpenCvPnpAllSolver>(name, flag);

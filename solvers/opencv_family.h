@@ -35,10 +35,9 @@ constexpr double kPlanarTolerance = 1e-6;
 // Empty when IPPE can solve `problem` (coplanar keypoints), else why not.
 std::string ippe_refusal(const Problem& problem);
 // Empty when IPPE_SQUARE can solve `problem` (exactly 4 keypoints at (-s/2, s/2, 0), (s/2, s/2, 0),
-// (s/2, -s/2, 0), (-s/2, -s/2, 0) for some s > 0, in any order), else why not. `order`, where given, gets
+// (s/2, -s/2, 0), (-s/2, -s/2, 0) for some s > 0, in any order), else why not. When it can, `order` gets
 // the keypoint at each of those corners, in OpenCV's order.
 std::string ippe_square_order(const Problem& problem, std::array<int, 4>* order);
-std::string ippe_square_refusal(const Problem& problem);
 
 // cv::solvePnP with `flag` on all correspondences (`iterative`, `sqpnp`, `ippe`).
 std::unique_ptr<Solver> make_opencv_pnp_all(const std::string& name, int flag);
