@@ -129,6 +129,32 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
   return c;
 }
 
+namespace {
+
+// `root` written out and read back as the config of `config`'s name, samples, seed and pose_validity (which
+// may be overrides of its text); it must be the sweep `expected` describes: merge rebuilds a part's config
+// from its text and checks the fingerprint.
+SweepConfig reparsed(const toml::table& root, const SweepConfig& config, const SweepConfig& expected,
+                     const char* caller, const char* source) {
+  std::ostringstream text;
+  text << root << '\n';
+  SweepConfig out;
+  try {
+    out = parse_sweep_config(text.str(), source);
+  } catch (const std::runtime_error& e) {
+    throw std::invalid_argument(e.what());  // a name the config format cannot hold
+  }
+  out.name = config.name;
+  out.samples = config.samples;
+  out.seed = config.seed;
+  out.pose_validity = config.pose_validity;
+  if (out.fingerprint() != expected.fingerprint())
+    throw std::logic_error(std::string(caller) + ": the rewritten config text does not give the same sweep");
+  return out;
+}
+
+}  // namespace
+
 SweepConfig with_added_solvers(const SweepConfig& config,
                                const std::vector<std::pair<std::string, SolverParams>>& added) {
   SweepConfig expected = config;
@@ -152,22 +178,39 @@ SweepConfig with_added_solvers(const SweepConfig& config,
     options->insert(name, std::move(table));
     expected.solver_options[name] = params;
   }
-  std::ostringstream text;
-  text << root << '\n';
-  SweepConfig out;
-  try {
-    out = parse_sweep_config(text.str(), "the sweep config with the added solvers");
-  } catch (const std::runtime_error& e) {
-    throw std::invalid_argument(e.what());  // a name the config format cannot hold
+  return reparsed(root, config, expected, "with_added_solvers", "the sweep config with the added solvers");
+}
+
+SweepConfig with_only_solvers(const SweepConfig& config, const std::vector<std::string>& names) {
+  if (names.empty()) throw std::invalid_argument("with_only_solvers: no solver named");
+  std::string listed;
+  for (const std::string& s : config.solvers) listed += (listed.empty() ? "" : ", ") + s;
+  for (size_t i = 0; i < names.size(); ++i) {
+    if (std::find(config.solvers.begin(), config.solvers.end(), names[i]) == config.solvers.end())
+      throw std::invalid_argument("solver " + quoted_excerpt(names[i]) + " is not one of the sweep's (" +
+                                  listed + ")");
+    if (std::find(names.begin(), names.begin() + static_cast<std::ptrdiff_t>(i), names[i]) !=
+        names.begin() + static_cast<std::ptrdiff_t>(i))
+      throw std::invalid_argument("solver " + quoted_excerpt(names[i]) + " is named twice");
   }
-  out.name = config.name;
-  out.samples = config.samples;
-  out.seed = config.seed;
-  out.pose_validity = config.pose_validity;
-  // The text must say what the config holds: merge rebuilds the config from it and checks the fingerprint.
-  if (out.fingerprint() != expected.fingerprint())
-    throw std::logic_error("with_added_solvers: the rewritten config text does not give the same sweep");
-  return out;
+  SweepConfig expected = config;
+  expected.solvers.clear();
+  for (const std::string& s : config.solvers)  // the config's order, whatever the order of `names`
+    if (std::find(names.begin(), names.end(), s) != names.end()) expected.solvers.push_back(s);
+  toml::table root = toml_config::parse(config.toml_text, "the sweep config");
+  toml::array* solvers = root["solvers"].as_array();
+  if (solvers == nullptr) throw std::logic_error("with_only_solvers: the config's text has no solvers array");
+  solvers->clear();
+  for (const std::string& s : expected.solvers) solvers->push_back(s);
+  if (toml::table* options = root["solver_options"].as_table()) {
+    for (const auto& [name, params] : config.solver_options) {
+      if (std::find(expected.solvers.begin(), expected.solvers.end(), name) == expected.solvers.end()) {
+        options->erase(name);
+        expected.solver_options.erase(name);
+      }
+    }
+  }
+  return reparsed(root, config, expected, "with_only_solvers", "the sweep config with some of its solvers");
 }
 
 SweepConfig load_sweep_config(const std::string& path) {

@@ -24,4 +24,10 @@ SweepConfig parse_sweep_config(const std::string& toml_text, const std::string& 
 SweepConfig with_added_solvers(const SweepConfig& config,
                                const std::vector<std::pair<std::string, SolverParams>>& added);
 
+// `config` with only the named ones of its solvers (`sweep --solver`), in the config's order, each with its
+// options; the text rewritten to say the same, as above. A solver's rows depend only on the config and the
+// solver, so they are those of the whole sweep. Throws std::invalid_argument for no name, a name twice or
+// one the config does not list.
+SweepConfig with_only_solvers(const SweepConfig& config, const std::vector<std::string>& names);
+
 }  // namespace pnpbench

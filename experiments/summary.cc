@@ -1,10 +1,12 @@
 #include "experiments/summary.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -342,6 +344,57 @@ SummaryTable read_summary_csv(const std::string& path) {
     for (SummaryRow& r : table.rows) r.swept = swept;
   }
   return table;
+}
+
+std::vector<SummaryRow> join_summaries(const SweepConfig& config, const std::vector<SummaryTable>& tables) {
+  std::map<std::string, size_t> source;  // solver -> the last table holding it
+  for (size_t t = 0; t < tables.size(); ++t) {
+    for (const SummaryRow& row : tables[t].rows) {
+      if (std::find(config.solvers.begin(), config.solvers.end(), row.solver) == config.solvers.end())
+        throw std::invalid_argument(tables[t].path + ": solver " + quoted_excerpt(row.solver) +
+                                    " is not one of the sweep " + config.name + "'s");
+      source[row.solver] = t;
+    }
+  }
+  // A level as the writer keys it (9 significant digits), so that a level read back is the level written.
+  const auto key = [](double noise, double outliers) {
+    return format_number(noise) + "," + format_number(outliers);
+  };
+  const std::string swept = to_string(config.axis.variable);
+  std::vector<SummaryRow> joined;
+  for (const std::string& solver : config.solvers) {
+    const auto it = source.find(solver);
+    if (it == source.end())
+      throw std::invalid_argument("solver " + quoted_excerpt(solver) + " of the sweep " + config.name +
+                                  " is in none of the files");
+    const SummaryTable& table = tables[it->second];
+    std::map<std::string, const SummaryRow*> rows;
+    for (const SummaryRow& row : table.rows)
+      if (row.solver == solver) rows[key(row.noise_px, row.outlier_ratio)] = &row;
+    const std::string where = table.path + ": solver " + quoted_excerpt(solver) + ": ";
+    if (static_cast<int>(rows.size()) != config.num_levels())
+      throw std::invalid_argument(where + std::to_string(rows.size()) + " levels, the sweep has " +
+                                  std::to_string(config.num_levels()));
+    for (int l = 0; l < config.num_levels(); ++l) {
+      const GeneratorOptions level = config.level(l);
+      const std::string k = key(level.noise_px, level.outlier_ratio);
+      const auto r = rows.find(k);
+      if (r == rows.end()) throw std::invalid_argument(where + "no row at the sweep's level " + k);
+      const SummaryRow& row = *r->second;
+      const auto differs = [&](const char* what, const std::string& has, const std::string& wants) {
+        if (has != wants)
+          throw std::invalid_argument(where + "level " + k + ": " + what + " " + quoted_excerpt(has) +
+                                      ", the sweep's is " + quoted_excerpt(wants));
+      };
+      differs("preset", row.preset, level.scene.name);
+      differs("corr_type", row.corr_type, to_string(level.corr_type));
+      differs("swept", row.swept, swept);
+      differs("seed", std::to_string(row.seed), std::to_string(config.seed));
+      differs("samples", std::to_string(row.samples), std::to_string(config.samples));
+      joined.push_back(row);
+    }
+  }
+  return joined;
 }
 
 }  // namespace pnpbench

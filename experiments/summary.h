@@ -78,4 +78,11 @@ struct SummaryTable {
 // expected, or a duplicate (solver, corr_type, preset, noise_px, outlier_ratio) row.
 SummaryTable read_summary_csv(const std::string& path);
 
+// The summary rows of `config` joined from summary CSVs of runs of some of its solvers each (`pnpbench
+// join`; `sweep --solver` runs some): solver by solver in the config's order, each solver's rows from the
+// last table that has it. Throws std::invalid_argument naming the file and solver when a table holds a solver
+// the config does not list, a config solver is in no table, or a solver's rows are not the config's levels
+// one for one with its preset, correspondence type, swept variable, seed and samples.
+std::vector<SummaryRow> join_summaries(const SweepConfig& config, const std::vector<SummaryTable>& tables);
+
 }  // namespace pnpbench

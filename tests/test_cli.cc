@@ -98,8 +98,9 @@ TEST(Cli, WrongFlagsAreRejected) {
 TEST(Cli, UsageErrorsAreOneLineAndExit2) {
   write(tmp("ok.toml"), kConfig);
   const std::string ok = tmp("ok.toml");
-  const std::string subcommands = "(one of list, solve, score, sweep, merge, generate, reproduce, compare" +
-                                  std::string(built_with_torch() ? ", train, bench-nets)" : ")");
+  const std::string subcommands =
+      "(one of list, solve, score, sweep, merge, join, generate, reproduce, compare" +
+      std::string(built_with_torch() ? ", train, bench-nets)" : ")");
   struct Case {
     std::string args, message;
   };
@@ -601,6 +602,52 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   expect_error(run("merge --out " + tmp("m2.csv") + " " + tmp("p1.csv") + " " + tmp("p2.csv")),
                "missing shard(s) 3");
   expect_error(run("merge --out " + tmp("m3.csv") + " " + tmp("t1.csv")), "not a pnpbench sweep part file");
+}
+
+// Some of a sweep's solvers redone (`sweep --solver`, whole or sharded) and joined with the rest (`join`):
+// the summary CSV of the whole sweep, rows in the config's order; what does not belong to the sweep is
+// refused.
+TEST(Cli, SomeSolversJoinedAreTheWholeSweep) {
+  write(tmp("jn.toml"), kConfig);
+  const std::string cfg = "sweep --quiet --config " + tmp("jn.toml");
+  ASSERT_EQ(run(cfg + " --threads 1 --out " + tmp("jn_all.csv")).rc, 0);
+  ASSERT_EQ(run(cfg + " --solver ransac-epnp --out " + tmp("jn_epnp.csv")).rc, 0);
+  for (int k = 1; k <= 2; ++k)
+    ASSERT_EQ(run(cfg + " --solver ransac-p3p --shard " + std::to_string(k) + "/2 --out " +
+                  tmp("jn_p" + std::to_string(k) + ".csv"))
+                  .rc,
+              0);
+  const Result m = run("merge --out " + tmp("jn_p3p.csv") + " " + tmp("jn_p1.csv") + " " + tmp("jn_p2.csv"));
+  ASSERT_EQ(m.rc, 0) << m.out;
+  const std::string epnp = file_contents(tmp("jn_epnp.csv"));
+  EXPECT_EQ(epnp.find("ransac-p3p"), std::string::npos) << epnp;
+  // The p3p file first: the joined rows follow the config's order, not the files'.
+  const std::string join = "join --config " + tmp("jn.toml") + " --out ";
+  const Result j = run(join + tmp("jn_joined.csv") + " " + tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv"));
+  ASSERT_EQ(j.rc, 0) << j.out;
+  const std::string all = without_timing(file_contents(tmp("jn_all.csv")));
+  EXPECT_EQ(all, without_timing(file_contents(tmp("jn_joined.csv"))));
+  // A later file's rows replace an earlier one's, and --out may be an input.
+  ASSERT_EQ(run(join + tmp("jn_all.csv") + " " + tmp("jn_all.csv") + " " + tmp("jn_epnp.csv")).rc, 0);
+  EXPECT_EQ(all, without_timing(file_contents(tmp("jn_all.csv"))));
+
+  expect_error(run(cfg + " --solver magsac --out " + tmp("jn_x.csv")),
+               "--solver: solver 'magsac' is not one of the sweep's (ransac-epnp, ransac-p3p)");
+  expect_error(run(cfg + " --solver ransac-p3p --solver ransac-p3p --out " + tmp("jn_x.csv")), "named twice");
+  expect_error(run(join + tmp("jn_x.csv") + " " + tmp("jn_epnp.csv")), "cli_jn is in none of the files");
+  write(tmp("jn_other.toml"), config_with("values", "values = [0.0, 0.2]"));
+  expect_error(run("join --config " + tmp("jn_other.toml") + " --out " + tmp("jn_x.csv") + " " +
+                   tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv")),
+               "no row at the sweep's level 2,0.2");
+  write(tmp("jn_seed.toml"), config_with("seed", "seed = 6"));
+  expect_error(run("join --config " + tmp("jn_seed.toml") + " --out " + tmp("jn_x.csv") + " " +
+                   tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv")),
+               "seed '5', the sweep's is '6'");
+  write(tmp("jn_one.toml"), config_with("solvers", "solvers = [\"ransac-epnp\"]"));
+  expect_error(
+      run("join --config " + tmp("jn_one.toml") + " --out " + tmp("jn_x.csv") + " " + tmp("jn_all.csv")),
+      "solver 'ransac-p3p' is not one of the sweep ");
+  EXPECT_FALSE(std::filesystem::exists(tmp("jn_x.csv")));
 }
 
 // The per-problem errors CSV: the same from one run, from another thread count and from merged shards; a

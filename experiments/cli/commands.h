@@ -56,7 +56,7 @@ inline void add_pose_validity_flag(CLI::App* cmd, std::string* value, const std:
 }
 
 void add_solve_commands(CLI::App& app, int* exit_code);   // list, solve, score
-void add_sweep_commands(CLI::App& app, int* exit_code);   // sweep, merge, generate
+void add_sweep_commands(CLI::App& app, int* exit_code);   // sweep, merge, join, generate
 void add_report_commands(CLI::App& app, int* exit_code);  // reproduce, compare
 #if PNPBENCH_WITH_TORCH
 void add_train_commands(CLI::App& app, int* exit_code);  // train, bench-nets (links nets/, LibTorch)

@@ -1,5 +1,6 @@
-// `pnpbench sweep`, `merge` and `generate`: a sweep config's summary CSV (or a shard's part file), the join
-// of part files, and the config's problems as a problems CSV.
+// `pnpbench sweep`, `merge`, `join` and `generate`: a sweep config's summary CSV (or a shard's part file),
+// the join of part files or of summary CSVs of some solvers each, and the config's problems as a problems
+// CSV.
 #include <iostream>
 #include <memory>
 #include <string>
@@ -25,7 +26,8 @@ struct SweepCli {
   bool seed_given = false;
   int threads = 0;
   bool quiet = false;
-  std::string pose_validity;  // empty: the config's
+  std::string pose_validity;      // empty: the config's
+  std::vector<std::string> only;  // --solver: these of the config's solvers; empty: all
 };
 
 void add_sweep_config_flags(CLI::App* cmd, SweepCli* cli) {
@@ -49,6 +51,13 @@ SweepConfig load_config_from_cli(const SweepCli& cli) {
   if (!cli.pose_validity.empty()) config.pose_validity = parse_pose_validity(cli.pose_validity);
   const std::string err = config.check();
   if (!err.empty()) throw std::invalid_argument(cli.config + " with the command-line overrides: " + err);
+  if (!cli.only.empty()) {
+    try {
+      config = with_only_solvers(config, cli.only);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("--solver: " + std::string(e.what()));
+    }
+  }
   return config;
 }
 
@@ -106,6 +115,18 @@ int run_merge(const std::string& out, const std::string& errors, const std::vect
   return 0;
 }
 
+int run_join(const std::string& config_path, const std::string& out, const std::vector<std::string>& inputs) {
+  refuse_output_over_input(out, "--out", config_path, "--config");
+  std::vector<SummaryTable> tables;
+  for (const std::string& input : inputs) tables.push_back(read_summary_csv(input));
+  const std::vector<SummaryRow> rows = join_summaries(load_sweep_config(config_path), tables);
+  // Written after every file is read: --out may be one of the inputs (a sweep's CSV with some solvers
+  // redone).
+  write_summary_csv(rows, out);
+  std::cerr << "wrote " << out << " from " << inputs.size() << " files\n";
+  return 0;
+}
+
 int run_generate(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
   refuse_output_over_input(cli.out, "--out", cli.config, "--config");
@@ -141,6 +162,9 @@ void add_sweep_commands(CLI::App& app, int* exit_code) {
   sweep_cmd->add_option("--errors", sweep->errors,
                         "Also write the per-problem errors CSV (not with --shard)");
   add_pose_validity_flag(sweep_cmd, &sweep->pose_validity, "the config's pose_validity, else checked");
+  sweep_cmd->add_option("--solver", sweep->only,
+                        "Run only this one of the config's solvers (repeatable; its rows are those of the "
+                        "whole sweep, for `join`)");
   sweep_cmd->callback([sweep, exit_code] { *exit_code = run_sweep_command(*sweep); });
 
   auto merge_out = std::make_shared<std::string>();
@@ -153,6 +177,20 @@ void add_sweep_commands(CLI::App& app, int* exit_code) {
   merge_cmd->add_option("parts", *merge_in, "Part files")->required()->check(CLI::ExistingFile);
   merge_cmd->callback([merge_out, merge_errors, merge_in, exit_code] {
     *exit_code = run_merge(*merge_out, *merge_errors, *merge_in);
+  });
+
+  auto join_config = std::make_shared<std::string>();
+  auto join_out = std::make_shared<std::string>();
+  auto join_in = std::make_shared<std::vector<std::string>>();
+  CLI::App* join_cmd = app.add_subcommand(
+      "join",
+      "Join summary CSVs of one sweep config, each of some of its solvers (sweep --solver), into its summary "
+      "CSV: each solver's rows from the last file that has it, checked against the config's levels");
+  join_cmd->add_option("--config", *join_config, "The sweep config")->required()->check(CLI::ExistingFile);
+  join_cmd->add_option("--out", *join_out, "Output CSV (may be one of the inputs)")->required();
+  join_cmd->add_option("summaries", *join_in, "Summary CSVs")->required()->check(CLI::ExistingFile);
+  join_cmd->callback([join_config, join_out, join_in, exit_code] {
+    *exit_code = run_join(*join_config, *join_out, *join_in);
   });
 
   auto gen = std::make_shared<SweepCli>();
