@@ -567,31 +567,40 @@ INSTANTIATE_TEST_SUITE_P(
 
 // The shipped networks (results/models/*.pnw): a retrained or damaged weight file, or a change to the
 // inference path, that loses accuracy fails here. Each bound is at most 1.25x the value measured with the
-// weights it guards (the test prints it: "measured err3d_mean ..."): the networks of issue 11 (net-grouped at
-// 6 000 000 samples, point and vector; the two ablations at 1 280 000 each), measured at the commits that
-// shipped them. Regression::preset selects the reference preset's network once it ships (issue 23).
+// weights it guards (the test prints it: "measured err3d_mean ..."): the networks of issue 23, trained on the
+// disjoint training stream (net-grouped at 6 000 000 samples, point and vector, and on the reference preset;
+// the two ablations at 1 280 000 each), measured at the commit that shipped them. A network's +lm at 5 px
+// carries the rare problem where the network errs grossly and LM goes further off (net-grouped on test
+// problem 1074: 1.33 diameters, refined 38.4; the networks it replaced did the same on other problems), so
+// those bounds are far above the refined median (net-grouped+lm's ~100x); hybrid-lm, which weighs refined
+// RANSAC's pose against it, is not.
 INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
-                         ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.0726, 0.058111},
-                                           Regression{"net-grouped", 20, 0.1, 0.0950, 0.076037},
-                                           Regression{"net-grouped", 5, 0.1, 0.119, 0.095362,
+                         ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.081, 0.064842},
+                                           Regression{"net-grouped", 20, 0.1, 0.0974, 0.077931},
+                                           Regression{"net-grouped", 5, 0.1, 0.0959, 0.076728,
                                                       CorrType::kVector},
-                                           Regression{"net-ungrouped", 5, 0.1, 0.141, 0.11326},
-                                           Regression{"net-ungrouped-wide", 5, 0.1, 0.136, 0.10927},
-                                           Regression{"net-grouped+lm", 5, 0.1, 0.00259, 0.0020799},
-                                           Regression{"hybrid-lm", 0, 0.1, 3.19e-7, 2.5599e-7},
-                                           Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.0020808},
-                                           Regression{"hybrid-lm", 15, 0.3, 0.00968, 0.0077503},
-                                           Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.010491},
+                                           Regression{"net-ungrouped", 5, 0.1, 0.171, 0.13751},
+                                           Regression{"net-ungrouped-wide", 5, 0.1, 0.136, 0.10886},
+                                           Regression{"net-grouped+lm", 5, 0.1, 0.242, 0.19414},
+                                           Regression{"hybrid-lm", 0, 0.1, 3.19e-07, 2.5599e-07},
+                                           Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.0020825},
+                                           Regression{"hybrid-lm", 15, 0.3, 0.00968, 0.0077484},
+                                           Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.01049},
                                            Regression{"hybrid-lm", 5, 0.5, 0.00396, 0.0031751},
                                            // Issue 15: every learned solver and its +lm at a second level.
-                                           Regression{"net-grouped", 0, 0, 0.0656, 0.052507},
-                                           Regression{"net-grouped", 15, 0.3, 0.0953, 0.07626},
-                                           Regression{"net-ungrouped", 15, 0.3, 0.207, 0.16633},
-                                           Regression{"net-ungrouped-wide", 15, 0.3, 0.174, 0.13947},
-                                           Regression{"net-grouped+lm", 15, 0.3, 0.00968, 0.0077443},
-                                           Regression{"net-ungrouped+lm", 5, 0.1, 0.0026, 0.0020801},
-                                           Regression{"net-ungrouped-wide+lm", 5, 0.1, 0.00259, 0.0020784},
-                                           Regression{"hybrid-lm+lm", 5, 0.1, 0.00259, 0.0020787}),
+                                           Regression{"net-grouped", 0, 0, 0.0599, 0.047943},
+                                           Regression{"net-grouped", 15, 0.3, 0.105, 0.084255},
+                                           Regression{"net-ungrouped", 15, 0.3, 0.221, 0.17741},
+                                           Regression{"net-ungrouped-wide", 15, 0.3, 0.187, 0.15028},
+                                           Regression{"net-grouped+lm", 15, 0.3, 0.00967, 0.0077426},
+                                           Regression{"net-ungrouped+lm", 5, 0.1, 0.0105, 0.0084517},
+                                           Regression{"net-ungrouped-wide+lm", 5, 0.1, 0.0026, 0.0020808},
+                                           Regression{"hybrid-lm+lm", 5, 0.1, 0.00259, 0.0020785},
+                                           // Issue 23: the reference preset's network.
+                                           Regression{"net-grouped", 5, 0.1, 0.0371, 0.029702,
+                                                      CorrType::kPoint, 200, Preset::kReference},
+                                           Regression{"net-grouped", 20, 0.1, 0.0751, 0.060109,
+                                                      CorrType::kPoint, 200, Preset::kReference}),
                          testing::regression_test_name);
 
 }  // namespace
