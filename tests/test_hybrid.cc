@@ -80,9 +80,11 @@ int gross_errors_of_the_other(const SolverParams& options, const std::string& go
 TEST(HybridLm, TakesTheRansacPoseWhereTheNetworkIsGrosslyWrong) {
   std::vector<Problem> problems;
   for (uint64_t i = 0; i < 20; ++i) problems.push_back(with_mirrored_cells(make_problem(2.0, 0.1, 3000 + i)));
-  // Measured at commit "hybrid-lm": the network's refined pose is grossly wrong on 6 of these 20 (with the
-  // cells collapsed to one corner instead: 3 of 20; given the next cluster's cells: 0 of 20).
-  EXPECT_GE(gross_errors_of_the_other({}, "ransac-epnp+lm", {}, "net-grouped+lm", {}, problems), 4);
+  // Measured at commit "hybrid-lm": the network's refined pose was grossly wrong on 6 of these 20 (with the
+  // cells collapsed to one corner instead: 3 of 20; given the next cluster's cells: 0 of 20); the network of
+  // issue 23 is on 3 of them (7 of the first 40, but on two of those its refined pose and refined RANSAC's
+  // are different minima 3e-5 apart, and hybrid-lm takes the network's: a check of 20 is a clean one).
+  EXPECT_GE(gross_errors_of_the_other({}, "ransac-epnp+lm", {}, "net-grouped+lm", {}, problems), 2);
 }
 
 TEST(HybridLm, TakesTheNetworkPoseWhereRansacIsGrosslyWrong) {
