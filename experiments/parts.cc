@@ -4,6 +4,7 @@
 #include <climits>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -48,6 +49,15 @@ class LineChecksum {
   }
   uint64_t h_ = 1469598103934665603ULL;
 };
+
+// An error or distance of a part row: >= 0 (infinite where a raw pose projects to infinity) or nan (no
+// value).
+double error_field(const std::string& text, const std::string& name) {
+  const double v = parse_real(text, name);
+  if (v < 0)
+    throw std::invalid_argument(name + " " + quoted_excerpt(text) + " is negative (allowed: >= 0 or nan)");
+  return v;
+}
 
 // The fingerprint a part carries: the config's, and where a solver has a digest (weights, a plugin's build:
 // SweepResults::digests) a digest of both, so that parts of two builds are parts of different sweeps.
@@ -272,13 +282,13 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         l = static_cast<size_t>(parse_integer(f[1], "level_idx", 0, levels - 1));
         x.index = parse_integer(f[2], "index", 0, merged.config.samples - 1);
         x.success = parse_integer(f[3], "success", 0, 1) == 1;
-        x.errors.err3d = parse_real(f[4], "err3d");
-        x.errors.err2d_px = parse_real(f[5], "err2d_px");
-        x.errors.rot_deg = parse_real(f[6], "rot_deg");
-        x.errors.trans_pct = parse_real(f[7], "trans_pct");
+        x.errors.err3d = error_field(f[4], "err3d");
+        x.errors.err2d_px = error_field(f[5], "err2d_px");
+        x.errors.rot_deg = error_field(f[6], "rot_deg");
+        x.errors.trans_pct = error_field(f[7], "trans_pct");
         x.inliers = static_cast<int>(parse_integer(f[8], "inliers", -1, INT_MAX));
-        x.ms = parse_real(f[9], "ms");
-        x.spread = parse_real(f[10], "spread");
+        x.ms = parse_real(f[9], "ms", 0, std::numeric_limits<double>::max());
+        x.spread = error_field(f[10], "spread");
         x.invalid = parse_integer(f[11], "invalid", 0, 1) == 1;
         if (columns == 13) x.flipped = static_cast<int>(parse_integer(f[12], "flipped", -1, 1));
         if (!in_shard(x.index, k, n))

@@ -266,6 +266,28 @@ TEST_F(SweepDeterminism, PartRowsAreRangeCheckedBehindTheirChecksum) {
   EXPECT_NE(merge_error("\n0,0,0,1,", "\n0,0,0,7,").find("success 7 is out of range (allowed: 0 to 1)"),
             std::string::npos);
   EXPECT_EQ(merge_error("\n0,0,0,1,", "\n0,0,0,x,").rfind(path + ":", 0), 0u) << "names the part and line";
+  // Issue 28: the numbers too. Field `field` of the first row of solver 0, level 0, problem 0 set to `value`.
+  const size_t row_at = part.find("\n0,0,0,") + 1;
+  const std::string row = part.substr(row_at, part.find('\n', row_at) - row_at);
+  auto with_field = [&](size_t field, const std::string& value) {
+    std::vector<std::string> f;
+    std::stringstream ss(row);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    f.at(field) = value;
+    std::string joined;
+    for (const std::string& cell : f) joined += (joined.empty() ? "" : ",") + cell;
+    return merge_error("\n" + row + "\n", "\n" + joined + "\n");
+  };
+  EXPECT_EQ(with_field(4, "0.5"), "no error") << "the helper edits a row that merges";
+  EXPECT_NE(with_field(4, "-0.5").find("err3d '-0.5' is negative (allowed: >= 0 or nan)"), std::string::npos);
+  EXPECT_NE(with_field(5, "-inf").find("err2d_px '-inf' is negative"), std::string::npos);
+  EXPECT_NE(with_field(6, "-1").find("rot_deg '-1' is negative"), std::string::npos);
+  EXPECT_NE(with_field(7, "-1e-9").find("trans_pct '-1e-9' is negative"), std::string::npos);
+  EXPECT_NE(with_field(9, "nan").find("ms nan is out of range"), std::string::npos);
+  EXPECT_NE(with_field(9, "-2").find("ms -2 is out of range"), std::string::npos);
+  EXPECT_NE(with_field(10, "-3").find("spread '-3' is negative"), std::string::npos);
+  EXPECT_EQ(with_field(5, "inf"), "no error") << "a raw pose may project to infinity";
+  EXPECT_EQ(with_field(10, "nan"), "no error") << "no repeats: no spread";
   // The same edit without the checksum's update is refused as an edit.
   std::string edited = part;
   edited.replace(edited.find("\n0,0,0,1,"), 9, "\n0,0,0,0,");
