@@ -301,6 +301,27 @@ TEST_F(ProblemFiles, AnOutputThatIsAnInputIsRefused) {
   expect_error(run("sweep --quiet --config " + tmp("g.toml") + " --out " + tmp("g.toml")),
                "is the file --config");
   EXPECT_EQ(file_contents(tmp("g.toml")), kConfig);
+
+  // Issue 28: score over either of its inputs, and any output over a file that a solver option names.
+  ASSERT_EQ(run("solve --solver ransac-epnp --in " + in + " --out " + tmp("est.csv")).rc, 0);
+  const std::string estimates = file_contents(tmp("est.csv"));
+  const std::string score = "score --problems " + in + " --estimates " + tmp("est.csv") + " --out ";
+  expect_error(run(score + tmp("est.csv")), "is the file --estimates");
+  expect_error(run(score + other_spelling), "is the file --problems");
+  EXPECT_EQ(file_contents(tmp("est.csv")), estimates);
+  EXPECT_EQ(file_contents(in), problems_);
+  write(tmp("weights.pnw"), "weights\n");
+  expect_error(run("solve --solver ransac-epnp --option weights=" + tmp("weights.pnw") + " --in " + in +
+                   " --out " + tmp("weights.pnw")),
+               "that option weights of ransac-epnp names");
+  write(tmp("w.toml"), std::string(kConfig) + "[solver_options.\"ransac-epnp\"]\nweights = \"" +
+                           tmp("weights.pnw") + "\"\n");
+  for (const std::string& cmd :
+       std::vector<std::string>{"sweep --quiet --out ", "sweep --quiet --out " + tmp("w.csv") + " --errors ",
+                                std::string("generate --samples 1 --out ")})
+    expect_error(run(cmd + tmp("weights.pnw") + " --config " + tmp("w.toml")),
+                 "that option weights of ransac-epnp names");
+  EXPECT_EQ(file_contents(tmp("weights.pnw")), "weights\n");
 }
 
 bool is_char_device(const std::string& path) {

@@ -58,8 +58,9 @@ struct SolveCli {
 
 int run_solve(const SolveCli& cli) {
   refuse_output_over_input(cli.out, "--out", cli.in, "--in");
-  const std::unique_ptr<Solver> solver =
-      SolverRegistry::instance().make(cli.solver, parse_option_flags(cli.options));
+  const SolverParams params = parse_option_flags(cli.options);
+  refuse_output_over_option_files(cli.out, "--out", cli.solver, params);
+  const std::unique_ptr<Solver> solver = SolverRegistry::instance().make(cli.solver, params);
   const std::vector<ProblemRecord> records = read_problems_csv(cli.in);
   std::vector<const Problem*> ptrs;
   for (const ProblemRecord& r : records) ptrs.push_back(&r.problem);
@@ -83,6 +84,8 @@ struct ScoreCli {
 };
 
 int run_score(const ScoreCli& cli) {
+  refuse_output_over_input(cli.out, "--out", cli.problems, "--problems");
+  refuse_output_over_input(cli.out, "--out", cli.estimates, "--estimates");
   const std::vector<SummaryRow> rows =
       score_files(cli.problems, cli.estimates, parse_failure_policy(cli.failure_policy));
   write_summary_csv(rows, cli.out);

@@ -61,6 +61,13 @@ SweepConfig load_config_from_cli(const SweepCli& cli) {
   return config;
 }
 
+// Refuses `out` over a file that one of the config's solver options names.
+void refuse_output_over_config_files(const std::string& out, const std::string& out_what,
+                                     const SweepConfig& config) {
+  for (const auto& [solver, params] : config.solver_options)
+    refuse_output_over_option_files(out, out_what, solver, params);
+}
+
 // A problems file is about this many bytes per correspondence (a corr line at full precision), and
 // generate refuses to write more than kMaxProblemsFileBytes.
 constexpr double kBytesPerCorrespondence = 60;
@@ -85,7 +92,9 @@ int run_sweep_command(const SweepCli& cli) {
   const std::string out =
       cli.out.empty() ? config.name + (cli.shard.empty() ? ".csv" : ".part.csv") : cli.out;
   refuse_output_over_input(out, "--out", cli.config, "--config");
+  refuse_output_over_config_files(out, "--out", config);
   if (!cli.errors.empty()) {
+    refuse_output_over_config_files(cli.errors, "--errors", config);
     if (!cli.shard.empty())
       throw std::invalid_argument("--errors needs every problem: with --shard, give it to `merge` instead");
     refuse_output_over_input(cli.errors, "--errors", cli.config, "--config");
@@ -130,6 +139,7 @@ int run_join(const std::string& config_path, const std::string& out, const std::
 int run_generate(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
   refuse_output_over_input(cli.out, "--out", cli.config, "--config");
+  refuse_output_over_config_files(cli.out, "--out", config);
   const int64_t problems = config.samples * config.num_levels();
   const double bytes = static_cast<double>(problems) * config.base.scene.keypoints.size() *
                        config.base.cluster_size * kBytesPerCorrespondence;
