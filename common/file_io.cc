@@ -79,9 +79,18 @@ AtomicFile::AtomicFile(const std::string& path) : path_(path), target_(path) {
     if (fd_ < 0) fail("cannot open for writing", errno);
     return;
   }
+  // The temporary is TARGET.tmp.PID.N beside the target, or .pnpbench.tmp.PID.N in its folder where the
+  // target's name is too long for the suffix: a name the file system takes is written whatever its length.
+  bool short_name = false;
   for (int attempt = 0; fd_ < 0; ++attempt) {
-    tmp_ = target_ + ".tmp." + std::to_string(getpid()) + "." + std::to_string(temp_counter++);
+    const std::string suffix = ".tmp." + std::to_string(getpid()) + "." + std::to_string(temp_counter++);
+    const fs::path dir = fs::path(target_).parent_path();
+    tmp_ = short_name ? (dir / (".pnpbench" + suffix)).string() : target_ + suffix;
     fd_ = open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd_ < 0 && errno == ENAMETOOLONG && !short_name) {
+      short_name = true;
+      continue;
+    }
     if (fd_ < 0 && (errno != EEXIST || attempt == 100)) {
       const int error = errno;
       tmp_.clear();
@@ -140,6 +149,39 @@ void AtomicFile::commit() {
     }
   }
   committed_ = true;
+}
+
+std::string output_path_error(const std::string& path) {
+  if (path.empty()) return "the path is empty";
+  if (descriptor_of(path) >= 0 || names_a_descriptor(path)) return "";
+  struct stat st;
+  if (stat(path.c_str(), &st) == 0) {
+    if (S_ISDIR(st.st_mode)) return "is a directory";
+    if (!S_ISREG(st.st_mode)) return "";  // a device or FIFO, written in place
+  }
+  // The nearest folder that exists must be one this process can write into (the ones below it are made).
+  std::error_code ec;
+  fs::path dir = fs::path(path).parent_path();
+  while (!dir.empty() && !fs::exists(dir, ec)) dir = dir.parent_path();
+  const std::string d = dir.empty() ? "." : dir.string();
+  if (!fs::is_directory(d, ec)) return quoted_excerpt(d) + " is not a directory";
+  if (access(d.c_str(), W_OK | X_OK) != 0)
+    return "cannot write into the folder " + quoted_excerpt(d) + ": " + std::strerror(errno);
+  const long name_max = pathconf(d.c_str(), _PC_NAME_MAX);
+  const size_t limit = name_max > 0 ? static_cast<size_t>(name_max) : 255;
+  for (const fs::path& part : fs::path(path))
+    if (part.string().size() > limit)
+      return "the name " + quoted_excerpt(part.string()) + " is longer than the file system's limit of " +
+             std::to_string(limit) + " bytes";
+  if (path.size() >= PATH_MAX)
+    return "the path is " + std::to_string(path.size()) + " bytes long, more than " +
+           std::to_string(PATH_MAX - 1);
+  return "";
+}
+
+void check_output_path(const std::string& path, const std::string& what) {
+  const std::string err = output_path_error(path);
+  if (!err.empty()) throw std::invalid_argument(what + " " + quoted_excerpt(path) + ": " + err);
 }
 
 void write_file_atomically(const std::string& path, const std::string& text) {

@@ -39,6 +39,13 @@ std::string read_file_text(const std::string& path, const std::string& what);
 // The whole of `text` as the file `path`, through AtomicFile.
 void write_file_atomically(const std::string& path, const std::string& text);
 
+// Empty when an output could be written at `path` as far as can be told before the work: a descriptor, a
+// device or a FIFO, or a regular file (or none yet) whose nearest existing folder this process can write into
+// and whose every name fits the file system's limit; else what is wrong. check_output_path throws
+// std::invalid_argument "WHAT 'PATH': what is wrong", for commands to call up front with their other checks.
+std::string output_path_error(const std::string& path);
+void check_output_path(const std::string& path, const std::string& what);
+
 // True when both paths exist and are the same file (std::filesystem::equivalent: also through links and
 // different spellings).
 bool same_file(const std::string& a, const std::string& b);

@@ -165,6 +165,54 @@ std::string solver_unavailable_reason(const SweepConfig& config, const std::stri
          (estimates.empty() ? std::string("no estimate") : one_line(estimates[0].message));
 }
 
+namespace {
+
+// `config` with `name` its one solver: a solver's rows depend only on the config and the solver.
+SweepConfig one_solver(const SweepConfig& config, const std::string& name) {
+  SweepConfig one = config;
+  one.solvers = {name};
+  one.solver_options.clear();
+  if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
+  return one;
+}
+
+// Where the cache keeps the rows of `one` (one solver, `name`), or empty when they are not cached. The
+// fingerprint covers the config, not a network's weight files or a plugin's build: such a solver's rows are
+// keyed by their digest too, so that new weights or a rebuilt plugin never meet rows of the old ones, and a
+// learned solver without a digest is not cached.
+std::string cache_file(const ReproduceOptions& options, const SweepConfig& one, const std::string& name) {
+  if (options.cache_dir.empty()) return "";
+  const SolverRegistry& registry = SolverRegistry::instance();
+  std::string key = one.fingerprint();
+  const std::string digest = registry.weights_digest(name, one.solver_params(name));
+  if (registry.info(name).learned && digest.empty()) return "";
+  if (!digest.empty()) key += "." + digest;
+  return (fs::path(options.cache_dir) / (one.name + "." + name + "." + key + ".csv")).string();
+}
+
+// Every file `reproduce` would write, checked before the first sweep (a folder it cannot write into or a name
+// too long fails now, not after the work): the longest name of each figure in the out-dir, and each cache
+// file of a solver that can run.
+void check_outputs(const ReproduceOptions& options, const std::string& out_dir,
+                   const std::vector<SweepConfig>& configs) {
+  if (!options.cache_dir.empty()) check_output_path((fs::path(options.cache_dir) / "x").string(), "--cache");
+  for (const SweepConfig& config : configs) {
+    check_output_path((fs::path(out_dir) / (config.name + ".errors.csv")).string(), "reproduce's output");
+    for (const std::string& name : config.solvers) {
+      if (!SolverRegistry::instance().contains(name)) continue;
+      std::string cached;
+      try {
+        cached = cache_file(options, one_solver(config, name), name);
+      } catch (const std::exception&) {
+        continue;  // its weights cannot be read: the solver is left out below, with the reason
+      }
+      if (!cached.empty()) check_output_path(cached + ".errors", "the cache file");
+    }
+  }
+}
+
+}  // namespace
+
 ReproduceReport reproduce(const ReproduceOptions& options) {
   const std::string err = options.check();
   if (!err.empty()) throw std::invalid_argument(err);
@@ -188,6 +236,7 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
                                it->second +
                                ": each figure's files are OUT_DIR/NAME.csv, so names must differ");
   }
+  check_outputs(options, report.out_dir, configs);
   fs::create_directories(report.out_dir);
 
   std::vector<std::string> csvs;
@@ -230,23 +279,8 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
       std::vector<SummaryRow> figure_rows;
       std::vector<std::string> errors_columns;  // each solver's errors CSV
       for (const std::string& name : kept) {
-        SweepConfig one = config;
-        one.solvers = {name};
-        one.solver_options.clear();
-        if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
-        // The fingerprint covers the config, not a network's weight files or a plugin's build: such a
-        // solver's rows are keyed by their digest too, so that new weights or a rebuilt plugin never meet
-        // rows of the old ones, and a learned solver without a digest is not cached.
-        const SolverRegistry& registry = SolverRegistry::instance();
-        std::string key = one.fingerprint();
-        bool cacheable = !options.cache_dir.empty();
-        const std::string digest = registry.weights_digest(name, one.solver_params(name));
-        if (registry.info(name).learned) cacheable = cacheable && !digest.empty();
-        if (!digest.empty()) key += "." + digest;
-        const std::string cached =
-            cacheable
-                ? (fs::path(options.cache_dir) / (config.name + "." + name + "." + key + ".csv")).string()
-                : "";
+        const SweepConfig one = one_solver(config, name);
+        const std::string cached = cache_file(options, one, name);
         std::vector<SummaryRow> rows;
         std::string errors;
         if (!cached.empty() && read_cached(cached, &rows, &errors)) {

@@ -322,6 +322,15 @@ TEST_F(ProblemFiles, AnOutputThatIsAnInputIsRefused) {
     expect_error(run(cmd + tmp("weights.pnw") + " --config " + tmp("w.toml")),
                  "that option weights of ransac-epnp names");
   EXPECT_EQ(file_contents(tmp("weights.pnw")), "weights\n");
+
+  // A name at the file system's limit is written; a longer one is refused before the sweep runs.
+  const std::string dir = std::filesystem::path(tmp("x")).parent_path().string();
+  const std::string longest = dir + "/" + std::string(251, 'n') + ".csv";
+  ASSERT_EQ(run("sweep --quiet --config " + tmp("g.toml") + " --out " + longest).rc, 0);
+  EXPECT_TRUE(std::filesystem::exists(longest));
+  std::filesystem::remove(longest);
+  expect_error(run("sweep --quiet --config " + tmp("g.toml") + " --out " + dir + "/" + std::string(256, 'n')),
+               "is longer than the file system's limit of 255 bytes");
 }
 
 bool is_char_device(const std::string& path) {

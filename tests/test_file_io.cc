@@ -96,6 +96,33 @@ TEST(AtomicFile, UnwritablePlacesAreNamed) {
   EXPECT_EQ(error_of([] { write_file_atomically("", "x"); }), "output file: the path is empty");
 }
 
+// Issue 28: a name the file system takes is written whatever its length (the temporary's suffix once made a
+// name near the limit fail with a message about the temporary), and output_path_error says before any work
+// what would fail after it.
+TEST(AtomicFile, NamesUpToTheLimitAreWrittenAndLongerOnesRefusedUpFront) {
+  const std::string dir = fresh_dir("long");
+  const std::string longest = dir + "/" + std::string(255 - 4, 'n') + ".csv";
+  EXPECT_EQ(output_path_error(longest), "");
+  write_file_atomically(longest, "x\n");
+  EXPECT_EQ(file_contents(longest), "x\n");
+  write_file_atomically(longest, "y\n");  // over an existing file too
+  EXPECT_EQ(file_contents(longest), "y\n");
+  EXPECT_EQ(entries(dir), 1) << "no temporary left";
+  const std::string too_long = dir + "/" + std::string(256, 'n');
+  EXPECT_EQ(output_path_error(too_long),
+            "the name '" + std::string(64, 'n') +
+                "...' (256 characters) is longer than the file system's limit of 255 bytes");
+  EXPECT_NE(error_of<std::invalid_argument>([&] { check_output_path(too_long, "--out"); }).find("--out '"),
+            std::string::npos);
+  write_file_atomically(dir + "/file", "x");
+  EXPECT_EQ(output_path_error(dir + "/file/sub/x.csv"), "'" + dir + "/file' is not a directory");
+  EXPECT_EQ(output_path_error(dir), "is a directory");
+  EXPECT_EQ(output_path_error(""), "the path is empty");
+  EXPECT_EQ(output_path_error(dir + "/new/folders/x.csv"), "") << "folders below an existing one are made";
+  EXPECT_EQ(output_path_error("/dev/null"), "");
+  EXPECT_EQ(output_path_error("/dev/stdout"), "");
+}
+
 TEST(SameFile, SeesThroughSpellingsAndLinks) {
   const std::string dir = fresh_dir("same");
   write_file_atomically(dir + "/a.csv", "a");

@@ -196,6 +196,28 @@ TEST_F(Reproduce, QuickThinsLongSweepsAndDrawsWhereMatplotlibIs) {
   }
 }
 
+// Issue 28: a cache or out-dir it cannot write, or a config name too long for the files it makes, failed only
+// after the sweeps had run; now before the first one (no figure written).
+TEST_F(Reproduce, UnwritableOutputsAreRefusedBeforeAnySweep) {
+  const std::string configs = fresh_dir("outputs_configs");
+  write(configs + "/a.toml", config_text("a", "\"ransac-epnp\"", "1"));
+  const std::string out = fresh_dir("outputs_out");
+  write(out + "/file", "x");
+  ReproduceOptions o = options_for(configs, out + "/figs");
+  o.cache_dir = out + "/file/cache";
+  EXPECT_EQ(testing::error_of<std::invalid_argument>([&] { reproduce(o); }),
+            "--cache '" + out + "/file/cache/x': '" + out + "/file' is not a directory");
+  EXPECT_FALSE(fs::exists(out + "/figs"));
+  const std::string name(250, 'a');
+  write(configs + "/a.toml", config_text(name, "\"ransac-epnp\"", "1"));
+  o.cache_dir.clear();
+  EXPECT_NE(testing::error_of<std::invalid_argument>([&] {
+              reproduce(o);
+            }).find("(261 characters) is longer than the file system's limit of 255 bytes"),
+            std::string::npos);
+  EXPECT_FALSE(fs::exists(out + "/figs"));
+}
+
 TEST_F(Reproduce, AFolderWithoutConfigsIsAnError) {
   const std::string empty = fresh_dir("empty");
   EXPECT_EQ(

@@ -57,6 +57,7 @@ struct SolveCli {
 };
 
 int run_solve(const SolveCli& cli) {
+  check_output_path(cli.out, "--out");
   refuse_output_over_input(cli.out, "--out", cli.in, "--in");
   const SolverParams params = parse_option_flags(cli.options);
   refuse_output_over_option_files(cli.out, "--out", cli.solver, params);
@@ -84,6 +85,7 @@ struct ScoreCli {
 };
 
 int run_score(const ScoreCli& cli) {
+  check_output_path(cli.out, "--out");
   refuse_output_over_input(cli.out, "--out", cli.problems, "--problems");
   refuse_output_over_input(cli.out, "--out", cli.estimates, "--estimates");
   const std::vector<SummaryRow> rows =

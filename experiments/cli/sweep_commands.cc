@@ -91,9 +91,11 @@ int run_sweep_command(const SweepCli& cli) {
   set_sweep_options_from_cli(cli, &options);
   const std::string out =
       cli.out.empty() ? config.name + (cli.shard.empty() ? ".csv" : ".part.csv") : cli.out;
+  check_output_path(out, "--out");
   refuse_output_over_input(out, "--out", cli.config, "--config");
   refuse_output_over_config_files(out, "--out", config);
   if (!cli.errors.empty()) {
+    check_output_path(cli.errors, "--errors");
     refuse_output_over_config_files(cli.errors, "--errors", config);
     if (!cli.shard.empty())
       throw std::invalid_argument("--errors needs every problem: with --shard, give it to `merge` instead");
@@ -112,6 +114,8 @@ int run_sweep_command(const SweepCli& cli) {
 }
 
 int run_merge(const std::string& out, const std::string& errors, const std::vector<std::string>& parts) {
+  check_output_path(out, "--out");
+  if (!errors.empty()) check_output_path(errors, "--errors");
   for (const std::string& part : parts) {
     refuse_output_over_input(out, "--out", part, "part");
     if (!errors.empty()) refuse_output_over_input(errors, "--errors", part, "part");
@@ -125,6 +129,7 @@ int run_merge(const std::string& out, const std::string& errors, const std::vect
 }
 
 int run_join(const std::string& config_path, const std::string& out, const std::vector<std::string>& inputs) {
+  check_output_path(out, "--out");
   refuse_output_over_input(out, "--out", config_path, "--config");
   std::vector<SummaryTable> tables;
   for (const std::string& input : inputs) tables.push_back(read_summary_csv(input));
@@ -138,6 +143,7 @@ int run_join(const std::string& config_path, const std::string& out, const std::
 
 int run_generate(const SweepCli& cli) {
   const SweepConfig config = load_config_from_cli(cli);
+  check_output_path(cli.out, "--out");
   refuse_output_over_input(cli.out, "--out", cli.config, "--config");
   refuse_output_over_config_files(cli.out, "--out", config);
   const int64_t problems = config.samples * config.num_levels();

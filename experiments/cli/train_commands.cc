@@ -42,6 +42,10 @@ void set_train_config_from_cli(const TrainCli& cli, TrainConfig* config) {
 int run_train(const TrainCli& cli) {
   TrainConfig config = load_train_config(cli.config);
   set_train_config_from_cli(cli, &config);
+  for (const auto& [path, what] : {std::pair<const std::string&, const char*>{config.out, "out"},
+                                   {config.log, "log"},
+                                   {config.checkpoint, "checkpoint"}})
+    if (!path.empty()) check_output_path(path, what);
   refuse_output_over_input(config.out, "out", cli.config, "--config");
   refuse_output_over_input(config.log, "log", cli.config, "--config");
   refuse_output_over_input(config.checkpoint, "checkpoint", cli.config, "--config");
