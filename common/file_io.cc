@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cerrno>
 #include <climits>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -22,6 +23,42 @@ namespace {
 namespace fs = std::filesystem;
 
 std::atomic<unsigned> temp_counter{0};
+
+// The temporaries being written, for the signal handler to remove (install_temporary_cleanup): fixed slots,
+// claimed and released with atomics, so that the handler only reads memory and calls unlink(2), which is
+// async-signal-safe. A writer that finds no free slot still writes; only its temporary would be left.
+constexpr int kTempSlots = 64;
+struct TempSlot {
+  std::atomic<bool> used{false};
+  std::atomic<bool> ready{false};
+  char path[PATH_MAX] = {};
+};
+TempSlot temp_slots[kTempSlots];
+
+int register_temporary(const std::string& path) {
+  if (path.size() >= PATH_MAX) return -1;
+  for (int i = 0; i < kTempSlots; ++i) {
+    bool expected = false;
+    if (!temp_slots[i].used.compare_exchange_strong(expected, true)) continue;
+    std::memcpy(temp_slots[i].path, path.c_str(), path.size() + 1);
+    temp_slots[i].ready.store(true);
+    return i;
+  }
+  return -1;
+}
+
+void release_temporary(int slot) {
+  if (slot < 0) return;
+  temp_slots[slot].ready.store(false);
+  temp_slots[slot].used.store(false);
+}
+
+extern "C" void remove_temporaries_and_reraise(int sig) {
+  for (TempSlot& slot : temp_slots)
+    if (slot.ready.load()) unlink(slot.path);
+  signal(sig, SIG_DFL);
+  raise(sig);
+}
 
 // A descriptor of this process named as a file (/dev/stdout, /dev/fd/1, /proc/self/fd/1): where a shell
 // redirected it to a regular file, that file belongs to the descriptor, and renaming over it would cut the
@@ -97,6 +134,7 @@ AtomicFile::AtomicFile(const std::string& path) : path_(path), target_(path) {
       fail("cannot create a temporary file beside it", error);
     }
   }
+  slot_ = register_temporary(tmp_);
   // A file replaced keeps its permissions; a new one gets 0666 less the umask, as open() gave the temporary.
   if (exists && fchmod(fd_, st.st_mode & 07777) != 0) fail("cannot set the permissions", errno);
 }
@@ -105,6 +143,7 @@ AtomicFile::~AtomicFile() {
   if (committed_) return;
   if (fd_ >= 0) close(fd_);
   if (!tmp_.empty()) unlink(tmp_.c_str());
+  release_temporary(slot_);
 }
 
 void AtomicFile::fail(const std::string& what, int error) {
@@ -112,6 +151,8 @@ void AtomicFile::fail(const std::string& what, int error) {
   fd_ = -1;
   if (!tmp_.empty()) unlink(tmp_.c_str());
   tmp_.clear();
+  release_temporary(slot_);
+  slot_ = -1;
   committed_ = true;  // nothing left for the destructor
   throw std::runtime_error(path_ + ": " + what + ": " + std::strerror(error));
 }
@@ -140,6 +181,8 @@ void AtomicFile::commit() {
   if (close(fd) != 0) fail("close failed", errno);
   if (!tmp_.empty()) {
     if (std::rename(tmp_.c_str(), target_.c_str()) != 0) fail("cannot rename " + tmp_ + " into place", errno);
+    release_temporary(slot_);
+    slot_ = -1;
     // The rename itself reaches the disk with the folder's entry; a failure here changes nothing written.
     const std::string dir = fs::path(target_).parent_path().string();
     const int dfd = open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -149,6 +192,15 @@ void AtomicFile::commit() {
     }
   }
   committed_ = true;
+}
+
+void install_temporary_cleanup() {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP}) {
+    struct sigaction action = {};
+    action.sa_handler = remove_temporaries_and_reraise;
+    sigemptyset(&action.sa_mask);
+    sigaction(sig, &action, nullptr);
+  }
 }
 
 std::string output_path_error(const std::string& path) {

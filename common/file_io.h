@@ -30,8 +30,13 @@ class AtomicFile {
   std::string target_;  // the file replaced: path_, or where its symbolic link points
   std::string tmp_;     // empty when writing to the target directly
   int fd_ = -1;
+  int slot_ = -1;  // the temporary's slot in the list that install_temporary_cleanup's handler removes
   bool committed_ = false;
 };
+
+// SIGINT, SIGTERM and SIGHUP remove the temporary of every AtomicFile being written, then end the process as
+// the signal would (the shell's status 128 + the signal's number). For main() of a program that writes.
+void install_temporary_cleanup();
 
 // The whole file `path` as bytes; throws std::runtime_error "PATH: cannot open WHAT" when it cannot be read.
 std::string read_file_text(const std::string& path, const std::string& what);

@@ -383,6 +383,28 @@ TEST(Cli, AFileSizeLimitIsAnErrorAndTheOldFileStays) {
     EXPECT_EQ(e.path().string().find(out + ".tmp"), std::string::npos) << "temporary left: " << e.path();
 }
 
+// Issue 28: SIGINT or SIGTERM during a long write left its temporary file behind; now the temporary goes and
+// the process ends as the signal ends it (status 128 + the signal's number). The file-size limit keeps a run
+// that the signal missed small.
+TEST(Cli, ASignalLeavesNoTemporaryBehind) {
+  write(tmp("sig.toml"), config_with("samples", "samples = 20000"));
+  const std::string out = tmp("sig.csv");
+  for (const auto& [signal, status] : {std::pair<const char*, int>{"INT", 130}, {"TERM", 143}}) {
+    std::filesystem::remove(out);
+    // Started in the background of the test's shell, killed as soon as its temporary exists.
+    const Result r = run("generate --config " + tmp("sig.toml") + " --out " + out +
+                             " & p=$!; for i in $(seq 1 200); do ls " + out +
+                             ".tmp.* >/dev/null 2>&1 && break;"
+                             " sleep 0.05; done; kill -" +
+                             signal + " $p; wait $p; echo status=$?",
+                         "ulimit -f 400000;");
+    EXPECT_NE(r.out.find("status=" + std::to_string(status)), std::string::npos) << signal << ": " << r.out;
+    EXPECT_FALSE(std::filesystem::exists(out)) << signal;
+    for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(out).parent_path()))
+      EXPECT_EQ(e.path().string().find(out + ".tmp"), std::string::npos) << signal << ": left " << e.path();
+  }
+}
+
 // Issue 12: sizes that would need absurd memory or time are refused up front, saying so.
 TEST(Cli, AbsurdSizesAreRefusedUpFront) {
   write(tmp("huge_samples.toml"), config_with("samples", "samples = 1000000000000"));

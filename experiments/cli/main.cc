@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "common/file_io.h"
 #include "experiments/cli/commands.h"
 #include "experiments/register_all.h"
 #include "solvers/plugin.h"
@@ -92,6 +93,8 @@ int main(int argc, char** argv) {
   // Beyond a file-size limit (ulimit -f) a write then fails with EFBIG, which is reported as an error,
   // instead of the default SIGXFSZ ending the process with the output half written.
   std::signal(SIGXFSZ, SIG_IGN);
+  // Ctrl-C, kill and a closed terminal leave no temporary file behind.
+  pnpbench::install_temporary_cleanup();
   try {
     return pnpbench::main_impl(argc, argv);
   } catch (const std::bad_alloc&) {
