@@ -1,10 +1,13 @@
 #include "experiments/problem_io.h"
 
+#include <Eigen/LU>
+
 #include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -17,6 +20,15 @@
 
 namespace pnpbench {
 namespace {
+
+// v2 files end with an `end,PROBLEMS` record, so that a file cut short is an error; v1 files (before it) read
+// with a warning that they cannot be checked, files without the header line (made by hand) without one.
+constexpr const char* kProblemsMagicV1 = "# pnpbench problems v1";
+constexpr const char* kProblemsMagicV2 = "# pnpbench problems v2";
+
+// Where a ground-truth pose must be a rotation: |R^T R - I| and |det R - 1| within this (the file's numbers
+// are exact; a hand-made file's may be rounded).
+constexpr double kRotationTolerance = 1e-6;
 
 class LineParser {
  public:
@@ -38,6 +50,13 @@ class LineParser {
       fail(e.what());
     }
   }
+  double number(size_t i, const char* name, double min, double max) const {
+    try {
+      return parse_real(f_[i], name, min, max);
+    } catch (const std::invalid_argument& e) {
+      fail(e.what());
+    }
+  }
   int64_t integer(size_t i, const char* name, int64_t min, int64_t max) const {
     try {
       return parse_integer(f_[i], name, min, max);
@@ -53,6 +72,24 @@ class LineParser {
   int line_no_;
   std::vector<std::string> f_;
 };
+
+// Empty when the problem's ground-truth pose is a rotation (to kRotationTolerance) with every keypoint in
+// front of the camera, else what is wrong: a pose that is no pose of a camera seeing the object would score
+// plausible numbers against nothing.
+std::string ground_truth_error(const Problem& p) {
+  const Eigen::Matrix3d& R = p.cam_from_obj.R;
+  const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (!(off <= kRotationTolerance) || !(std::abs(R.determinant() - 1) <= kRotationTolerance))
+    return "the pose record's R is not a rotation (|R^T R - I| = " + plain_number(off) +
+           ", det R = " + plain_number(R.determinant()) + ")";
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    const double z = (R * p.keypoints_obj[k] + p.cam_from_obj.t).z();
+    if (!(z > 0))
+      return "the pose record puts keypoint " + std::to_string(k) +
+             " at or behind the camera (z = " + plain_number(z) + ")";
+  }
+  return "";
+}
 
 // The optional preset, swept and seed fields of a level record.
 void read_sweep_of_level(const LineParser& f, ProblemRecord* r) {
@@ -112,18 +149,25 @@ std::string problem_record_text(const ProblemRecord& r) {
 }  // namespace
 
 ProblemsWriter::ProblemsWriter(const std::string& path) : file_(path) {
-  file_.write(
-      "# pnpbench problems v1 (record layouts: docs/reference.md, \"Problem files\")\n"
-      "# camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter\n"
-      "# pose,PROBLEM,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2\n"
-      "# keypoint,PROBLEM,K,X,Y,Z\n"
-      "# corr,PROBLEM,K,x,y,dx,dy,is_outlier\n"
-      "# level,PROBLEM,LEVEL,noise_px,outlier_ratio[,preset,swept,seed]\n");
+  file_.write(std::string(kProblemsMagicV2) +
+              " (record layouts: docs/reference.md, \"Problem files\")\n"
+              "# camera,PROBLEM,fx,fy,cx,cy,width,height,corr_type,diameter\n"
+              "# pose,PROBLEM,r00,r01,r02,r10,r11,r12,r20,r21,r22,t0,t1,t2\n"
+              "# keypoint,PROBLEM,K,X,Y,Z\n"
+              "# corr,PROBLEM,K,x,y,dx,dy,is_outlier\n"
+              "# level,PROBLEM,LEVEL,noise_px,outlier_ratio[,preset,swept,seed]\n"
+              "# end,PROBLEMS (the last line: a file without it was cut short)\n");
 }
 
-void ProblemsWriter::add(const ProblemRecord& record) { file_.write(problem_record_text(record)); }
+void ProblemsWriter::add(const ProblemRecord& record) {
+  file_.write(problem_record_text(record));
+  ++count_;
+}
 
-void ProblemsWriter::commit() { file_.commit(); }
+void ProblemsWriter::commit() {
+  file_.write("end," + std::to_string(count_) + "\n");
+  file_.commit();
+}
 
 void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::string& path) {
   ProblemsWriter out(path);
@@ -138,7 +182,7 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
   std::map<long long, size_t> seen;
   // Per problem under construction: the cluster of each correspondence, to build the offsets.
   std::vector<int> clusters;
-  bool have_pose = false, have_outlier_flags = false, missing_outlier_flags = false;
+  bool have_pose = false, have_level = false, have_outlier_flags = false, missing_outlier_flags = false;
 
   auto finish = [&](const std::string& where) {
     if (out.empty()) return;
@@ -158,21 +202,36 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) +
                                ": is_outlier is given for some correspondences but not all");
     if (!have_outlier_flags) p.is_outlier.clear();
-    const std::string err = p.validate();
+    std::string err = p.validate();
+    if (err.empty() && have_pose) err = ground_truth_error(p);
     if (!err.empty())
       throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) + ": " + err);
     (void)where;
   };
+  enum class Version { kNone, kV1, kV2 } version = Version::kNone;
+  long long end_count = -1;  // the end record's, once read
 
   std::string line;
   int line_no = 0;
   while (std::getline(in, line)) {
     ++line_no;
+    if (line_no == 1 && line.rfind(kProblemsMagicV2, 0) == 0) version = Version::kV2;
+    if (line_no == 1 && line.rfind(kProblemsMagicV1, 0) == 0) version = Version::kV1;
     if (line.empty() || line[0] == '#' || line == "\r") continue;
     LineParser f(path, line_no, split_csv_line(line));
+    if (end_count >= 0) f.fail("a record after the end record");
     const std::string& kind = f.field(0);
+    if (kind == "end") {
+      f.expect_fields(2, "end,PROBLEMS");
+      end_count = f.integer(1, "problem count", 0, std::numeric_limits<int64_t>::max());
+      if (end_count != static_cast<long long>(out.size()))
+        f.fail("the end record counts " + std::to_string(end_count) + " problems, the file holds " +
+               std::to_string(out.size()));
+      continue;
+    }
     if (kind != "camera" && kind != "pose" && kind != "keypoint" && kind != "corr" && kind != "level")
-      f.fail("unknown record " + quoted_excerpt(kind) + " (expected camera, pose, keypoint, corr or level)");
+      f.fail("unknown record " + quoted_excerpt(kind) +
+             " (expected camera, pose, keypoint, corr, level or end)");
     if (split_csv_line(line).size() < 2) f.fail("record without a problem id");
     const long long id =
         f.integer(1, "problem id", std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::max());
@@ -199,7 +258,7 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
       r.problem.seed = static_cast<uint64_t>(id);
       out.push_back(r);
       clusters.clear();
-      have_pose = have_outlier_flags = missing_outlier_flags = false;
+      have_pose = have_level = have_outlier_flags = missing_outlier_flags = false;
       continue;
     }
     if (out.empty() || out.back().id != id)
@@ -207,15 +266,18 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
              " must follow that problem's camera record");
     Problem& p = out.back().problem;
     if (kind == "pose") {
+      if (have_pose) f.fail("a second pose record for problem " + std::to_string(id));
       f.expect_fields(14, "pose,PROBLEM,r00..r22,t0,t1,t2");
       for (int i = 0; i < 9; ++i) p.cam_from_obj.R(i / 3, i % 3) = f.number(2 + i, "rotation entry");
       for (int i = 0; i < 3; ++i) p.cam_from_obj.t[i] = f.number(11 + i, "translation entry");
       have_pose = true;
     } else if (kind == "level") {
       if (f.size() != 8) f.expect_fields(5, "level,PROBLEM,LEVEL,noise_px,outlier_ratio[,preset,swept,seed]");
+      if (have_level) f.fail("a second level record for problem " + std::to_string(id));
+      have_level = true;
       out.back().level = static_cast<int>(f.integer(2, "level", 0, INT_MAX));
-      out.back().noise_px = f.number(3, "noise_px");
-      out.back().outlier_ratio = f.number(4, "outlier_ratio");
+      out.back().noise_px = f.number(3, "noise_px", 0, std::numeric_limits<double>::max());
+      out.back().outlier_ratio = f.number(4, "outlier_ratio", 0, 1);
       if (f.size() == 8) {
         read_sweep_of_level(f, &out.back());
         p.scene = out.back().preset;
@@ -251,6 +313,12 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
   }
   finish("");
   if (out.empty()) throw std::runtime_error(path + ": no problems in the file (no camera record)");
+  if (version == Version::kV2 && end_count < 0)
+    throw std::runtime_error(path + ": the file ends without its end record: it was cut short (after " +
+                             std::to_string(out.size()) + " problems, the last perhaps incomplete)");
+  if (version == Version::kV1)
+    std::cerr << "pnpbench: warning: " << path
+              << ": a problems file of before end records (v1): whether it was cut short cannot be checked\n";
   return out;
 }
 

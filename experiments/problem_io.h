@@ -39,6 +39,7 @@ class ProblemsWriter {
 
  private:
   AtomicFile file_;
+  int64_t count_ = 0;  // problems added, for the end record
 };
 
 void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::string& path);

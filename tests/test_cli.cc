@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -237,6 +238,62 @@ TEST_F(ProblemFiles, MalformedFileNamesTheLine) {
   write(tmp("empty.csv"), "# nothing\n");
   expect_error(run("solve --solver ransac-epnp --in " + tmp("empty.csv") + " --out " + tmp("e.csv")),
                "no problems");
+}
+
+// Issue 28: a problems file is read for its meaning too: one pose and one level record per problem, levels in
+// range, a ground truth that is a rotation with the object in front of the camera, and an end record, so that
+// a file cut short (even between two problems' lines) is an error; a file of before end records still reads.
+TEST_F(ProblemFiles, RecordsAreCheckedForMeaningAndACutFileIsAnError) {
+  ASSERT_NE(problems_.find("\nend,6\n"), std::string::npos) << "the end record counts the problems";
+  const size_t pose_at = problems_.find("\npose,1,") + 1;
+  const std::string pose_line = problems_.substr(pose_at, problems_.find('\n', pose_at) - pose_at);
+  const size_t level_at = problems_.find("\nlevel,1,") + 1;
+  const std::string level_line = problems_.substr(level_at, problems_.find('\n', level_at) - level_at);
+  expect_error(solve_edited("pose2.csv", pose_line, pose_line + "\n" + pose_line),
+               "a second pose record for problem 1");
+  expect_error(solve_edited("level2.csv", level_line, level_line + "\n" + level_line),
+               "a second level record for problem 1");
+  expect_error(solve_edited("nanlevel.csv", "level,1,0,2,", "level,1,0,nan,"),
+               "noise_px nan is out of range");
+  expect_error(solve_edited("neglevel.csv", "level,1,0,2,", "level,1,0,-2,"), "noise_px -2 is out of range");
+  expect_error(solve_edited("ratio.csv", "level,1,0,2,0,", "level,1,0,2,1.5,"), "outlier_ratio");
+  // R scaled by 2: not a rotation; t negated: the object behind the camera.
+  std::vector<std::string> f;
+  {
+    std::stringstream ss(pose_line);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+  }
+  auto pose_with = [&](const std::function<std::string(int, const std::string&)>& cell) {
+    std::string line = "pose,1";
+    for (int i = 2; i < 14; ++i) line += "," + cell(i, f[i]);
+    return line;
+  };
+  expect_error(solve_edited("scaled.csv", pose_line, pose_with([](int i, const std::string& v) {
+                              return i < 11 ? std::to_string(2 * std::stod(v)) : v;
+                            })),
+               "problem 1: the pose record's R is not a rotation");
+  expect_error(solve_edited("behind.csv", pose_line, pose_with([](int i, const std::string& v) {
+                              return i >= 11 ? std::to_string(-std::stod(v)) : v;
+                            })),
+               "at or behind the camera");
+  // Cut short: without the end record (a cut between lines), and inside the last problem.
+  const std::string no_end = problems_.substr(0, problems_.find("end,6\n"));
+  write(tmp("cut.csv"), no_end);
+  expect_error(run("solve --solver ransac-epnp --in " + tmp("cut.csv") + " --out " + tmp("e.csv")),
+               "the file ends without its end record: it was cut short");
+  write(tmp("cut2.csv"), no_end.substr(0, no_end.rfind("\ncorr,5,") + 1));
+  expect_error(run("solve --solver ransac-epnp --in " + tmp("cut2.csv") + " --out " + tmp("e.csv")),
+               "cut short");
+  expect_error(solve_edited("count.csv", "end,6", "end,7"),
+               "the end record counts 7 problems, the file holds 6");
+  expect_error(solve_edited("after.csv", "end,6", "end,6\n" + pose_line), "a record after the end record");
+  // A file of before end records (v1) reads, with a warning.
+  std::string v1 = no_end;
+  v1.replace(v1.find("problems v2"), 11, "problems v1");
+  write(tmp("v1.csv"), v1);
+  const Result old = run("solve --solver ransac-epnp --in " + tmp("v1.csv") + " --out " + tmp("e.csv"));
+  EXPECT_EQ(old.rc, 0) << old.out;
+  EXPECT_NE(old.out.find("whether it was cut short cannot be checked"), std::string::npos) << old.out;
 }
 
 TEST_F(ProblemFiles, NanInACorrespondenceIsNamed) {
