@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 
 #include "common/file_io.h"
@@ -36,6 +37,14 @@ const char* const kNormalisation =
     "protocol-v1: x'=(x-320)/640 y'=(y-240)/480 dx'=dx/640 dy'=dy/480; vector: unit direction * 0.5; "
     "ungrouped: keypoint XYZ first";
 
+const char* const kGenericNormalisation =
+    "generic-v1: keypoint (X-c)/s first (c the keypoints' bounding-box centre, s their diameter); "
+    "x'=(x-cx)/fx y'=(y-cy)/fy dx'=dx/fx dy'=dy/fy; vector: unit direction * 0.5; t=(o+0.5)*span+lo over s";
+
+const char* net_normalisation(NetArch arch) {
+  return arch == NetArch::kGeneric ? kGenericNormalisation : kNormalisation;
+}
+
 std::string to_string(NetArch arch) {
   switch (arch) {
     case NetArch::kGrouped:
@@ -44,6 +53,8 @@ std::string to_string(NetArch arch) {
       return "ungrouped";
     case NetArch::kUngroupedWide:
       return "ungrouped-wide";
+    case NetArch::kGeneric:
+      return "generic";
   }
   return "?";
 }
@@ -52,8 +63,9 @@ NetArch parse_net_arch(const std::string& s) {
   if (s == "grouped") return NetArch::kGrouped;
   if (s == "ungrouped") return NetArch::kUngrouped;
   if (s == "ungrouped-wide") return NetArch::kUngroupedWide;
+  if (s == "generic") return NetArch::kGeneric;
   throw std::invalid_argument("unknown network architecture '" + s +
-                              "' (known: grouped, ungrouped, ungrouped-wide)");
+                              "' (known: grouped, ungrouped, ungrouped-wide, generic)");
 }
 
 std::string solver_name(NetArch arch) { return "net-" + to_string(arch); }
@@ -65,6 +77,33 @@ int net_pooled_dim(NetArch arch) { return arch == NetArch::kUngroupedWide ? kWid
 Eigen::Vector3d translation_min() { return {-2.0, -2.0, 4.0}; }
 Eigen::Vector3d translation_max() { return {2.0, 2.0, 8.0}; }
 
+// kGeneric's normalised translation is the keypoints' centre over their diameter: the paper scene's lies in
+// [-0.58, 0.58]^2 x [1.15, 2.31]; the box is wider, for other objects and cameras.
+Eigen::Vector3d translation_min(NetArch arch) {
+  return arch == NetArch::kGeneric ? Eigen::Vector3d(-1.0, -1.0, 0.5) : translation_min();
+}
+Eigen::Vector3d translation_max(NetArch arch) {
+  return arch == NetArch::kGeneric ? Eigen::Vector3d(1.0, 1.0, 4.5) : translation_max();
+}
+
+KeypointFrame keypoint_frame(const std::vector<Eigen::Vector3d>& keypoints) {
+  KeypointFrame f;
+  if (keypoints.empty()) return f;
+  Eigen::Vector3d lo = keypoints.front(), hi = keypoints.front();
+  for (const Eigen::Vector3d& k : keypoints) {
+    lo = lo.cwiseMin(k);
+    hi = hi.cwiseMax(k);
+  }
+  f.centre = 0.5 * (lo + hi);
+  // |a - b| and |b - a| are the same bits (the same squares summed in the same order).
+  double scale = 0;
+  for (size_t i = 0; i < keypoints.size(); ++i)
+    for (size_t j = i + 1; j < keypoints.size(); ++j)
+      scale = std::max(scale, (keypoints[i] - keypoints[j]).norm());
+  f.scale = scale;
+  return f;
+}
+
 Eigen::Matrix3d rotation_from_quaternion(double w, double x, double y, double z) {
   Eigen::Quaterniond q(w, x, y, z);
   const double norm = q.norm();
@@ -73,18 +112,68 @@ Eigen::Matrix3d rotation_from_quaternion(double w, double x, double y, double z)
   return q.toRotationMatrix();
 }
 
+namespace {
+
+// The translation of a raw output in `arch`'s box.
+Eigen::Vector3d decode_translation(NetArch arch, const float* out) {
+  const Eigen::Vector3d lo = translation_min(arch), hi = translation_max(arch);
+  Eigen::Vector3d t;
+  for (int i = 0; i < 3; ++i) t[i] = (static_cast<double>(out[4 + i]) + 0.5) * (hi[i] - lo[i]) + lo[i];
+  return t;
+}
+
+}  // namespace
+
 Pose decode_pose(const float* out) {
   Pose pose;
   pose.R = rotation_from_quaternion(out[0], out[1], out[2], out[3]);
-  const Eigen::Vector3d lo = translation_min(), hi = translation_max();
-  for (int i = 0; i < 3; ++i) pose.t[i] = (static_cast<double>(out[4 + i]) + 0.5) * (hi[i] - lo[i]) + lo[i];
+  pose.t = decode_translation(NetArch::kGrouped, out);
   return pose;
+}
+
+Pose decode_pose(NetArch arch, const float* out, const Problem& problem) {
+  if (arch != NetArch::kGeneric) return decode_pose(out);
+  Pose pose = decode_pose(out);
+  const KeypointFrame f = keypoint_frame(problem.keypoints_obj);
+  pose.t = f.scale * decode_translation(arch, out) - pose.R * f.centre;
+  return pose;
+}
+
+namespace {
+
+std::string generic_defect(const Problem& problem, double scale_min, double scale_max) {
+  const int n = problem.num_keypoints();
+  if (n < kGenericMinClusters || n > kGenericMaxClusters)
+    return "net-generic serves problems of " + std::to_string(kGenericMinClusters) + " to " +
+           std::to_string(kGenericMaxClusters) + " keypoint clusters, the problem has " + std::to_string(n);
+  const double scale = keypoint_frame(problem.keypoints_obj).scale;
+  if (!(scale > 0) || !std::isfinite(scale)) return "the problem's keypoints all coincide (scale 0)";
+  if (!(scale >= scale_min && scale <= scale_max))
+    return "net-generic was trained on keypoint sets of scale (diameter) " + format_double(scale_min) +
+           " to " + format_double(scale_max) + ", the problem's keypoints have scale " + format_double(scale);
+  return "";
+}
+
+}  // namespace
+
+NetContract make_contract(NetArch arch, CorrType type, const Scene& scene) {
+  NetContract c{arch, type, scene};
+  if (arch == NetArch::kGeneric)
+    c.keypoint_scale_min = c.keypoint_scale_max = keypoint_frame(scene.keypoints).scale;
+  return c;
 }
 
 std::string NetContract::check(const Problem& problem) const {
   if (problem.corr_type != corr_type)
     return "the network was trained on " + to_string(corr_type) + " correspondences, the problem has " +
            to_string(problem.corr_type);
+  if (arch == NetArch::kGeneric) {
+    if (static_cast<int>(problem.cluster_begin.size()) != problem.num_keypoints() + 1)
+      return "the problem's cluster offsets do not match its keypoints";
+    for (int k = 0; k < problem.num_keypoints(); ++k)
+      if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
+    return generic_defect(problem, keypoint_scale_min, keypoint_scale_max);
+  }
   const std::string trained = "the network was trained on scene '" + scene.name + "'";
   if (!problem.scene.empty() && problem.scene != scene.name)
     return trained + ", the problem is of scene '" + problem.scene + "'";
@@ -140,9 +229,19 @@ Scene scene_of_entries(const std::map<std::string, std::string>& meta) {
 void encode_problem(const Problem& problem, NetArch arch, int m_pad, float* dst) {
   const int dim = net_input_dim(arch);
   const bool vector = problem.corr_type == CorrType::kVector;
+  const bool generic = arch == NetArch::kGeneric;
+  if (generic) {
+    const std::string defect = generic_defect(problem, 0, std::numeric_limits<double>::infinity());
+    if (!defect.empty()) throw std::invalid_argument(defect);
+  }
+  // The protocol's fixed scaling (640 x 480), or kGeneric's K^-1.
+  const Camera& cam = problem.camera;
+  const double cx = generic ? cam.cx : 320.0, cy = generic ? cam.cy : 240.0;
+  const double sx = generic ? cam.fx : 640.0, sy = generic ? cam.fy : 480.0;
+  const KeypointFrame frame = generic ? keypoint_frame(problem.keypoints_obj) : KeypointFrame{};
   for (int k = 0; k < problem.num_keypoints(); ++k) {
     const int m = problem.cluster_size(k);
-    const Eigen::Vector3d& X = problem.keypoints_obj[k];
+    const Eigen::Vector3d X = (problem.keypoints_obj[k] - frame.centre) / frame.scale;
     for (int j = 0; j < m_pad; ++j) {
       const Correspondence& c = problem.corr(k, j % m);
       float* o = dst + (static_cast<size_t>(k) * m_pad + j) * dim;
@@ -151,16 +250,16 @@ void encode_problem(const Problem& problem, NetArch arch, int m_pad, float* dst)
         *o++ = static_cast<float>(X.y());
         *o++ = static_cast<float>(X.z());
       }
-      o[0] = static_cast<float>((c.x - 320.0) / 640.0);
-      o[1] = static_cast<float>((c.y - 240.0) / 480.0);
+      o[0] = static_cast<float>((c.x - cx) / sx);
+      o[1] = static_cast<float>((c.y - cy) / sy);
       if (vector) {
         const double norm = std::hypot(c.dx, c.dy);
         const double s = norm > 0 ? 0.5 / norm : 0.0;
         o[2] = static_cast<float>(c.dx * s);
         o[3] = static_cast<float>(c.dy * s);
       } else {
-        o[2] = static_cast<float>(c.dx / 640.0);
-        o[3] = static_cast<float>(c.dy / 480.0);
+        o[2] = static_cast<float>(c.dx / sx);
+        o[3] = static_cast<float>(c.dy / sy);
       }
     }
   }
@@ -169,6 +268,22 @@ void encode_problem(const Problem& problem, NetArch arch, int m_pad, float* dst)
 void encode_target(const Problem& problem, float* dst) {
   for (int k = 0; k < problem.num_keypoints(); ++k) {
     const Eigen::Vector3d x = problem.cam_from_obj.apply(problem.keypoints_obj[k]);
+    for (int i = 0; i < 3; ++i) dst[3 * k + i] = static_cast<float>(x[i]);
+  }
+}
+
+void encode_generic_target(const Problem& problem, float* dst) {
+  const double scale = keypoint_frame(problem.keypoints_obj).scale;
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    const Eigen::Vector3d x = problem.cam_from_obj.apply(problem.keypoints_obj[k]) / scale;
+    for (int i = 0; i < 3; ++i) dst[3 * k + i] = static_cast<float>(x[i]);
+  }
+}
+
+void encode_generic_keypoints(const Problem& problem, float* dst) {
+  const KeypointFrame f = keypoint_frame(problem.keypoints_obj);
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    const Eigen::Vector3d x = (problem.keypoints_obj[k] - f.centre) / f.scale;
     for (int i = 0; i < 3; ++i) dst[3 * k + i] = static_cast<float>(x[i]);
   }
 }

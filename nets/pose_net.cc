@@ -126,7 +126,10 @@ torch::Tensor grouped_max_linear(const torch::Tensor& h, const torch::Tensor& W,
 
 PoseNetImpl::PoseNetImpl(NetArch arch, int num_keypoints) : arch_(arch), num_keypoints_(num_keypoints) {
   const int64_t in = net_input_dim(arch), pooled = net_pooled_dim(arch);
-  const int64_t global_in = arch == NetArch::kGrouped ? num_keypoints * pooled : pooled;
+  const bool generic = arch == NetArch::kGeneric;
+  const int64_t global_in = arch == NetArch::kGrouped ? num_keypoints * pooled
+                            : generic                 ? kGlobalPooled
+                                                      : pooled;
   auto layer = [&](const std::string& name, int64_t fan_in, int64_t fan_out, torch::Tensor* w,
                    torch::Tensor* b) {
     *w = register_parameter(name + "_weight", uniform_init({fan_in, fan_out}, fan_in));
@@ -135,6 +138,10 @@ PoseNetImpl::PoseNetImpl(NetArch arch, int num_keypoints) : arch_(arch), num_key
   layer("local1", in, kLocalWidth, &local1_w_, &local1_b_);
   layer("local2", kLocalWidth, kLocalWidth, &local2_w_, &local2_b_);
   layer("local3", kLocalWidth, pooled, &local3_w_, &local3_b_);
+  if (generic) {
+    layer("cluster1", pooled + 3, kClusterWidth, &cluster1_w_, &cluster1_b_);
+    layer("cluster2", kClusterWidth, kGlobalPooled, &cluster2_w_, &cluster2_b_);
+  }
   layer("fc1", global_in, 512, &fc1_w_, &fc1_b_);
   layer("fc2", 512, 256, &fc2_w_, &fc2_b_);
   layer("fc3", 256, kNetOutputs, &fc3_w_, &fc3_b_);
@@ -142,7 +149,7 @@ PoseNetImpl::PoseNetImpl(NetArch arch, int num_keypoints) : arch_(arch), num_key
 
 torch::Tensor PoseNetImpl::pooled_features(const torch::Tensor& x) {
   const int64_t B = x.size(0), n = x.size(1), m = x.size(2);
-  const bool grouped = arch_ == NetArch::kGrouped;
+  const bool generic = arch_ == NetArch::kGeneric, grouped = arch_ == NetArch::kGrouped || generic;
   // The shared MLP as matrix products over all B * n * m correspondences at once.
   torch::Tensor h = x.reshape({B * n * m, x.size(3)});
   h = torch::addmm(local1_b_, h, local1_w_);
@@ -151,6 +158,13 @@ torch::Tensor PoseNetImpl::pooled_features(const torch::Tensor& x) {
   torch::leaky_relu_(h, kLeakySlope);
   // The last local layer has no activation, so its bias commutes with the max-pool: added after it.
   torch::Tensor f = grouped_max_linear(h, local3_w_, grouped ? B * n : B) + local3_b_;
+  if (generic) {
+    // Each cluster's keypoint is the first 3 inputs of any of its rows.
+    const torch::Tensor kp = x.select(2, 0).slice(2, 0, 3).reshape({B * n, 3});
+    torch::Tensor c = torch::addmm(cluster1_b_, torch::cat({f, kp}, 1), cluster1_w_);
+    torch::leaky_relu_(c, kLeakySlope);
+    return grouped_max_linear(c, cluster2_w_, B) + cluster2_b_;
+  }
   return grouped ? f.reshape({B, -1}) : f;  // grouped: the n cluster features in keypoint order
 }
 
@@ -206,7 +220,34 @@ void PoseNetImpl::global_forward_rows(const float* f, int64_t rows, float* out) 
   });
 }
 
-torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor& keypoints_obj) {
+void PoseNetImpl::cluster_pool_rows(const float* z, const int64_t* begin, int64_t count,
+                                    float* global) const {
+  const auto c = [](const torch::Tensor& t) { return t.detach().contiguous(); };
+  const torch::Tensor w1 = c(cluster1_w_), b1 = c(cluster1_b_), w2 = c(cluster2_w_), b2 = c(cluster2_b_);
+  const int in = static_cast<int>(w1.size(0));
+  // The bias is added after the max, as the training kernels do (the product's sum starts from 0).
+  const std::vector<float> zero(kGlobalPooled, 0.0f);
+  at::parallel_for(0, count, 8, [&](int64_t a, int64_t b) {
+    std::vector<float> h, y;
+    for (int64_t i = a; i < b; ++i) {
+      const int64_t rows = begin[i + 1] - begin[i];
+      h.resize(rows * kClusterWidth);
+      y.resize(rows * kGlobalPooled);
+      dense_rows(z + begin[i] * in, rows, in, w1.data_ptr<float>(), b1.data_ptr<float>(), kClusterWidth,
+                 kLeakySlope, h.data());
+      dense_rows(h.data(), rows, kClusterWidth, w2.data_ptr<float>(), zero.data(), kGlobalPooled, 0.0f,
+                 y.data());
+      float* g = global + i * kGlobalPooled;
+      std::copy(y.begin(), y.begin() + kGlobalPooled, g);
+      for (int64_t r = 1; r < rows; ++r)
+        for (int ch = 0; ch < kGlobalPooled; ++ch) g[ch] = std::max(g[ch], y[r * kGlobalPooled + ch]);
+      for (int ch = 0; ch < kGlobalPooled; ++ch) g[ch] += b2.data_ptr<float>()[ch];
+    }
+  });
+}
+
+torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor& keypoints_obj,
+                                  NetArch arch) {
   torch::Tensor q = out.slice(1, 0, 4);
   q = q / q.norm(2, {1}, true).clamp_min(1e-8);
   const torch::Tensor w = q.select(1, 0), x = q.select(1, 1), y = q.select(1, 2), z = q.select(1, 3);
@@ -215,7 +256,7 @@ torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor&
                                         2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)},
                                        1)
                               .view({-1, 3, 3});
-  const Eigen::Vector3d lo = translation_min(), hi = translation_max();
+  const Eigen::Vector3d lo = translation_min(arch), hi = translation_max(arch);
   const torch::Tensor t_lo = torch::tensor({lo.x(), lo.y(), lo.z()}, torch::kFloat32);
   const torch::Tensor t_span =
       torch::tensor({hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()}, torch::kFloat32);
@@ -224,8 +265,8 @@ torch::Tensor predicted_keypoints(const torch::Tensor& out, const torch::Tensor&
 }
 
 torch::Tensor reconstruction_loss(const torch::Tensor& out, const torch::Tensor& keypoints_obj,
-                                  const torch::Tensor& target) {
-  return (predicted_keypoints(out, keypoints_obj) - target).norm(2, {2}).mean();
+                                  const torch::Tensor& target, NetArch arch) {
+  return (predicted_keypoints(out, keypoints_obj, arch) - target).norm(2, {2}).mean();
 }
 
 NetParams params_of(const PoseNet& net) {
@@ -258,12 +299,14 @@ double reference_loss_and_gradients(const NetParams& params, const float* input,
                                     const float* keypoints, BatchShape shape, NetParams* grads) {
   PoseNet net(params.arch, params.num_keypoints);
   set_params(net, params);
-  const int64_t B = shape.batch, n = params.num_keypoints;
+  const bool generic = params.arch == NetArch::kGeneric;
+  const int64_t B = shape.batch, n = generic ? shape.clusters : params.num_keypoints;
   const torch::Tensor x = torch::from_blob(const_cast<float*>(input), {B, n, shape.m, params.in_dim});
   const torch::Tensor y = torch::from_blob(const_cast<float*>(target), {B, n, 3});
-  const torch::Tensor kp = torch::from_blob(const_cast<float*>(keypoints), {n, 3});
+  const torch::Tensor kp = generic ? torch::from_blob(const_cast<float*>(keypoints), {B, n, 3})
+                                   : torch::from_blob(const_cast<float*>(keypoints), {n, 3});
   torch::AutoGradMode grad_mode(true);
-  torch::Tensor loss = reconstruction_loss(net->forward(x), kp, y);
+  torch::Tensor loss = reconstruction_loss(net->forward(x), kp, y, params.arch);
   loss.backward();
   std::map<std::string, std::vector<float>*> by_name;
   for (auto& t : grads->tensors()) by_name[t.first] = t.second;
@@ -352,9 +395,17 @@ LoadedNet load_weights(const std::string& path) {
     loaded.contract.arch = parse_net_arch(file.get("arch"));
     loaded.contract.corr_type = parse_corr_type(file.get("corr_type"));
     loaded.contract.scene = scene_of_entries(file.meta);
-    if (file.get("normalisation") != kNormalisation)
+    const std::string normalisation = net_normalisation(loaded.contract.arch);
+    if (file.get("normalisation") != normalisation)
       throw std::runtime_error("inputs normalised as '" + file.get("normalisation") +
-                               "', this build encodes '" + kNormalisation + "'");
+                               "', this build encodes '" + normalisation + "'");
+    if (loaded.contract.arch == NetArch::kGeneric) {
+      NetContract& c = loaded.contract;
+      c.keypoint_scale_min = parse_real(file.get("keypoint_scale_min"), "keypoint_scale_min", 0, 1e6);
+      c.keypoint_scale_max = parse_real(file.get("keypoint_scale_max"), "keypoint_scale_max", 0, 1e6);
+      if (!(c.keypoint_scale_min > 0 && c.keypoint_scale_min <= c.keypoint_scale_max))
+        throw std::runtime_error("keypoint_scale_min and keypoint_scale_max must satisfy 0 < min <= max");
+    }
     const int n = static_cast<int>(parse_integer(file.get("num_keypoints"), "num_keypoints", 1, 1000));
     if (n != static_cast<int>(loaded.contract.scene.keypoints.size()))
       throw std::runtime_error("num_keypoints " + std::to_string(n) + " differs from the " +
@@ -378,8 +429,12 @@ void save_weights(const PoseNet& net, const NetContract& contract, std::map<std:
   file.meta["arch"] = to_string(contract.arch);
   file.meta["corr_type"] = to_string(contract.corr_type);
   put_scene_entries(contract.scene, &file.meta);
-  file.meta["normalisation"] = kNormalisation;
+  file.meta["normalisation"] = net_normalisation(contract.arch);
   file.meta["num_keypoints"] = std::to_string(net->num_keypoints());
+  if (contract.arch == NetArch::kGeneric) {
+    file.meta["keypoint_scale_min"] = toml_double(contract.keypoint_scale_min);
+    file.meta["keypoint_scale_max"] = toml_double(contract.keypoint_scale_max);
+  }
   file.payload = module_to_bytes(net);
   write_net_file(file, path);
 }
@@ -387,25 +442,42 @@ void save_weights(const PoseNet& net, const NetContract& contract, std::map<std:
 void infer(const PoseNet& net, const NetContract& contract, const Problem* const* problems, int count,
            float* out, const LocalMlp& mlp) {
   if (count == 0) return;
-  const int n = net->num_keypoints(), dim = net_input_dim(contract.arch);
+  const bool generic = contract.arch == NetArch::kGeneric;
+  const int dim = net_input_dim(contract.arch);
+  // Problem i's clusters are groups begin[i] .. begin[i + 1] - 1 (a generic network's problems may have
+  // different numbers of clusters).
+  std::vector<int64_t> begin(count + 1, 0);
   int m_pad = 1;
-  for (int i = 0; i < count; ++i)
+  for (int i = 0; i < count; ++i) {
+    const int n = generic ? problems[i]->num_keypoints() : net->num_keypoints();
+    begin[i + 1] = begin[i] + n;
     for (int k = 0; k < n; ++k) m_pad = std::max(m_pad, problems[i]->cluster_size(k));
-  const size_t per_problem = static_cast<size_t>(n) * m_pad * dim;
-  std::vector<float> input(per_problem * count);
+  }
+  const size_t per_cluster = static_cast<size_t>(m_pad) * dim;
+  std::vector<float> input(per_cluster * begin[count]);
   at::parallel_for(0, count, 16, [&](int64_t a, int64_t b) {
     for (int64_t i = a; i < b; ++i)
-      encode_problem(*problems[i], contract.arch, m_pad, input.data() + per_problem * i);
+      encode_problem(*problems[i], contract.arch, m_pad, input.data() + per_cluster * begin[i]);
   });
-  // Grouped: one pooled row per cluster, in keypoint order; ungrouped: one per problem.
-  const bool grouped = contract.arch == NetArch::kGrouped;
-  const int64_t groups = grouped ? int64_t{count} * n : count, m = grouped ? m_pad : int64_t{n} * m_pad;
+  // Grouped and generic: one pooled row per cluster, in keypoint order; ungrouped: one per problem.
+  const bool grouped = contract.arch == NetArch::kGrouped || generic;
+  const int64_t groups = grouped ? begin[count] : count, m = grouped ? m_pad : begin[count] / count * m_pad;
   const int64_t width = mlp.pooled_dim();
   std::vector<float> pooled(groups * width);
   at::parallel_for(0, groups, grouped ? 8 : 1, [&](int64_t a, int64_t b) {
     mlp.pool(input.data() + a * m * dim, b - a, m, pooled.data() + a * width);
   });
-  net->global_forward_rows(pooled.data(), count, out);
+  if (!generic) return net->global_forward_rows(pooled.data(), count, out);
+  // [cluster feature, keypoint] per cluster, the keypoint from the cluster's first input row.
+  const int64_t zw = width + 3;
+  std::vector<float> z(groups * zw), global(static_cast<size_t>(count) * kGlobalPooled);
+  for (int64_t g = 0; g < groups; ++g) {
+    std::copy(pooled.begin() + g * width, pooled.begin() + (g + 1) * width, z.begin() + g * zw);
+    std::copy(input.begin() + g * per_cluster, input.begin() + g * per_cluster + 3,
+              z.begin() + g * zw + width);
+  }
+  net->cluster_pool_rows(z.data(), begin.data(), count, global.data());
+  net->global_forward_rows(global.data(), count, out);
 }
 
 void set_torch_threads(int threads) {

@@ -31,8 +31,9 @@ double seconds_since(Clock::time_point t0) {
 }
 
 struct Batch {
-  std::vector<float> input;   // [B, n, m, dim]
-  std::vector<float> target;  // [B, n, 3]
+  std::vector<float> input;      // [B, n, m, dim]
+  std::vector<float> target;     // [B, n, 3]
+  std::vector<float> keypoints;  // generic: [B, n, 3] (encode_generic_keypoints); else unused
 };
 
 torch::Tensor keypoints_tensor(const Scene& scene) {
@@ -59,7 +60,7 @@ class Trainer {
     torch::manual_seed(c_.seed);
     net_ = PoseNet(c_.arch, n_);
     optimizer_ = std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(c_.lr));
-    contract_ = NetContract{c_.arch, c_.corr_type, c_.scene};
+    contract_ = make_contract(c_.arch, c_.corr_type, c_.scene);
     params_ = params_of(net_);
     grads_ = NetParams(c_.arch, n_);
     adam_ = make_adam_state(params_);
@@ -76,11 +77,19 @@ class Trainer {
     const int B = c_.batch_size, m = c_.cluster_size;
     const size_t per = static_cast<size_t>(n_) * m * dim_;
     batch->input.resize(per * B);
-    batch->target.resize(static_cast<size_t>(n_) * 3 * B);
+    const size_t per_target = static_cast<size_t>(n_) * 3;
+    const bool generic = c_.arch == NetArch::kGeneric;
+    batch->target.resize(per_target * B);
+    batch->keypoints.resize(generic ? per_target * B : 0);
     for (int i = 0; i < B; ++i) {
       const Problem p = training_sample(c_, step * B + i);
       encode_problem(p, c_.arch, m, batch->input.data() + per * i);
-      encode_target(p, batch->target.data() + static_cast<size_t>(n_) * 3 * i);
+      if (generic) {
+        encode_generic_target(p, batch->target.data() + per_target * i);
+        encode_generic_keypoints(p, batch->keypoints.data() + per_target * i);
+      } else {
+        encode_target(p, batch->target.data() + per_target * i);
+      }
     }
   }
 
@@ -90,8 +99,9 @@ class Trainer {
     if (!libtorch_) {
       const auto t0 = Clock::now();
       const double loss =
-          loss_and_gradients(params_, batch.input.data(), batch.target.data(), keypoints_flat_.data(),
-                             BatchShape{c_.batch_size, c_.cluster_size}, c_.threads, &grads_, ws_.get());
+          loss_and_gradients(params_, batch.input.data(), batch.target.data(),
+                             generic() ? batch.keypoints.data() : keypoints_flat_.data(),
+                             BatchShape{c_.batch_size, c_.cluster_size, n_}, c_.threads, &grads_, ws_.get());
       const auto t1 = Clock::now();
       adam_step(&params_, grads_, c_.lr_at(step), &adam_, c_.threads);
       module_stale_ = true;
@@ -107,7 +117,9 @@ class Trainer {
     const torch::Tensor target = torch::from_blob(batch.target.data(), {B, n_, 3}, torch::kFloat32);
     const auto t0 = Clock::now();
     optimizer_->zero_grad();
-    torch::Tensor loss = reconstruction_loss(net_->forward(x), keypoints_, target);
+    const torch::Tensor kp =
+        generic() ? torch::from_blob(batch.keypoints.data(), {B, n_, 3}, torch::kFloat32) : keypoints_;
+    torch::Tensor loss = reconstruction_loss(net_->forward(x), kp, target, c_.arch);
     const auto t1 = Clock::now();
     loss.backward();
     optimizer_->step();
@@ -131,8 +143,8 @@ class Trainer {
     }
     double sum = 0;
     for (size_t i = 0; i < problems.size(); ++i) {
-      const Pose est = decode_pose(out.data() + i * kNetOutputs);
       const Problem& p = problems[i];
+      const Pose est = decode_pose(c_.arch, out.data() + i * kNetOutputs, p);
       double e = 0;
       for (const Eigen::Vector3d& X : p.keypoints_obj) e += (est.apply(X) - p.cam_from_obj.apply(X)).norm();
       sum += e / p.num_keypoints() / p.diameter;
@@ -241,6 +253,8 @@ class Trainer {
   TrainWorkspacePtr ws_;
   std::vector<float> keypoints_flat_;
   bool libtorch_ = false, module_stale_ = false;
+
+  bool generic() const { return c_.arch == NetArch::kGeneric; }
 
   void sync_module() {
     if (!libtorch_ && module_stale_) set_params(net_, params_);

@@ -81,6 +81,10 @@ std::string TrainConfig::check() const {
     return "batch_size x cluster_size too large: two batches of input would take " +
            std::to_string(static_cast<int64_t>(batch_bytes / (1 << 20))) + " MiB (at most " +
            std::to_string(static_cast<int64_t>(kMaxBatchBytes / (1 << 20))) + ")";
+  const int n = static_cast<int>(scene.keypoints.size());
+  if (arch == NetArch::kGeneric && (n < kGenericMinClusters || n > kGenericMaxClusters))
+    return "a generic network takes " + std::to_string(kGenericMinClusters) + " to " +
+           std::to_string(kGenericMaxClusters) + " keypoints, the scene has " + std::to_string(n);
   if (!(lr > 0) || !std::isfinite(lr)) return "lr must be a finite number > 0";
   if (!(lr_gamma > 0 && lr_gamma <= 1)) return "lr_gamma must be in (0, 1]";
   for (double m : lr_milestones)

@@ -24,21 +24,27 @@ constexpr int kFc1 = 512, kFc2 = 256;  // widths of the FC layers (PoseNetImpl)
 constexpr int kOutPad = 16;            // the 7 outputs padded to one vector
 
 // The shapes of one step.
+constexpr int kClusterIn = kLocalWidth + 3;  // kGeneric: cluster feature and keypoint
+
+// The shapes of one step.
 struct Dims {
   int n = 0, dim = 0, C = 0, gps = 0;  // keypoints, input width, pooled width, pooled groups per sample
   int64_t rows = 0;                    // rows per pooled group: m (grouped) or n * m (ungrouped)
   int64_t cap = 0;                     // active rows of a sample at most
+  bool generic = false;                // the cluster MLP and the max-pool over clusters follow
   // Offsets of a sample's gradient parts in SampleState::part: local1 w and b, local2 w and b, local3 w
-  // transposed ([C][128]) and b.
-  int64_t off_w1 = 0, off_b1 = 0, off_w2 = 0, off_b2 = 0, off_w3t = 0, off_b3 = 0, part_size = 0;
+  // transposed ([C][128]) and b; kGeneric: then cluster1 w and b, cluster2 w transposed ([256][128]) and b.
+  int64_t off_w1 = 0, off_b1 = 0, off_w2 = 0, off_b2 = 0, off_w3t = 0, off_b3 = 0;
+  int64_t off_c1w = 0, off_c1b = 0, off_c2t = 0, off_c2b = 0, part_size = 0;
 };
 
 Dims make_dims(const NetParams& P, BatchShape shape) {
   Dims d;
-  d.n = P.num_keypoints;
+  d.generic = P.arch == NetArch::kGeneric;
+  d.n = d.generic ? shape.clusters : P.num_keypoints;
   d.dim = P.in_dim;
   d.C = P.pooled;
-  const bool grouped = P.arch == NetArch::kGrouped;
+  const bool grouped = P.arch == NetArch::kGrouped || d.generic;
   d.gps = grouped ? d.n : 1;
   d.rows = grouped ? shape.m : int64_t{d.n} * shape.m;
   d.cap = d.gps * std::min<int64_t>(d.C, d.rows);
@@ -48,24 +54,37 @@ Dims make_dims(const NetParams& P, BatchShape shape) {
   d.off_b2 = d.off_w2 + int64_t{kLocalWidth} * kLocalWidth;
   d.off_w3t = d.off_b2 + kLocalWidth;
   d.off_b3 = d.off_w3t + int64_t{d.C} * kLocalWidth;
-  d.part_size = d.off_b3 + d.C;
+  d.off_c1w = d.off_b3 + d.C;
+  d.part_size = d.off_c1w;
+  if (d.generic) {
+    d.off_c1b = d.off_c1w + int64_t{kClusterIn} * kClusterWidth;
+    d.off_c2t = d.off_c1b + kClusterWidth;
+    d.off_c2b = d.off_c2t + int64_t{kGlobalPooled} * kClusterWidth;
+    d.part_size = d.off_c2b + kGlobalPooled;
+  }
   return d;
 }
 
 // What a sample's backward pass needs of its forward pass: the rows that attain a cluster's maximum in
 // some channel ("active", in cluster and row order), their inputs and activations, and for every cluster
-// and channel the index of its maximising row among them. part: the sample's gradient parts.
+// and channel the index of its maximising row among them. part: the sample's gradient parts. kGeneric: the
+// cluster MLP's input z ([n][131]) and hidden layer c1 ([n][128]), for every global channel its maximising
+// cluster, and dcluster, the gradient of the cluster features ([n][128]).
 struct SampleState {
   std::vector<float> x, h1, h2, part;
   std::vector<int32_t> act_of;
   int count = 0;
+  std::vector<float> z, c1, dcluster;
+  std::vector<int32_t> cluster_of;
 };
 
 // The loss (mean over the batch and keypoints of the keypoint distance) and its gradient with respect to
 // the raw outputs, in double: out and dout are [B][kOutPad], dout's last columns 0.
+// kGeneric (per_sample): keypoints [B][n][3] and its own translation box.
 double loss_backward(const float* out, const float* target, const float* keypoints, int B, int n,
-                     float* dout) {
-  const Eigen::Vector3d lo = translation_min(), hi = translation_max(), span = hi - lo;
+                     bool per_sample, float* dout) {
+  const NetArch box = per_sample ? NetArch::kGeneric : NetArch::kGrouped;
+  const Eigen::Vector3d lo = translation_min(box), hi = translation_max(box), span = hi - lo;
   const double scale = 1.0 / (static_cast<double>(B) * n);
   double total = 0;
   for (int b = 0; b < B; ++b) {
@@ -82,8 +101,9 @@ double loss_backward(const float* out, const float* target, const float* keypoin
     for (int i = 0; i < 3; ++i) t[i] = (o[4 + i] + 0.5) * span[i] + lo[i];
     Eigen::Matrix3d dR = Eigen::Matrix3d::Zero();
     Eigen::Vector3d dt = Eigen::Vector3d::Zero();
+    const float* kp = keypoints + (per_sample ? static_cast<size_t>(b) * n * 3 : 0);
     for (int k = 0; k < n; ++k) {
-      const Eigen::Vector3d p(keypoints[3 * k], keypoints[3 * k + 1], keypoints[3 * k + 2]);
+      const Eigen::Vector3d p(kp[3 * k], kp[3 * k + 1], kp[3 * k + 2]);
       const float* tk = target + (static_cast<size_t>(b) * n + k) * 3;
       const Eigen::Vector3d diff = R * p + t - Eigen::Vector3d(tk[0], tk[1], tk[2]);
       const double e = diff.norm();
@@ -120,6 +140,7 @@ struct TrainWorkspace {
   std::vector<SampleState> samples;
   std::vector<float> pooled, a1, a2, out, dout, tmp, da2, da1, dpool, sum;
   std::vector<float> fc3p, fc3bp, fc3t, fc2t, fc1t, w2t, w3t;
+  std::vector<float> global, dglobal, c1t, c2t;  // kGeneric: the FC layers' input and its gradient
 
   void prepare(const Dims& d, int B) {
     samples.resize(B);
@@ -129,10 +150,23 @@ struct TrainWorkspace {
       s.h2.resize(static_cast<size_t>(d.cap) * kLocalWidth);
       s.act_of.resize(static_cast<size_t>(d.gps) * d.C);
       s.part.resize(d.part_size);
+      if (d.generic) {
+        s.z.resize(static_cast<size_t>(d.n) * kClusterIn);
+        s.c1.resize(static_cast<size_t>(d.n) * kClusterWidth);
+        s.dcluster.resize(static_cast<size_t>(d.n) * d.C);
+        s.cluster_of.resize(kGlobalPooled);
+      }
     }
-    const size_t gi = static_cast<size_t>(d.gps) * d.C;
-    pooled.resize(B * gi);
-    dpool.resize(B * gi);
+    pooled.resize(B * static_cast<size_t>(d.gps) * d.C);
+    dpool.resize(pooled.size());
+    // The FC layers' input width: the pooled features, or kGeneric's global feature.
+    const size_t gi = d.generic ? kGlobalPooled : static_cast<size_t>(d.gps) * d.C;
+    if (d.generic) {
+      global.resize(B * gi);
+      dglobal.resize(B * gi);
+      c1t.resize(static_cast<size_t>(kClusterWidth) * kClusterIn);
+      c2t.resize(static_cast<size_t>(kGlobalPooled) * kClusterWidth);
+    }
     a1.resize(static_cast<size_t>(B) * kFc1);
     da1.resize(a1.size());
     a2.resize(static_cast<size_t>(B) * kFc2);
@@ -210,7 +244,7 @@ const char* train_kernels_isa() { return cpu::avx512() ? "avx512" : cpu::avx2_fm
 
 NetParams::NetParams(NetArch a, int n)
     : arch(a), num_keypoints(n), in_dim(net_input_dim(a)), pooled(net_pooled_dim(a)) {
-  global_in = a == NetArch::kGrouped ? n * pooled : pooled;
+  global_in = a == NetArch::kGrouped ? n * pooled : a == NetArch::kGeneric ? kGlobalPooled : pooled;
   const auto layer = [](std::vector<float>* w, std::vector<float>* b, int64_t in, int64_t out) {
     w->assign(static_cast<size_t>(in * out), 0.0f);
     b->assign(static_cast<size_t>(out), 0.0f);
@@ -218,16 +252,31 @@ NetParams::NetParams(NetArch a, int n)
   layer(&local1_w, &local1_b, in_dim, kLocalWidth);
   layer(&local2_w, &local2_b, kLocalWidth, kLocalWidth);
   layer(&local3_w, &local3_b, kLocalWidth, pooled);
+  if (a == NetArch::kGeneric) {
+    layer(&cluster1_w, &cluster1_b, kClusterIn, kClusterWidth);
+    layer(&cluster2_w, &cluster2_b, kClusterWidth, kGlobalPooled);
+  }
   layer(&fc1_w, &fc1_b, global_in, kFc1);
   layer(&fc2_w, &fc2_b, kFc1, kFc2);
   layer(&fc3_w, &fc3_b, kFc2, kNetOutputs);
 }
 
 std::vector<std::pair<std::string, std::vector<float>*>> NetParams::tensors() {
-  return {{"local1_weight", &local1_w}, {"local1_bias", &local1_b},   {"local2_weight", &local2_w},
-          {"local2_bias", &local2_b},   {"local3_weight", &local3_w}, {"local3_bias", &local3_b},
-          {"fc1_weight", &fc1_w},       {"fc1_bias", &fc1_b},         {"fc2_weight", &fc2_w},
-          {"fc2_bias", &fc2_b},         {"fc3_weight", &fc3_w},       {"fc3_bias", &fc3_b}};
+  std::vector<std::pair<std::string, std::vector<float>*>> t = {
+      {"local1_weight", &local1_w}, {"local1_bias", &local1_b},   {"local2_weight", &local2_w},
+      {"local2_bias", &local2_b},   {"local3_weight", &local3_w}, {"local3_bias", &local3_b}};
+  if (arch == NetArch::kGeneric)
+    t.insert(t.end(), {{"cluster1_weight", &cluster1_w},
+                       {"cluster1_bias", &cluster1_b},
+                       {"cluster2_weight", &cluster2_w},
+                       {"cluster2_bias", &cluster2_b}});
+  t.insert(t.end(), {{"fc1_weight", &fc1_w},
+                     {"fc1_bias", &fc1_b},
+                     {"fc2_weight", &fc2_w},
+                     {"fc2_bias", &fc2_b},
+                     {"fc3_weight", &fc3_w},
+                     {"fc3_bias", &fc3_b}});
+  return t;
 }
 
 std::vector<std::pair<std::string, const std::vector<float>*>> NetParams::tensors() const {
@@ -248,6 +297,11 @@ double loss_and_gradients(const NetParams& params, const float* input, const flo
   if (shape.batch < 1 || shape.m < 1) throw std::invalid_argument("loss_and_gradients: empty batch");
   if (grads->arch != params.arch || grads->num_keypoints != params.num_keypoints)
     throw std::invalid_argument("loss_and_gradients: gradients of another network");
+  if (params.arch == NetArch::kGeneric &&
+      (shape.clusters < kGenericMinClusters || shape.clusters > kGenericMaxClusters))
+    throw std::invalid_argument(
+        "loss_and_gradients: a generic network takes " + std::to_string(kGenericMinClusters) + " to " +
+        std::to_string(kGenericMaxClusters) + " clusters, the batch has " + std::to_string(shape.clusters));
   threads = std::max(threads, 1);
 #ifdef PNPBENCH_TK_HAVE_NATIVE
   if (!portable && cpu::avx512())

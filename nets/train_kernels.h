@@ -29,6 +29,9 @@ struct NetParams {
   NetArch arch = NetArch::kGrouped;
   int num_keypoints = 0, in_dim = 0, pooled = 0, global_in = 0;
   std::vector<float> local1_w, local1_b, local2_w, local2_b, local3_w, local3_b;
+  // kGeneric only (empty otherwise, and not among tensors()): the MLP on [cluster feature, keypoint],
+  // 131 -> 128 (leaky ReLU) -> 256, max-pooled over the clusters.
+  std::vector<float> cluster1_w, cluster1_b, cluster2_w, cluster2_b;
   std::vector<float> fc1_w, fc1_b, fc2_w, fc2_b, fc3_w, fc3_b;
   // (name, array) in PoseNetImpl's registration order; the names are its parameter names.
   std::vector<std::pair<std::string, std::vector<float>*>> tensors();
@@ -45,14 +48,17 @@ using TrainWorkspacePtr = std::unique_ptr<TrainWorkspace, TrainWorkspaceDeleter>
 TrainWorkspacePtr make_train_workspace();
 
 struct BatchShape {
-  int batch = 0;  // B problems
-  int m = 0;      // candidates per cluster (every cluster padded to m)
+  int batch = 0;     // B problems
+  int m = 0;         // candidates per cluster (every cluster padded to m)
+  int clusters = 0;  // n clusters per problem of a kGeneric batch (other networks: their num_keypoints)
 };
 
 // The mean over the batch and the keypoints of || R(q) p + t - target || (reconstruction_loss of
 // nets/pose_net.h) and its gradient with respect to every parameter. input: [B][n][m][in_dim] floats
-// (encode_problem), target: [B][n][3] (encode_target), keypoints: [n][3] in the object frame. `threads`
-// OpenMP threads; the result does not depend on it. portable: force the portable kernels (for tests).
+// (encode_problem), target: [B][n][3] (encode_target), keypoints: [n][3] in the object frame; for kGeneric
+// target and keypoints are per problem, [B][n][3] (encode_generic_target, encode_generic_keypoints), and
+// the translation box is its own (translation_min(arch)). `threads` OpenMP threads; the result does not
+// depend on it. portable: force the portable kernels (for tests).
 double loss_and_gradients(const NetParams& params, const float* input, const float* target,
                           const float* keypoints, BatchShape shape, int threads, NetParams* grads,
                           TrainWorkspace* ws, bool portable = false);

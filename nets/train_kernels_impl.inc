@@ -342,6 +342,62 @@ void local_backward(const NetParams& P, const Dims& d, const float* dpool, const
   column_sums(dh1.data(), na, kLocalWidth, part + d.off_b1);
 }
 
+// kGeneric's forward pass over the clusters of sample s, from its cluster features pooled [n][C]: the MLP on
+// z = [feature, keypoint] (the keypoint from the cluster's first input row), 131 -> 128 (leaky ReLU) ->
+// 256, and the max over the clusters plus the bias into global [256] (the sum as LocalMlp::pool's and
+// dense_rows', so that inference computes the same bits). Keeps z, c1 and the maximising clusters.
+void cluster_forward(const NetParams& P, const Dims& d, const float* input, int s, const float* pooled,
+                     SampleState* st, float* global) {
+  thread_local std::vector<float> best;
+  best.resize(kGlobalPooled);
+  for (int k = 0; k < d.n; ++k) {
+    float* z = st->z.data() + static_cast<size_t>(k) * kClusterIn;
+    std::copy(pooled + static_cast<size_t>(k) * d.C, pooled + static_cast<size_t>(k + 1) * d.C, z);
+    const float* x = input + ((static_cast<size_t>(s) * d.n + k) * d.rows) * d.dim;
+    std::copy(x, x + 3, z + d.C);
+  }
+  Gemm c1;
+  c1.M = d.n, c1.N = kClusterWidth, c1.K = kClusterIn, c1.A = st->z.data(), c1.a_i = kClusterIn, c1.a_p = 1;
+  c1.B = P.cluster1_w.data(), c1.ldb = kClusterWidth, c1.C = st->c1.data(), c1.ldc = kClusterWidth;
+  c1.bias = P.cluster1_b.data(), c1.slope = kLeakySlope;
+  gemm(c1, 1);
+  pool_argmax(st->c1.data(), d.n, kClusterWidth, P.cluster2_w.data(), kGlobalPooled, best.data(),
+              st->cluster_of.data());
+  for (int c = 0; c < kGlobalPooled; ++c) global[c] = best[c] + P.cluster2_b[c];
+}
+
+// Its backward pass: from dglobal [256], the sample's parts of the cluster MLP's gradients and
+// st->dcluster, the gradient of its cluster features. c1t: cluster1_w transposed ([128][131]), c2t:
+// cluster2_w transposed ([256][128]).
+void cluster_backward(const Dims& d, const float* dglobal, const float* c1t, const float* c2t,
+                      SampleState* st, float* part) {
+  thread_local std::vector<float> dc1;
+  dc1.assign(static_cast<size_t>(d.n) * kClusterWidth, 0.0f);
+  float* dc2t = part + d.off_c2t;
+  std::fill(dc2t, dc2t + static_cast<size_t>(kGlobalPooled) * kClusterWidth, 0.0f);
+  float* db2 = part + d.off_c2b;
+  std::fill(db2, db2 + kGlobalPooled, 0.0f);
+  for (int c = 0; c < kGlobalPooled; ++c) {
+    const float g = dglobal[c];
+    const int k = st->cluster_of[c];
+    axpy(g, c2t + static_cast<size_t>(c) * kClusterWidth, dc1.data() + static_cast<size_t>(k) * kClusterWidth,
+         kClusterWidth);
+    axpy(g, st->c1.data() + static_cast<size_t>(k) * kClusterWidth,
+         dc2t + static_cast<size_t>(c) * kClusterWidth, kClusterWidth);
+    db2[c] += g;
+  }
+  leaky_backward(st->c1.data(), dc1.data(), int64_t{d.n} * kClusterWidth, kLeakySlope);
+  Gemm w1;  // dW = z^T dz1
+  w1.M = kClusterIn, w1.N = kClusterWidth, w1.K = d.n, w1.A = st->z.data(), w1.a_i = 1, w1.a_p = kClusterIn;
+  w1.B = dc1.data(), w1.ldb = kClusterWidth, w1.C = part + d.off_c1w, w1.ldc = kClusterWidth;
+  gemm(w1, 1);
+  column_sums(dc1.data(), d.n, kClusterWidth, part + d.off_c1b);
+  Gemm dz;  // dz = dz1 W^T, its first C columns (the keypoint's are an input's)
+  dz.M = d.n, dz.N = d.C, dz.K = kClusterWidth, dz.A = dc1.data(), dz.a_i = kClusterWidth, dz.a_p = 1;
+  dz.B = c1t, dz.ldb = kClusterIn, dz.C = st->dcluster.data(), dz.ldc = d.C;
+  gemm(dz, 1);
+}
+
 // sum[e] = parts[0][e] + parts[1][e] + ... in sample order, e < n.
 void reduce_parts(const std::vector<SampleState>& samples, int64_t n, float* sum, int threads) {
 #pragma omp parallel for num_threads(threads) schedule(static)
@@ -362,14 +418,22 @@ double step_impl(const NetParams& P, const float* input, const float* target, co
   ws->prepare(d, B);
   // Shared MLP and max-pool, one sample per task.
   float* pooled = ws->pooled.data();
+  // kGeneric: then the cluster MLP and the max-pool over the clusters, on the same thread.
+  float* const fc_in = d.generic ? ws->global.data() : pooled;
+  float* const dfc_in = d.generic ? ws->dglobal.data() : ws->dpool.data();
 #pragma omp parallel for num_threads(threads) schedule(static)
-  for (int s = 0; s < B; ++s) local_forward(P, d, input, s, &ws->samples[s], pooled);
+  for (int s = 0; s < B; ++s) {
+    local_forward(P, d, input, s, &ws->samples[s], pooled);
+    if (d.generic)
+      cluster_forward(P, d, input, s, pooled + static_cast<size_t>(s) * d.n * d.C, &ws->samples[s],
+                      fc_in + static_cast<size_t>(s) * kGlobalPooled);
+  }
 
   // FC layers, on one thread: about 4 % of the work, in many small products whose barriers would cost
   // more than they save on a loaded machine.
   const int GI = P.global_in;
   Gemm f1;
-  f1.M = B, f1.N = kFc1, f1.K = GI, f1.A = pooled, f1.a_i = GI, f1.a_p = 1, f1.B = P.fc1_w.data();
+  f1.M = B, f1.N = kFc1, f1.K = GI, f1.A = fc_in, f1.a_i = GI, f1.a_p = 1, f1.B = P.fc1_w.data();
   f1.ldb = kFc1, f1.C = ws->a1.data(), f1.ldc = kFc1, f1.bias = P.fc1_b.data(), f1.slope = kLeakySlope;
   gemm(f1, 1);
   Gemm f2;
@@ -388,7 +452,7 @@ double step_impl(const NetParams& P, const float* input, const float* target, co
   gemm(f3, 1);
 
   // Loss and its gradient with respect to the outputs.
-  const double loss = loss_backward(ws->out.data(), target, keypoints, B, d.n, ws->dout.data());
+  const double loss = loss_backward(ws->out.data(), target, keypoints, B, d.n, d.generic, ws->dout.data());
 
   // FC backward.
   Gemm g3;  // dW3 = a2^T dout (16 columns, 7 kept)
@@ -417,23 +481,33 @@ double step_impl(const NetParams& P, const float* input, const float* target, co
   gemm(d1, 1);
   leaky_backward(ws->a1.data(), ws->da1.data(), int64_t{B} * kFc1, kLeakySlope);
   Gemm g1;  // dW1 = f0^T dz1
-  g1.M = GI, g1.N = kFc1, g1.K = B, g1.A = pooled, g1.a_i = 1, g1.a_p = GI;
+  g1.M = GI, g1.N = kFc1, g1.K = B, g1.A = fc_in, g1.a_i = 1, g1.a_p = GI;
   g1.B = ws->da1.data(), g1.ldb = kFc1, g1.C = G->fc1_w.data(), g1.ldc = kFc1;
   gemm(g1, 1);
   column_sums(ws->da1.data(), B, kFc1, G->fc1_b.data());
   transpose(P.fc1_w.data(), GI, kFc1, ws->fc1t.data());  // [512][GI]
-  Gemm d0;                                               // dpool = dz1 W1^T
+  Gemm d0;                                               // dpool (kGeneric: dglobal) = dz1 W1^T
   d0.M = B, d0.N = GI, d0.K = kFc1, d0.A = ws->da1.data(), d0.a_i = kFc1, d0.a_p = 1;
-  d0.B = ws->fc1t.data(), d0.ldb = GI, d0.C = ws->dpool.data(), d0.ldc = GI;
+  d0.B = ws->fc1t.data(), d0.ldb = GI, d0.C = dfc_in, d0.ldc = GI;
   gemm(d0, 1);
 
   // Local backward, one sample per task, then the parts summed in sample order.
   transpose(P.local2_w.data(), kLocalWidth, kLocalWidth, ws->w2t.data());
   transpose(P.local3_w.data(), kLocalWidth, d.C, ws->w3t.data());
+  if (d.generic) {
+    transpose(P.cluster1_w.data(), kClusterIn, kClusterWidth, ws->c1t.data());
+    transpose(P.cluster2_w.data(), kClusterWidth, kGlobalPooled, ws->c2t.data());
+  }
 #pragma omp parallel for num_threads(threads) schedule(static)
-  for (int s = 0; s < B; ++s)
-    local_backward(P, d, ws->dpool.data() + static_cast<size_t>(s) * GI, ws->w2t.data(), ws->w3t.data(),
-                   ws->samples[s], ws->samples[s].part.data());
+  for (int s = 0; s < B; ++s) {
+    SampleState& st = ws->samples[s];
+    const float* dpool = dfc_in + static_cast<size_t>(s) * GI;
+    if (d.generic) {
+      cluster_backward(d, dpool, ws->c1t.data(), ws->c2t.data(), &st, st.part.data());
+      dpool = st.dcluster.data();
+    }
+    local_backward(P, d, dpool, ws->w2t.data(), ws->w3t.data(), st, st.part.data());
+  }
   reduce_parts(ws->samples, d.part_size, ws->sum.data(), threads);
   const float* sum = ws->sum.data();
   std::copy(sum + d.off_w1, sum + d.off_w1 + G->local1_w.size(), G->local1_w.data());
@@ -442,6 +516,12 @@ double step_impl(const NetParams& P, const float* input, const float* target, co
   std::copy(sum + d.off_b2, sum + d.off_b2 + kLocalWidth, G->local2_b.data());
   transpose(sum + d.off_w3t, d.C, kLocalWidth, G->local3_w.data());
   std::copy(sum + d.off_b3, sum + d.off_b3 + d.C, G->local3_b.data());
+  if (d.generic) {
+    std::copy(sum + d.off_c1w, sum + d.off_c1w + G->cluster1_w.size(), G->cluster1_w.data());
+    std::copy(sum + d.off_c1b, sum + d.off_c1b + kClusterWidth, G->cluster1_b.data());
+    transpose(sum + d.off_c2t, kGlobalPooled, kClusterWidth, G->cluster2_w.data());
+    std::copy(sum + d.off_c2b, sum + d.off_c2b + kGlobalPooled, G->cluster2_b.data());
+  }
   return loss;
 }
 

@@ -24,15 +24,36 @@ NetParams random_params(NetArch arch, uint32_t seed) {
   const int n = static_cast<int>(preset_keypoints(Preset::kPaper).size());
   NetParams p(arch, n);
   std::mt19937 rng(seed);
-  const int fan_in[] = {p.in_dim,    p.in_dim,    kLocalWidth, kLocalWidth, kLocalWidth, kLocalWidth,
-                        p.global_in, p.global_in, 512,         512,         256,         256};
-  int i = 0;
-  for (auto& t : p.tensors()) {
-    const float bound = 1.0f / std::sqrt(static_cast<float>(fan_in[i++]));
+  auto tensors = p.tensors();
+  // (weight, bias) pairs: a layer's fan-in is its weight's size over its bias's.
+  for (size_t i = 0; i < tensors.size(); i += 2) {
+    const size_t fan_in = tensors[i].second->size() / tensors[i + 1].second->size();
+    const float bound = 1.0f / std::sqrt(static_cast<float>(fan_in));
     std::uniform_real_distribution<float> u(-bound, bound);
-    for (float& v : *t.second) v = u(rng);
+    for (size_t j = i; j < i + 2; ++j)
+      for (float& v : *tensors[j].second) v = u(rng);
   }
   return p;
+}
+
+// `p` with n clusters, for the generic network: its first n, or for more than it has, its clusters again
+// with their keypoints shifted by (3, 0, 0) (another keypoint set; the image data repeat).
+Problem with_clusters(const Problem& p, int n) {
+  Problem q = p;
+  q.scene.clear();
+  for (int k = 0; q.num_keypoints() < n; ++k) {
+    q.keypoints_obj.push_back(p.keypoints_obj[k] + Eigen::Vector3d(3, 0, 0));
+    q.corrs.insert(q.corrs.end(), p.corrs.begin() + p.cluster_begin[k],
+                   p.corrs.begin() + p.cluster_begin[k + 1]);
+    q.is_outlier.insert(q.is_outlier.end(), p.is_outlier.begin() + p.cluster_begin[k],
+                        p.is_outlier.begin() + p.cluster_begin[k + 1]);
+    q.cluster_begin.push_back(static_cast<int>(q.corrs.size()));
+  }
+  q.keypoints_obj.resize(n);
+  q.cluster_begin.resize(n + 1);
+  q.corrs.resize(q.cluster_begin[n]);
+  q.is_outlier.resize(q.cluster_begin[n]);
+  return q;
 }
 
 struct Batch {
@@ -40,22 +61,31 @@ struct Batch {
   BatchShape shape;
 };
 
-// B problems of the paper preset (5 px, 20 % outliers), m candidates per cluster, encoded for `arch`.
+// B problems of the paper preset (5 px, 20 % outliers), m candidates per cluster, encoded for `arch`
+// (kGeneric: their first `clusters` clusters, 0 for all, with per-problem targets and keypoints).
 // spread_inputs: the correspondences' features replaced by U(-0.5, 0.5) draws (the 3D keypoint columns of
 // the ungrouped nets kept), so that no two candidates of a cluster come within rounding of the same
 // maximum: the candidates of a real cluster lie a few pixels apart, and where two tie within float
 // rounding, LibTorch's products (another summation order) may pick the other one for the gradient.
-Batch make_batch(NetArch arch, int B, int m, bool spread_inputs = false) {
+Batch make_batch(NetArch arch, int B, int m, bool spread_inputs = false, int clusters = 0) {
   Batch b;
-  b.shape = {B, m};
   const std::vector<Eigen::Vector3d> kps = preset_keypoints(Preset::kPaper);
-  const int n = static_cast<int>(kps.size()), dim = net_input_dim(arch);
+  const bool generic = arch == NetArch::kGeneric;
+  const int n = clusters > 0 ? clusters : static_cast<int>(kps.size()), dim = net_input_dim(arch);
+  b.shape = {B, m, n};
   b.input.resize(static_cast<size_t>(B) * n * m * dim);
   b.target.resize(static_cast<size_t>(B) * n * 3);
+  if (generic) b.keypoints.resize(b.target.size());
   for (int i = 0; i < B; ++i) {
-    const Problem p = testing::make_problem(5.0, 0.2, i, CorrType::kPoint, Preset::kPaper, m);
+    const Problem p =
+        with_clusters(testing::make_problem(5.0, 0.2, i, CorrType::kPoint, Preset::kPaper, m), n);
     encode_problem(p, arch, m, b.input.data() + static_cast<size_t>(n) * m * dim * i);
-    encode_target(p, b.target.data() + static_cast<size_t>(n) * 3 * i);
+    if (generic) {
+      encode_generic_target(p, b.target.data() + static_cast<size_t>(n) * 3 * i);
+      encode_generic_keypoints(p, b.keypoints.data() + static_cast<size_t>(n) * 3 * i);
+    } else {
+      encode_target(p, b.target.data() + static_cast<size_t>(n) * 3 * i);
+    }
   }
   if (spread_inputs) {
     std::mt19937 rng(9);
@@ -63,8 +93,9 @@ Batch make_batch(NetArch arch, int B, int m, bool spread_inputs = false) {
     for (size_t i = 0; i < b.input.size(); ++i)
       if (static_cast<int>(i % dim) >= dim - 4) b.input[i] = u(rng);
   }
-  for (const Eigen::Vector3d& k : kps)
-    for (int i = 0; i < 3; ++i) b.keypoints.push_back(static_cast<float>(k[i]));
+  if (!generic)
+    for (const Eigen::Vector3d& k : kps)
+      for (int i = 0; i < 3; ++i) b.keypoints.push_back(static_cast<float>(k[i]));
   return b;
 }
 
@@ -88,7 +119,7 @@ bool same_bits(const NetParams& a, const NetParams& b) {
   return true;
 }
 
-const NetArch kArchs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide};
+const NetArch kArchs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide, NetArch::kGeneric};
 
 #if PNPBENCH_WITH_TORCH
 // m = 23: neither the clusters (grouped) nor the 184 rows of an ungrouped problem fill whole 6-row tiles.
@@ -109,6 +140,28 @@ TEST(TrainKernels, GradientsMatchLibTorchAutograd) {
       // gradient is taken in double here). Measured: 0.8e-6 to 2.4e-6 of each tensor's largest entry.
       const double err = relative_error(*to[t].second, *tr[t].second);
       EXPECT_LT(err, 3e-6) << to_string(arch) << " " << to[t].first;
+    }
+  }
+}
+
+// The generic network's cluster MLP and max-pool over the clusters on batches of 4, 5 and 16 clusters
+// (with_clusters).
+TEST(TrainKernels, GenericGradientsMatchLibTorchAutogradForAnyClusterCount) {
+  const NetParams params = random_params(NetArch::kGeneric, 14);
+  for (const int n : {4, 5, 16}) {
+    const Batch b = make_batch(NetArch::kGeneric, 4, 23, true, n);
+    NetParams ours(NetArch::kGeneric, params.num_keypoints), ref = ours;
+    TrainWorkspacePtr ws = make_train_workspace();
+    const double loss = loss_and_gradients(params, b.input.data(), b.target.data(), b.keypoints.data(),
+                                           b.shape, 2, &ours, ws.get());
+    const double ref_loss = reference_loss_and_gradients(params, b.input.data(), b.target.data(),
+                                                         b.keypoints.data(), b.shape, &ref);
+    EXPECT_NEAR(loss, ref_loss, 1e-6 * ref_loss) << n;
+    const auto to = ours.tensors(), tr = ref.tensors();
+    for (size_t t = 0; t < to.size(); ++t) {
+      EXPECT_LT(relative_error(*to[t].second, *tr[t].second), 3e-6) << n << " " << to[t].first;
+      EXPECT_GT(relative_error(std::vector<float>(tr[t].second->size(), 0.0f), *tr[t].second), 0.5)
+          << n << " " << to[t].first << ": a gradient of zeros";
     }
   }
 }
