@@ -24,10 +24,13 @@ constexpr int kInferenceBatch = 256;
 
 // The (named scene, correspondence type) pairs a learned solver looks for shipped weights of, in this order:
 // every named scene (synth/scene.h; the paper scene's files are required, the others optional), point then
-// vector.
-std::vector<std::pair<std::string, CorrType>> shipped_contracts() {
+// vector. The generic network serves every scene: its files are those of the paper scene's name,
+// net-generic-TYPE.pnw.
+std::vector<std::pair<std::string, CorrType>> shipped_contracts(NetArch arch) {
   std::vector<std::pair<std::string, CorrType>> contracts;
-  for (const std::string& scene : scene_names())
+  const std::vector<std::string> scenes =
+      arch == NetArch::kGeneric ? std::vector<std::string>{"paper"} : scene_names();
+  for (const std::string& scene : scenes)
     for (const CorrType type : {CorrType::kPoint, CorrType::kVector}) contracts.emplace_back(scene, type);
   return contracts;
 }
@@ -80,7 +83,7 @@ class NetSolver : public Solver {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / count;
         for (size_t i = 0; i < count; ++i) {
           Estimate& e = out[todo[which][b + i]];
-          const Pose pose = decode_pose(raw.data() + i * kNetOutputs);
+          const Pose pose = decode_pose(net.contract.arch, raw.data() + i * kNetOutputs, *chunk[i]);
           e.success = true;
           e.R = pose.R;
           e.t = pose.t;
@@ -151,7 +154,7 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
     nets.push_back(load_for(arch, params.get_string("weights", "")));
   } else {
     std::string missing;
-    for (const auto& [scene, type] : shipped_contracts()) {
+    for (const auto& [scene, type] : shipped_contracts(arch)) {
       const std::string path = default_weights_path(arch, type, scene);
       if (std::filesystem::exists(path)) {
         nets.push_back(load_for(arch, path));
@@ -173,7 +176,7 @@ std::unique_ptr<Solver> make_net_solver(NetArch arch, const SolverParams& params
 std::vector<std::string> weight_files(NetArch arch, const SolverParams& params) {
   if (params.has("weights")) return {params.get_string("weights", "")};
   std::vector<std::string> paths;
-  for (const auto& [scene, type] : shipped_contracts())
+  for (const auto& [scene, type] : shipped_contracts(arch))
     if (std::string path = default_weights_path(arch, type, scene); std::filesystem::exists(path))
       paths.push_back(std::move(path));
   return paths;
@@ -219,18 +222,25 @@ void register_net_solvers(SolverRegistry& registry) {
   const char* const what[] = {
       "Grouped network g of Hu et al. 2020: per-cluster max-pool, pose regressed from the 8 cluster features",
       "Ungrouped ablation: 3D keypoint appended to each correspondence, one max-pool over all (128 wide)",
-      "Ungrouped ablation with a 1024-wide pooled feature (width-matched to the grouped concatenation)"};
-  const NetArch archs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide};
+      "Ungrouped ablation with a 1024-wide pooled feature (width-matched to the grouped concatenation)",
+      "Generic network, one set of weights for any object: clusters with their 3D keypoints (4 to 16, any "
+      "order), a max-pool per cluster, a cluster MLP, a max-pool over the clusters"};
+  const NetArch archs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide,
+                           NetArch::kGeneric};
   // Loose guards for the property suite (max err3d over the diameter on its 10 noiseless problems), set with
   // the first 128 000-sample weights (grouped 0.335 point, 0.339 vector; ungrouped 1.24; wide 0.569); the
   // shipped networks are held to tight bounds by tests/test_solvers.cc, ShippedNetworks.
-  const double bound[] = {0.5, 1.6, 0.8};
-  for (int i = 0; i < 3; ++i) {
+  // net-generic has no trained weights yet (issue 27): its bound is a placeholder as loose as ungrouped's.
+  const double bound[] = {0.5, 1.6, 0.8, 1.6};
+  for (int i = 0; i < 4; ++i) {
     const NetArch arch = archs[i];
+    const std::string files =
+        arch == NetArch::kGeneric
+            ? "-TYPE.pnw, for every scene"
+            : "-TYPE.pnw and, for the reference and planar scenes, " + solver_name(arch) + "-SCENE-TYPE.pnw";
     registry.add({solver_name(arch),
                   std::string(what[i]) + "; option weights=FILE (default results/models/" +
-                      solver_name(arch) + "-TYPE.pnw and, for the reference and planar scenes, " +
-                      solver_name(arch) + "-SCENE-TYPE.pnw), precision=fp32|bf16",
+                      solver_name(arch) + files + "), precision=fp32|bf16",
                   {"weights", "batch", "precision"},
                   [arch](const SolverParams& p) { return make_net_solver(arch, p); },
                   bound[i],
@@ -248,7 +258,7 @@ std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, i
   set_torch_threads(threads);
   torch::manual_seed(0);
   LoadedNet net;
-  net.contract = NetContract{arch, type, named_scene("paper")};
+  net.contract = make_contract(arch, type, named_scene("paper"));
   net.net = PoseNet(arch, static_cast<int>(net.contract.scene.keypoints.size()));
   net.net->eval();
   std::vector<LoadedNet> nets;

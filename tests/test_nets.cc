@@ -11,9 +11,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <random>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "experiments/config.h"
@@ -399,7 +401,8 @@ TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
 // 1, equals an uninterrupted run on 2 threads bit for bit (the kernels' sums do not depend on the thread
 // count, and the checkpoint carries Adam's state exactly).
 TEST_F(Nets, ResumeOnAnotherThreadCountEqualsAnUninterruptedRun) {
-  for (const NetArch arch : {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide})
+  for (const NetArch arch :
+       {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide, NetArch::kGeneric})
     for (const CorrType type : {CorrType::kPoint, CorrType::kVector}) {
       const std::string tag = to_string(arch) + "_" + to_string(type);
       TrainConfig whole = tiny_config("whole_" + tag, arch, 12);
@@ -509,6 +512,184 @@ TEST_F(Nets, ShippedNetworksServeTheProblemsOfTheirPreset) {
   EXPECT_EQ(served[1].t, b.t);
   // The paper network's pose of the cube's problem would be another one.
   EXPECT_NE(paper_alone->solve(cube).t, b.t);
+}
+
+// Issue 27: net-generic, one network for any object. A tiny one trained on the paper scene, shared by the
+// tests of this suite.
+class GenericNet : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    register_all_solvers();
+    config_ = new TrainConfig(tiny_config("generic", NetArch::kGeneric, 20));
+    train(*config_, {false, 0, false});
+  }
+  static void TearDownTestSuite() { delete config_; }
+  static std::unique_ptr<Solver> solver(const std::string& weights) {
+    SolverParams p;
+    p.values["weights"] = weights;
+    return SolverRegistry::instance().make("net-generic", p);
+  }
+  // The trained network's weight file with another keypoint-scale range.
+  static std::string with_scale_range(const std::string& name, double lo, double hi) {
+    NetFile f = read_net_file(config_->out);
+    f.meta["keypoint_scale_min"] = toml_double(lo);
+    f.meta["keypoint_scale_max"] = toml_double(hi);
+    const std::string path = tmp(name);
+    write_net_file(f, path);
+    return path;
+  }
+  static TrainConfig* config_;
+};
+TrainConfig* GenericNet::config_ = nullptr;
+
+void expect_invalid_argument(const std::function<void()>& f, const std::string& needle) {
+  const std::string e = testing::error_of<std::invalid_argument>(f);
+  EXPECT_NE(e.find(needle), std::string::npos) << "'" << e << "' lacks '" << needle << "'";
+  EXPECT_FALSE(e.empty());
+}
+
+// `p` with its clusters in the order `order` (order[k]: the old index of new cluster k), each with its
+// keypoint.
+Problem permuted_clusters(const Problem& p, const std::vector<int>& order) {
+  Problem q = p;
+  q.corrs.clear();
+  q.is_outlier.clear();
+  q.keypoints_obj.clear();
+  q.cluster_begin = {0};
+  for (const int k : order) {
+    q.keypoints_obj.push_back(p.keypoints_obj[k]);
+    q.corrs.insert(q.corrs.end(), p.corrs.begin() + p.cluster_begin[k],
+                   p.corrs.begin() + p.cluster_begin[k + 1]);
+    q.is_outlier.insert(q.is_outlier.end(), p.is_outlier.begin() + p.cluster_begin[k],
+                        p.is_outlier.begin() + p.cluster_begin[k + 1]);
+    q.cluster_begin.push_back(static_cast<int>(q.corrs.size()));
+  }
+  return q;
+}
+
+std::vector<int> iota(int n) {
+  std::vector<int> v(n);
+  for (int k = 0; k < n; ++k) v[k] = k;
+  return v;
+}
+
+TEST_F(GenericNet, PermutingTheClustersWithTheirKeypointsGivesThePoseBitForBit) {
+  const auto net = solver(config_->out);
+  std::mt19937 rng(27);
+  for (uint64_t i = 0; i < 4; ++i) {
+    const Problem p = small_problem(4.0, i);
+    std::vector<int> order = iota(p.num_keypoints());
+    std::shuffle(order.begin(), order.end(), rng);
+    const Problem q = permuted_clusters(p, order);
+    ASSERT_EQ(q.validate(), "");
+    const Estimate a = net->solve(p), b = net->solve(q);
+    ASSERT_TRUE(a.success && b.success) << a.message << b.message;
+    EXPECT_EQ(a.R, b.R) << i;
+    EXPECT_EQ(a.t, b.t) << i;
+    // Not a constant: another problem's pose differs.
+    EXPECT_NE(a.t, net->solve(small_problem(4.0, i + 10)).t);
+  }
+}
+
+// Problems of 4 to 16 clusters in one batch (the file's scale range widened, so that the 5-cluster subset
+// and the doubled set fit): each pose is the one its problem gets alone, and a permutation's, bit for bit.
+TEST_F(GenericNet, AnyClusterCountFromFourToSixteenInOneBatch) {
+  const auto net = solver(with_scale_range("generic_wide.pnw", 0.1, 100));
+  const Problem p = small_problem(4.0, 3);
+  std::vector<int> doubled = iota(8);
+  doubled.insert(doubled.end(), doubled.begin(), doubled.end());
+  Problem sixteen = permuted_clusters(p, doubled);
+  for (int k = 8; k < 16; ++k) sixteen.keypoints_obj[k] += Eigen::Vector3d(3, 0, 0);
+  const std::vector<Problem> set = {
+      p, permuted_clusters(p, {0, 1, 2, 3}), permuted_clusters(p, {4, 2, 0, 6, 1}), sixteen,
+      permuted_clusters(sixteen, {15, 3, 9, 0, 1, 2, 4, 5, 6, 7, 8, 10, 11, 12, 13, 14})};
+  std::vector<const Problem*> ptrs;
+  for (const Problem& q : set) ptrs.push_back(&q);
+  const std::vector<Estimate> batch = net->solve_batch(ptrs, 2);
+  for (size_t i = 0; i < set.size(); ++i) {
+    const Estimate alone = net->solve(set[i]);
+    ASSERT_TRUE(batch[i].success && alone.success) << i << ": " << batch[i].message;
+    EXPECT_EQ(batch[i].R, alone.R) << i;
+    EXPECT_EQ(batch[i].t, alone.t) << i;
+  }
+  EXPECT_EQ(batch[4].R, batch[3].R);
+  EXPECT_EQ(batch[4].t, batch[3].t);
+  EXPECT_NE(batch[1].t, batch[2].t);
+}
+
+TEST_F(GenericNet, RefusesClusterCountsOutsideFourToSixteenAndScalesOutsideItsTraining) {
+  const auto net = solver(config_->out);
+  const Problem p = small_problem(4.0, 0);
+  std::vector<int> seventeen = iota(8);
+  for (int k = 0; k < 9; ++k) seventeen.push_back(k % 8);
+  // The encoding refuses both naming the range; the solver fails each problem with the reason (3 clusters:
+  // the validity check of every solver's problems says it first).
+  const std::vector<std::tuple<Problem, std::string, std::string>> bad = {
+      {permuted_clusters(p, {0, 1, 2}),
+       "net-generic serves problems of 4 to 16 keypoint clusters, the problem has 3",
+       "a problem needs at least 4 keypoints, this one has 3"},
+      {permuted_clusters(p, seventeen),
+       "net-generic serves problems of 4 to 16 keypoint clusters, the problem has 17",
+       "net-generic serves problems of 4 to 16 keypoint clusters, the problem has 17"}};
+  for (const auto& [q, message, solver_message] : bad) {
+    const Estimate e = net->solve(q);
+    EXPECT_FALSE(e.success);
+    EXPECT_EQ(e.message, "net-generic: " + solver_message);
+    expect_invalid_argument(
+        [&] {
+          std::vector<float> input(static_cast<size_t>(q.num_keypoints()) * kM * 7);
+          encode_problem(q, NetArch::kGeneric, kM, input.data());
+        },
+        message);
+  }
+  // The paper scene's keypoints have one scale, the range of this network's training.
+  const double scale = keypoint_frame(p.keypoints_obj).scale;
+  const NetFile f = read_net_file(config_->out);
+  EXPECT_EQ(f.get("keypoint_scale_min"), toml_double(scale));
+  EXPECT_EQ(f.get("keypoint_scale_max"), toml_double(scale));
+  Problem big = p;
+  for (Eigen::Vector3d& k : big.keypoints_obj) k *= 2;
+  big.scene.clear();
+  Estimate e = net->solve(big);
+  EXPECT_FALSE(e.success);
+  EXPECT_NE(
+      e.message.find("net-generic was trained on keypoint sets of scale (diameter) 3.4641016151377544 to "
+                     "3.4641016151377544, the problem's keypoints have scale 6.928203230275509"),
+      std::string::npos)
+      << e.message;
+  // In a range that holds it, the same problem is served.
+  EXPECT_TRUE(solver(with_scale_range("generic_big.pnw", 1, 10))->solve(big).success);
+  expect_error([&] { solver(with_scale_range("generic_bad_range.pnw", 2, 1)); },
+               "keypoint_scale_min and keypoint_scale_max must satisfy 0 < min <= max");
+}
+
+// One set of weights for any scene: a problem of the reference scene (another object and camera) whose
+// keypoints have the paper's scale is served; the scene names of the file do not restrict it.
+TEST_F(GenericNet, ServesAnyCameraAndAnyObjectOfItsScaleRange) {
+  const auto net = solver(with_scale_range("generic_any.pnw", 0.1, 100));
+  const Problem cube = make_problem(3.0, 0.1, 1, CorrType::kPoint, Preset::kReference, kM);
+  const Estimate e = net->solve(cube);
+  EXPECT_TRUE(e.success) << e.message;
+  Problem cam = small_problem(1.0, 0);
+  cam.camera.fx = 500;
+  EXPECT_TRUE(net->solve(cam).success);
+  EXPECT_FALSE(net->solve(small_problem(1.0, 0, CorrType::kVector)).success);
+}
+
+TEST_F(GenericNet, WeightFilesRecordTheArchitectureAndWithoutWeightsItRefuses) {
+  const NetFile f = read_net_file(config_->out);
+  EXPECT_EQ(f.get("arch"), "generic");
+  EXPECT_EQ(f.get("normalisation"), kGenericNormalisation);
+  SolverParams grouped;
+  grouped.values["weights"] = config_->out;
+  expect_error([&] { SolverRegistry::instance().make("net-grouped", grouped); }, "holds a generic network");
+  const std::string dir = tmp("no_models");
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(setenv("PNPBENCH_MODELS_DIR", dir.c_str(), 1), 0);
+  expect_invalid_argument([&] { SolverRegistry::instance().make("net-generic", SolverParams{}); },
+                          "net-generic: no weights: option 'weights' is not set and no shipped "
+                          "weight file exists");
+  unsetenv("PNPBENCH_MODELS_DIR");
 }
 
 TEST(NetSolvers, DefaultWeightsNameTheFileAndTheCommand) {

@@ -15,6 +15,7 @@
 #include "tests/accuracy_regression.h"
 #include "tests/expect_error.h"
 #include "tests/planar_problems.h"
+#include "tests/registered_solvers.h"
 #include "tests/test_problems.h"
 
 namespace pnpbench {
@@ -23,11 +24,10 @@ namespace {
 using testing::make_problem;
 using testing::problem_for;
 
-// Every registered solver, and NAME+lm for each that takes point correspondences.
+// Every registered solver (that ships its weights), and NAME+lm for each that takes point correspondences.
 std::vector<std::string> registered_names() {
   register_all_solvers();
-  std::vector<std::string> names;
-  for (const SolverInfo& info : SolverRegistry::instance().list()) names.push_back(info.name);
+  std::vector<std::string> names = testing::makeable_solver_names();
   const size_t base_count = names.size();
   for (size_t i = 0; i < base_count; ++i) {
     try {

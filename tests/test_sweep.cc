@@ -19,6 +19,7 @@
 #include "tests/accuracy_regression.h"
 #include "tests/expect_error.h"
 #include "tests/planar_problems.h"
+#include "tests/registered_solvers.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -636,14 +637,13 @@ namespace {
 
 // Every solver of this build that the sweep may run, each a function of the problem: the registered solvers
 // (the learned ones too: a network's pose does not depend on its batch or the thread count), and NAME+lm of
-// each that takes point correspondences.
+// each that takes point correspondences (but a learned solver whose weights do not ship).
 std::vector<std::string> every_swept_solver() {
   register_all_solvers();
   std::vector<std::string> names;
-  for (const SolverInfo& info : SolverRegistry::instance().list()) {
-    names.push_back(info.name);
-    if (SolverRegistry::instance().make(info.name)->accepts(CorrType::kPoint))
-      names.push_back(info.name + "+lm");
+  for (const std::string& name : testing::makeable_solver_names()) {
+    names.push_back(name);
+    if (SolverRegistry::instance().make(name)->accepts(CorrType::kPoint)) names.push_back(name + "+lm");
   }
   return names;
 }

@@ -146,7 +146,7 @@ void add_train_commands(CLI::App& app, int* exit_code) {
       ->check(integer_flag(1, kMaxBenchRepeats));
   bench->add_option("--problems", bench_cli->problems, "Problems per inference repeat")
       ->check(integer_flag(1, kMaxBenchProblems));
-  bench->add_option("--arch", bench_cli->arch, "grouped, ungrouped or ungrouped-wide");
+  bench->add_option("--arch", bench_cli->arch, "grouped, ungrouped, ungrouped-wide or generic");
   bench->callback([bench_cli, exit_code] { *exit_code = run_bench(*bench_cli); });
 }
 
