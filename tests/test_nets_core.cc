@@ -2,6 +2,7 @@
 // inference kernels, the training config, the checkpoint reader and the pose decoding.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -314,6 +315,64 @@ TEST(NetFormat, DecodesTheProtocolTranslationBox) {
   EXPECT_NEAR(p.t.x(), -2.0, 1e-6);
   EXPECT_NEAR(p.t.y(), 2.0, 1e-6);
   EXPECT_NEAR(p.t.z(), 6.0, 1e-6);
+}
+
+// Issue 27: the generic network's frame and encoding. The frame of a keypoint set (bounding-box midpoint,
+// diameter) is the same bits in any order; the input is the keypoint in that frame and the image data
+// through K^-1 of the problem's camera; an output that encodes the true pose in the normalised frame
+// decodes back to it in the problem's units, and the normalised target is what that pose makes of the
+// normalised keypoints.
+TEST(NetFormat, TheGenericNetworkSeesKeypointsInTheirFrameAndImagesThroughKInverse) {
+  GeneratorOptions opts;
+  opts.cluster_size = 5;
+  opts.noise_px = 2.0;
+  Problem p = generate_problem(opts, 3, 0, 1);
+  p.camera.fx = 700;  // another camera: the encoding follows it
+  p.camera.cy = 250;
+  const KeypointFrame f = keypoint_frame(p.keypoints_obj);
+  EXPECT_NEAR(f.scale, 2 * std::sqrt(3.0), 1e-12);  // the paper scene's box, corners at +-1
+  EXPECT_LT(f.centre.norm(), 1e-12);
+  std::vector<Eigen::Vector3d> reversed(p.keypoints_obj.rbegin(), p.keypoints_obj.rend());
+  const KeypointFrame g = keypoint_frame(reversed);
+  EXPECT_EQ(g.scale, f.scale);
+  EXPECT_EQ(g.centre, f.centre);
+  // A shifted and scaled copy of the object has the same normalised keypoints.
+  Problem moved = p;
+  for (Eigen::Vector3d& k : moved.keypoints_obj) k = 3 * k + Eigen::Vector3d(1, -2, 5);
+  EXPECT_NEAR(keypoint_frame(moved.keypoints_obj).scale, 3 * f.scale, 1e-12);
+
+  const int n = p.num_keypoints(), m = 5, dim = net_input_dim(NetArch::kGeneric);
+  std::vector<float> in(static_cast<size_t>(n) * m * dim), in_moved = in;
+  encode_problem(p, NetArch::kGeneric, m, in.data());
+  encode_problem(moved, NetArch::kGeneric, m, in_moved.data());
+  for (size_t i = 0; i < in.size(); ++i) EXPECT_NEAR(in[i], in_moved[i], 1e-6) << i;
+  const Correspondence& c = p.corr(2, 1);
+  const float* row = in.data() + (2 * m + 1) * dim;
+  for (int i = 0; i < 3; ++i) EXPECT_FLOAT_EQ(row[i], static_cast<float>(p.keypoints_obj[2][i] / f.scale));
+  EXPECT_FLOAT_EQ(row[3], static_cast<float>((c.x - 320) / 700));
+  EXPECT_FLOAT_EQ(row[4], static_cast<float>((c.y - 250) / 800));
+  EXPECT_FLOAT_EQ(row[5], static_cast<float>(c.dx / 700));
+  EXPECT_FLOAT_EQ(row[6], static_cast<float>(c.dy / 800));
+
+  // The true pose of the moved object as a raw output, and back.
+  const KeypointFrame fm = keypoint_frame(moved.keypoints_obj);
+  const Pose& truth = moved.cam_from_obj;
+  const Eigen::Quaterniond q(truth.R);
+  const Eigen::Vector3d t_net = (truth.R * fm.centre + truth.t) / fm.scale;
+  const Eigen::Vector3d lo = translation_min(NetArch::kGeneric), hi = translation_max(NetArch::kGeneric);
+  float out[kNetOutputs] = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
+                            static_cast<float>(q.z())};
+  for (int i = 0; i < 3; ++i) out[4 + i] = static_cast<float>((t_net[i] - lo[i]) / (hi[i] - lo[i]) - 0.5);
+  const Pose back = decode_pose(NetArch::kGeneric, out, moved);
+  EXPECT_LT((back.R - truth.R).norm(), 1e-6);
+  EXPECT_LT((back.t - truth.t).norm(), 1e-5 * truth.t.norm());
+  std::vector<float> target(3 * n), kp(3 * n);
+  encode_generic_target(moved, target.data());
+  encode_generic_keypoints(moved, kp.data());
+  for (int k = 0; k < n; ++k) {
+    const Eigen::Vector3d x = truth.R * Eigen::Vector3d(kp[3 * k], kp[3 * k + 1], kp[3 * k + 2]) + t_net;
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(x[i], target[3 * k + i], 1e-5) << k;
+  }
 }
 
 // A checkpoint of a tiny grouped run at step 4 of 10, with an Adam state of the right size.
