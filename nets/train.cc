@@ -78,13 +78,12 @@ class Trainer {
     const size_t per = static_cast<size_t>(n_) * m * dim_;
     batch->input.resize(per * B);
     const size_t per_target = static_cast<size_t>(n_) * 3;
-    const bool generic = c_.arch == NetArch::kGeneric;
     batch->target.resize(per_target * B);
-    batch->keypoints.resize(generic ? per_target * B : 0);
+    batch->keypoints.resize(generic() ? per_target * B : 0);
     for (int i = 0; i < B; ++i) {
       const Problem p = training_sample(c_, step * B + i);
       encode_problem(p, c_.arch, m, batch->input.data() + per * i);
-      if (generic) {
+      if (generic()) {
         encode_generic_target(p, batch->target.data() + per_target * i);
         encode_generic_keypoints(p, batch->keypoints.data() + per_target * i);
       } else {

@@ -63,13 +63,15 @@ def cli(*args, check=True):
 
 
 def cli_error(*args):
-    """The one error line of a failing CLI call, without its 'pnpbench: error: ' prefix."""
+    """The error of a failing CLI call, without its 'pnpbench: error: ' prefix: its line and, for a message of
+    several lines (net-generic's list of missing weight files), the lines after it."""
     rc, _, err = cli(*args, check=False)
     assert rc != 0, "pnpbench %s should have failed" % " ".join(args)
-    line = err.strip().splitlines()[-1]
+    lines = err.strip().splitlines()
     prefix = "pnpbench: error: "
-    assert line.startswith(prefix), line
-    return line[len(prefix):]
+    starts = [i for i, line in enumerate(lines) if line.startswith(prefix)]
+    assert starts, lines[-1]
+    return "\n".join(lines[starts[-1]:])[len(prefix):]
 
 
 def read_estimates(path):
