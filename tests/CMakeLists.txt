@@ -96,6 +96,9 @@ foreach(case SummaryCsv Table Claims PlotSweep Paired CheckProse)
             "${PNPBENCH_TEST_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/test_plots.py" ${case}Test)
   set_tests_properties(Plots.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 endforeach()
+# Claims runs claims.py on the committed results/paper/, whose paired intervals (every level of eight figures,
+# from their per-problem errors) take about a minute on an idle core: more room on a loaded machine.
+set_tests_properties(Plots.Claims PROPERTIES TIMEOUT 600)
 
 # A sharded sweep on a real single-node Slurm (slurm-wlm and munge from Debian; skipped with a message
 # where they are not installed). It starts its own daemons on free loopback ports, so it runs alone.
