@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -39,14 +40,23 @@ std::string hex(uint64_t v) {
   return buf;
 }
 
-// The bytes of `pnpbench generate --samples N CONFIG`, hashed.
+// The problem records of a problems file, hashed: every line but the '#' lines and the end record, which
+// the file's version changed (v2, issue 28) while the problems stayed the same bytes.
+uint64_t records_digest(const std::string& path) {
+  std::istringstream in(file_contents(path));
+  uint64_t h = 0xcbf29ce484222325ULL;
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#' && line.rfind("end,", 0) != 0) h = fnv1a(line + "\n", h);
+  std::remove(path.c_str());
+  return h;
+}
+
+// The problems of `pnpbench generate --samples N CONFIG`, hashed.
 uint64_t generate_digest(SweepConfig config, int64_t samples) {
   config.samples = samples;
   const std::string path = temp_path("digest.csv");
   write_problems_csv(generate_problem_records(config), path);
-  const uint64_t h = fnv1a(file_contents(path));
-  std::remove(path.c_str());
-  return h;
+  return records_digest(path);
 }
 
 // The training samples and validation problems of a training config, written as a problems file.
@@ -67,9 +77,7 @@ uint64_t training_digest(const TrainConfig& config, int64_t samples) {
     }
   const std::string path = temp_path("digest_train.csv");
   write_problems_csv(records, path);
-  const uint64_t h = fnv1a(file_contents(path));
-  std::remove(path.c_str());
-  return h;
+  return records_digest(path);
 }
 
 bool is_train_config(const fs::path& path) { return path.filename().string().rfind("train_", 0) == 0; }
@@ -86,46 +94,49 @@ std::vector<std::string> committed_configs() {
 }
 
 // 3 problems per level (sweeps), 3 training samples and 3 validation problems per level (trainings), and
-// 200 per level of the noise sweep (every problem index below 200 of its 31 levels).
+// 200 per level of the noise sweep (every problem index below 200 of its 31 levels). The digests are of the
+// problem records alone since problems files became v2 (issue 28: a new header line and an end record);
+// recomputed then, after `generate` of every sweep config gave the same record lines with the v1 and the v2
+// build (their writer of a problem's records did not change).
 const std::map<std::string, std::string> kExpected = {
-    {"experiments/beyond/noise.toml", "87f45c8d4f483a5b"},
-    {"experiments/beyond/outliers.toml", "81141b09a8b80a16"},
-    {"experiments/family/noise.toml", "87f45c8d4f483a5b"},
-    {"experiments/family/opencv_lm_noise.toml", "87f45c8d4f483a5b"},
-    {"experiments/family/opencv_lm_outliers.toml", "81141b09a8b80a16"},
-    {"experiments/family/opencv_vvs_noise.toml", "87f45c8d4f483a5b"},
-    {"experiments/family/opencv_vvs_outliers.toml", "81141b09a8b80a16"},
-    {"experiments/family/outliers.toml", "81141b09a8b80a16"},
-    {"experiments/noise_sweep.toml", "e27ad14a670a080d"},
-    {"experiments/noise_sweep.toml@200", "e32bfa583e7bd1ab"},
-    {"experiments/noise_sweep_nets.toml", "e27ad14a670a080d"},
-    {"experiments/noise_sweep_nets_bf16.toml", "e27ad14a670a080d"},
-    {"experiments/noiseless.toml", "dddeb65f330fc1d7"},
-    {"experiments/outlier_sweep.toml", "81141b09a8b80a16"},
-    {"experiments/overlap/seen.toml", "cb30d94ad2aaffe7"},
-    {"experiments/overlap/unseen.toml", "9181ea3e5b80b021"},
-    {"experiments/paper/clustering_noise.toml", "e27ad14a670a080d"},
-    {"experiments/paper/clustering_outliers.toml", "81141b09a8b80a16"},
-    {"experiments/paper/pvnet_noise.toml", "909e597b77fbde83"},
-    {"experiments/paper/pvnet_outliers.toml", "f6fd1c35d8bf8150"},
-    {"experiments/paper/ransac_noise.toml", "e27ad14a670a080d"},
-    {"experiments/paper/ransac_outliers.toml", "81141b09a8b80a16"},
-    {"experiments/paper/ransac_reference_noise.toml", "a455f55121fa34de"},
-    {"experiments/paper/ransac_reference_outliers.toml", "a219b88858f8a06f"},
+    {"experiments/beyond/noise.toml", "b2c010d438712f4f"},
+    {"experiments/beyond/outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/family/noise.toml", "b2c010d438712f4f"},
+    {"experiments/family/opencv_lm_noise.toml", "b2c010d438712f4f"},
+    {"experiments/family/opencv_lm_outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/family/opencv_vvs_noise.toml", "b2c010d438712f4f"},
+    {"experiments/family/opencv_vvs_outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/family/outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/noise_sweep.toml", "f2268857a2751ed1"},
+    {"experiments/noise_sweep.toml@200", "5cdd0d3b8ef2084f"},
+    {"experiments/noise_sweep_nets.toml", "f2268857a2751ed1"},
+    {"experiments/noise_sweep_nets_bf16.toml", "f2268857a2751ed1"},
+    {"experiments/noiseless.toml", "08e067715be84523"},
+    {"experiments/outlier_sweep.toml", "e3c0c44c57f647aa"},
+    {"experiments/overlap/seen.toml", "60b2c345bfaf88d3"},
+    {"experiments/overlap/unseen.toml", "b47e23235e3f52a5"},
+    {"experiments/paper/clustering_noise.toml", "f2268857a2751ed1"},
+    {"experiments/paper/clustering_outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/paper/pvnet_noise.toml", "687121aa77171ddf"},
+    {"experiments/paper/pvnet_outliers.toml", "c9a12270f9c34b74"},
+    {"experiments/paper/ransac_noise.toml", "f2268857a2751ed1"},
+    {"experiments/paper/ransac_outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/paper/ransac_reference_noise.toml", "d7931acea9641e2a"},
+    {"experiments/paper/ransac_reference_outliers.toml", "3b9f854027b0d60b"},
     // The planar and box scenes' sweeps, new with scenes: recorded when they were added (issue 24).
-    {"experiments/planar/noise.toml", "2ff4415caf4c132c"},
-    {"experiments/planar/outliers.toml", "a7be3d7585c20a39"},
-    {"experiments/scenes/box12_hd_noise.toml", "bf0efd6f76cad457"},
-    {"experiments/recipe/train_grouped_point_lr1e-3.toml", "d6455da185adfdbc"},
-    {"experiments/recipe/train_grouped_point_lr1e-4.toml", "d6455da185adfdbc"},
-    {"experiments/train_grouped_planar_point.toml", "7302b9b07830f42b"},
-    {"experiments/train_grouped_point.toml", "d6455da185adfdbc"},
-    {"experiments/train_grouped_reference_point.toml", "67ab56035f125614"},
-    {"experiments/train_grouped_vector.toml", "4009db570dffd354"},
-    {"experiments/train_ungrouped_point.toml", "d6455da185adfdbc"},
-    {"experiments/train_ungrouped_wide_point.toml", "d6455da185adfdbc"},
-    {"experiments/vector_noise_sweep.toml", "909e597b77fbde83"},
-    {"experiments/vector_outlier_sweep.toml", "f6fd1c35d8bf8150"},
+    {"experiments/planar/noise.toml", "f70a637483452ac8"},
+    {"experiments/planar/outliers.toml", "42e87f9c2be8e76d"},
+    {"experiments/scenes/box12_hd_noise.toml", "37338e936bbc4a4b"},
+    {"experiments/recipe/train_grouped_point_lr1e-3.toml", "3e655ece6d969a00"},
+    {"experiments/recipe/train_grouped_point_lr1e-4.toml", "3e655ece6d969a00"},
+    {"experiments/train_grouped_planar_point.toml", "bf7637f229188b5f"},
+    {"experiments/train_grouped_point.toml", "3e655ece6d969a00"},
+    {"experiments/train_grouped_reference_point.toml", "00911d7f27f81ca0"},
+    {"experiments/train_grouped_vector.toml", "f47df5a2b645a628"},
+    {"experiments/train_ungrouped_point.toml", "3e655ece6d969a00"},
+    {"experiments/train_ungrouped_wide_point.toml", "3e655ece6d969a00"},
+    {"experiments/vector_noise_sweep.toml", "687121aa77171ddf"},
+    {"experiments/vector_outlier_sweep.toml", "c9a12270f9c34b74"},
 };
 
 TEST(SceneDigest, CommittedConfigsGenerateTheSameProblemsAsBeforeScenes) {
