@@ -137,7 +137,7 @@ TEST(Cli, UsageErrorsAreOneLineAndExit2) {
   EXPECT_EQ(bad.rc, 1) << bad.out;
   EXPECT_EQ(bad.out, "pnpbench: error: " + ok +
                          ":1: unknown record 'seed = 5' (expected camera, pose, keypoint, "
-                         "corr or level)\n");
+                         "corr, level or end)\n");
 }
 
 // Issue 12: --threads 100000 crashed `sweep` and `solve` (20000 hung once); above 256 it is an error that
