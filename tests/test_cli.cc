@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "experiments/problem_io.h"
 #include "experiments/register_all.h"
 #include "tests/run_cli.h"
 #include "tests/temp_path.h"
@@ -245,18 +246,34 @@ TEST_F(ProblemFiles, MalformedFileNamesTheLine) {
 // a file cut short (even between two problems' lines) is an error; a file of before end records still reads.
 TEST_F(ProblemFiles, RecordsAreCheckedForMeaningAndACutFileIsAnError) {
   ASSERT_NE(problems_.find("\nend,6\n"), std::string::npos) << "the end record counts the problems";
+  // The reader's message on the file edited so (the reader the CLI's solve, score and sweep go through; a
+  // process per case would cost a second each).
+  const auto read_error = [&](const std::string& name, const std::string& text) {
+    write(tmp(name), text);
+    try {
+      pnpbench::read_problems_csv(tmp(name));
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const auto edited_error = [&](const std::string& name, const std::string& marker, const std::string& r) {
+    return read_error(name, edited(marker, r));
+  };
+  const auto expect_has = [](const std::string& message, const std::string& needle) {
+    EXPECT_NE(message.find(needle), std::string::npos) << "expected '" << needle << "' in: " << message;
+  };
   const size_t pose_at = problems_.find("\npose,1,") + 1;
   const std::string pose_line = problems_.substr(pose_at, problems_.find('\n', pose_at) - pose_at);
   const size_t level_at = problems_.find("\nlevel,1,") + 1;
   const std::string level_line = problems_.substr(level_at, problems_.find('\n', level_at) - level_at);
-  expect_error(solve_edited("pose2.csv", pose_line, pose_line + "\n" + pose_line),
-               "a second pose record for problem 1");
-  expect_error(solve_edited("level2.csv", level_line, level_line + "\n" + level_line),
-               "a second level record for problem 1");
-  expect_error(solve_edited("nanlevel.csv", "level,1,0,2,", "level,1,0,nan,"),
-               "noise_px nan is out of range");
-  expect_error(solve_edited("neglevel.csv", "level,1,0,2,", "level,1,0,-2,"), "noise_px -2 is out of range");
-  expect_error(solve_edited("ratio.csv", "level,1,0,2,0,", "level,1,0,2,1.5,"), "outlier_ratio");
+  expect_has(edited_error("pose2.csv", pose_line, pose_line + "\n" + pose_line),
+             "a second pose record for problem 1");
+  expect_has(edited_error("level2.csv", level_line, level_line + "\n" + level_line),
+             "a second level record for problem 1");
+  expect_has(edited_error("nanlevel.csv", "level,1,0,2,", "level,1,0,nan,"), "noise_px nan is out of range");
+  expect_has(edited_error("neglevel.csv", "level,1,0,2,", "level,1,0,-2,"), "noise_px -2 is out of range");
+  expect_has(edited_error("ratio.csv", "level,1,0,2,0,", "level,1,0,2,1.5,"), "outlier_ratio");
   // R scaled by 2: not a rotation; t negated: the object behind the camera.
   std::vector<std::string> f;
   {
@@ -268,25 +285,24 @@ TEST_F(ProblemFiles, RecordsAreCheckedForMeaningAndACutFileIsAnError) {
     for (int i = 2; i < 14; ++i) line += "," + cell(i, f[i]);
     return line;
   };
-  expect_error(solve_edited("scaled.csv", pose_line, pose_with([](int i, const std::string& v) {
-                              return i < 11 ? std::to_string(2 * std::stod(v)) : v;
-                            })),
-               "problem 1: the pose record's R is not a rotation");
-  expect_error(solve_edited("behind.csv", pose_line, pose_with([](int i, const std::string& v) {
-                              return i >= 11 ? std::to_string(-std::stod(v)) : v;
-                            })),
-               "at or behind the camera");
+  expect_has(edited_error("scaled.csv", pose_line, pose_with([](int i, const std::string& v) {
+                            return i < 11 ? std::to_string(2 * std::stod(v)) : v;
+                          })),
+             "problem 1: the pose record's R is not a rotation");
+  expect_has(edited_error("behind.csv", pose_line, pose_with([](int i, const std::string& v) {
+                            return i >= 11 ? std::to_string(-std::stod(v)) : v;
+                          })),
+             "at or behind the camera");
   // Cut short: without the end record (a cut between lines), and inside the last problem.
   const std::string no_end = problems_.substr(0, problems_.find("end,6\n"));
+  // The CLI's one line for it.
   write(tmp("cut.csv"), no_end);
   expect_error(run("solve --solver ransac-epnp --in " + tmp("cut.csv") + " --out " + tmp("e.csv")),
                "the file ends without its end record: it was cut short");
-  write(tmp("cut2.csv"), no_end.substr(0, no_end.rfind("\ncorr,5,") + 1));
-  expect_error(run("solve --solver ransac-epnp --in " + tmp("cut2.csv") + " --out " + tmp("e.csv")),
-               "cut short");
-  expect_error(solve_edited("count.csv", "end,6", "end,7"),
-               "the end record counts 7 problems, the file holds 6");
-  expect_error(solve_edited("after.csv", "end,6", "end,6\n" + pose_line), "a record after the end record");
+  expect_has(read_error("cut2.csv", no_end.substr(0, no_end.rfind("\ncorr,5,") + 1)), "cut short");
+  expect_has(edited_error("count.csv", "end,6", "end,7"),
+             "the end record counts 7 problems, the file holds 6");
+  expect_has(edited_error("after.csv", "end,6", "end,6\n" + pose_line), "a record after the end record");
   // A file of before end records (v1) reads, with a warning.
   std::string v1 = no_end;
   v1.replace(v1.find("problems v2"), 11, "problems v1");
@@ -717,7 +733,14 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
 // the summary CSV of the whole sweep, rows in the config's order; what does not belong to the sweep is
 // refused.
 TEST(Cli, SomeSolversJoinedAreTheWholeSweep) {
-  write(tmp("jn.toml"), kConfig);
+  const std::string jn = config_with("samples", "samples = 3");
+  // jn with its line that starts with `key` replaced.
+  const auto jn_with = [&](const std::string& key, const std::string& replacement) {
+    std::string text = jn;
+    const size_t at = text.find(key);
+    return text.replace(at, text.find('\n', at) - at, replacement);
+  };
+  write(tmp("jn.toml"), jn);
   const std::string cfg = "sweep --quiet --config " + tmp("jn.toml");
   ASSERT_EQ(run(cfg + " --threads 1 --out " + tmp("jn_all.csv")).rc, 0);
   ASSERT_EQ(run(cfg + " --solver ransac-epnp --out " + tmp("jn_epnp.csv")).rc, 0);
@@ -744,15 +767,15 @@ TEST(Cli, SomeSolversJoinedAreTheWholeSweep) {
                "--solver: solver 'magsac' is not one of the sweep's (ransac-epnp, ransac-p3p)");
   expect_error(run(cfg + " --solver ransac-p3p --solver ransac-p3p --out " + tmp("jn_x.csv")), "named twice");
   expect_error(run(join + tmp("jn_x.csv") + " " + tmp("jn_epnp.csv")), "cli_jn is in none of the files");
-  write(tmp("jn_other.toml"), config_with("values", "values = [0.0, 0.2]"));
+  write(tmp("jn_other.toml"), jn_with("values", "values = [0.0, 0.2]"));
   expect_error(run("join --config " + tmp("jn_other.toml") + " --out " + tmp("jn_x.csv") + " " +
                    tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv")),
                "no row at the sweep's level 2,0.2");
-  write(tmp("jn_seed.toml"), config_with("seed", "seed = 6"));
+  write(tmp("jn_seed.toml"), jn_with("seed", "seed = 6"));
   expect_error(run("join --config " + tmp("jn_seed.toml") + " --out " + tmp("jn_x.csv") + " " +
                    tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv")),
                "seed '5', the sweep's is '6'");
-  write(tmp("jn_one.toml"), config_with("solvers", "solvers = [\"ransac-epnp\"]"));
+  write(tmp("jn_one.toml"), jn_with("solvers", "solvers = [\"ransac-epnp\"]"));
   expect_error(
       run("join --config " + tmp("jn_one.toml") + " --out " + tmp("jn_x.csv") + " " + tmp("jn_all.csv")),
       "solver 'ransac-p3p' is not one of the sweep ");

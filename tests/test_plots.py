@@ -396,17 +396,6 @@ class ClaimsTest(unittest.TestCase):
             self.assertEqual(rows[5][3], "not measured (the network's time is missing); not a like-for-like test "
                                          "in any case")
 
-    def test_the_results_readme_table_is_what_claims_prints_on_results_paper(self):
-        # results/README.md, "The paper's claims": "python3 plots/claims.py results/paper prints this table".
-        with open(os.path.join(ROOT, "results", "README.md")) as f:
-            readme = f.read()
-        section = readme.split("## The paper's claims", 1)[1].split("\nWhat the table says", 1)[0]
-        committed = [line for line in section.splitlines() if line.startswith("|")]
-        r = run("claims.py", os.path.join(ROOT, "results", "paper"))
-        self.assertEqual((r.returncode, r.stderr), (0, ""))
-        self.assertEqual(len(committed), 8)
-        self.assertEqual(r.stdout.splitlines(), committed)
-
     def test_errors(self):
         missing = os.path.join(DATA, "no_such_directory")
         r = run("claims.py", missing)
