@@ -119,9 +119,9 @@ AtomicFile::AtomicFile(const std::string& path) : path_(path), target_(path) {
   // The temporary is TARGET.tmp.PID.N beside the target, or .pnpbench.tmp.PID.N in its folder where the
   // target's name is too long for the suffix: a name the file system takes is written whatever its length.
   bool short_name = false;
+  const fs::path dir = fs::path(target_).parent_path();
   for (int attempt = 0; fd_ < 0; ++attempt) {
     const std::string suffix = ".tmp." + std::to_string(getpid()) + "." + std::to_string(temp_counter++);
-    const fs::path dir = fs::path(target_).parent_path();
     tmp_ = short_name ? (dir / (".pnpbench" + suffix)).string() : target_ + suffix;
     fd_ = open(tmp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
     if (fd_ < 0 && errno == ENAMETOOLONG && !short_name) {

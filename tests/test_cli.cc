@@ -38,9 +38,11 @@ values = [0.0, 0.3]
 noise_px = 2
 )";
 
-// kConfig with its line that starts with `key` replaced by `replacement` (one or more lines).
-std::string config_with(const std::string& key, const std::string& replacement) {
-  std::string text = kConfig;
+// `base` (kConfig unless given) with its line that starts with `key` replaced by `replacement` (one or more
+// lines).
+std::string config_with(const std::string& key, const std::string& replacement,
+                        const std::string& base = kConfig) {
+  std::string text = base;
   const size_t at = text.find(key);
   return text.replace(at, text.find('\n', at) - at, replacement);
 }
@@ -734,12 +736,6 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
 // refused.
 TEST(Cli, SomeSolversJoinedAreTheWholeSweep) {
   const std::string jn = config_with("samples", "samples = 3");
-  // jn with its line that starts with `key` replaced.
-  const auto jn_with = [&](const std::string& key, const std::string& replacement) {
-    std::string text = jn;
-    const size_t at = text.find(key);
-    return text.replace(at, text.find('\n', at) - at, replacement);
-  };
   write(tmp("jn.toml"), jn);
   const std::string cfg = "sweep --quiet --config " + tmp("jn.toml");
   ASSERT_EQ(run(cfg + " --threads 1 --out " + tmp("jn_all.csv")).rc, 0);
@@ -767,15 +763,15 @@ TEST(Cli, SomeSolversJoinedAreTheWholeSweep) {
                "--solver: solver 'magsac' is not one of the sweep's (ransac-epnp, ransac-p3p)");
   expect_error(run(cfg + " --solver ransac-p3p --solver ransac-p3p --out " + tmp("jn_x.csv")), "named twice");
   expect_error(run(join + tmp("jn_x.csv") + " " + tmp("jn_epnp.csv")), "cli_jn is in none of the files");
-  write(tmp("jn_other.toml"), jn_with("values", "values = [0.0, 0.2]"));
+  write(tmp("jn_other.toml"), config_with("values", "values = [0.0, 0.2]", jn));
   expect_error(run("join --config " + tmp("jn_other.toml") + " --out " + tmp("jn_x.csv") + " " +
                    tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv")),
                "no row at the sweep's level 2,0.2");
-  write(tmp("jn_seed.toml"), jn_with("seed", "seed = 6"));
+  write(tmp("jn_seed.toml"), config_with("seed", "seed = 6", jn));
   expect_error(run("join --config " + tmp("jn_seed.toml") + " --out " + tmp("jn_x.csv") + " " +
                    tmp("jn_p3p.csv") + " " + tmp("jn_epnp.csv")),
                "seed '5', the sweep's is '6'");
-  write(tmp("jn_one.toml"), jn_with("solvers", "solvers = [\"ransac-epnp\"]"));
+  write(tmp("jn_one.toml"), config_with("solvers", "solvers = [\"ransac-epnp\"]", jn));
   expect_error(
       run("join --config " + tmp("jn_one.toml") + " --out " + tmp("jn_x.csv") + " " + tmp("jn_all.csv")),
       "solver 'ransac-p3p' is not one of the sweep ");

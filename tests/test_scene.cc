@@ -40,23 +40,22 @@ std::string hex(uint64_t v) {
   return buf;
 }
 
-// The problem records of a problems file, hashed: every line but the '#' lines and the end record, which
-// the file's version changed (v2, issue 28) while the problems stayed the same bytes.
-uint64_t records_digest(const std::string& path) {
+// The problem records of `records` written as a problems file, hashed: every line but the '#' lines and the
+// end record, which the file's version changed (v2, issue 28) while the problems stayed the same bytes.
+uint64_t records_digest(const std::vector<ProblemRecord>& records, const std::string& path) {
+  write_problems_csv(records, path);
   std::istringstream in(file_contents(path));
+  std::remove(path.c_str());
   uint64_t h = 0xcbf29ce484222325ULL;
   for (std::string line; std::getline(in, line);)
     if (!line.empty() && line[0] != '#' && line.rfind("end,", 0) != 0) h = fnv1a(line + "\n", h);
-  std::remove(path.c_str());
   return h;
 }
 
 // The problems of `pnpbench generate --samples N CONFIG`, hashed.
 uint64_t generate_digest(SweepConfig config, int64_t samples) {
   config.samples = samples;
-  const std::string path = temp_path("digest.csv");
-  write_problems_csv(generate_problem_records(config), path);
-  return records_digest(path);
+  return records_digest(generate_problem_records(config), temp_path("digest.csv"));
 }
 
 // The training samples and validation problems of a training config, written as a problems file.
@@ -75,9 +74,7 @@ uint64_t training_digest(const TrainConfig& config, int64_t samples) {
       r.problem = validation_problem(config, l, i);
       records.push_back(r);
     }
-  const std::string path = temp_path("digest_train.csv");
-  write_problems_csv(records, path);
-  return records_digest(path);
+  return records_digest(records, temp_path("digest_train.csv"));
 }
 
 bool is_train_config(const fs::path& path) { return path.filename().string().rfind("train_", 0) == 0; }
