@@ -20,7 +20,7 @@ namespace pnpbench {
 // kGeneric: one set of weights for any object (a two-level PointNet): each correspondence, in the camera's
 // normalised coordinates (K^-1), with its cluster's 3D keypoint (centred, unit diameter) through the shared
 // MLP, a max-pool per cluster, a second shared MLP on [cluster feature, keypoint], a max-pool over the
-// clusters and the FC layers. Invariant to the order of the clusters, for 4 to 16 of them.
+// clusters and the FC layers. Invariant to the order of the clusters, for 4 to 20 of them.
 enum class NetArch { kGrouped, kUngrouped, kUngroupedWide, kGeneric };
 
 std::string to_string(NetArch arch);
@@ -33,7 +33,7 @@ constexpr int kWidePooled = 1024;  // pooled width of kUngroupedWide
 constexpr float kLeakySlope = 0.1f;
 constexpr int kClusterWidth = 128;  // kGeneric: hidden width of the MLP on [cluster feature, keypoint]
 constexpr int kGlobalPooled = 256;  // kGeneric: its output width, max-pooled over the clusters
-constexpr int kGenericMinClusters = 4, kGenericMaxClusters = 16;
+constexpr int kGenericMinClusters = 4, kGenericMaxClusters = 20;
 // The normalisation the inputs are encoded with; stored in weight files and checked on load.
 extern const char* const kNormalisation;
 extern const char* const kGenericNormalisation;
@@ -74,7 +74,7 @@ Pose decode_pose(NetArch arch, const float* out, const Problem& problem);
 // network's scene by name, or it names none, and its camera and keypoints are the scene's. (The network's
 // input normalisation and output translation box are the protocol's, kNormalisation, whatever the scene.)
 // A kGeneric network fits any scene and camera: a problem fits when its type is the network's, it has 4 to
-// 16 clusters and its keypoints' scale (KeypointFrame) lies in the range the network was trained on.
+// 20 clusters and its keypoints' scale (KeypointFrame) lies in the range the network was trained on.
 struct NetContract {
   NetArch arch = NetArch::kGrouped;
   CorrType corr_type = CorrType::kPoint;
@@ -99,7 +99,7 @@ Scene scene_of_entries(const std::map<std::string, std::string>& meta);
 // Requires contract.check(problem) to be empty and every cluster to hold 1..m_pad candidates.
 // kGeneric: per candidate its cluster's keypoint in the KeypointFrame, then (x - cx) / fx, (y - cy) / fy and
 // the offset through K^-1 (vector: the unit direction * 0.5); throws std::invalid_argument for fewer than 4
-// or more than 16 clusters.
+// or more than 20 clusters.
 void encode_problem(const Problem& problem, NetArch arch, int m_pad, float* dst);
 // Keypoints in the camera frame under the ground truth, [n][3] floats (the regression target).
 void encode_target(const Problem& problem, float* dst);

@@ -223,7 +223,7 @@ void register_net_solvers(SolverRegistry& registry) {
       "Grouped network g of Hu et al. 2020: per-cluster max-pool, pose regressed from the 8 cluster features",
       "Ungrouped ablation: 3D keypoint appended to each correspondence, one max-pool over all (128 wide)",
       "Ungrouped ablation with a 1024-wide pooled feature (width-matched to the grouped concatenation)",
-      "Generic network, one set of weights for any object: clusters with their 3D keypoints (4 to 16, any "
+      "Generic network, one set of weights for any object: clusters with their 3D keypoints (4 to 20, any "
       "order), a max-pool per cluster, a cluster MLP, a max-pool over the clusters"};
   const NetArch archs[] = {NetArch::kGrouped, NetArch::kUngrouped, NetArch::kUngroupedWide,
                            NetArch::kGeneric};

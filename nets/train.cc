@@ -31,6 +31,7 @@ double seconds_since(Clock::time_point t0) {
 }
 
 struct Batch {
+  int n = 0;                     // keypoints (clusters) of every problem of the batch
   std::vector<float> input;      // [B, n, m, dim]
   std::vector<float> target;     // [B, n, 3]
   std::vector<float> keypoints;  // generic: [B, n, 3] (encode_generic_keypoints); else unused
@@ -53,7 +54,7 @@ class Trainer {
  public:
   explicit Trainer(const TrainConfig& config)
       : c_(config),
-        n_(static_cast<int>(config.scene.keypoints.size())),
+        n_(config.family ? config.family->count_max : static_cast<int>(config.scene.keypoints.size())),
         dim_(net_input_dim(config.arch)),
         keypoints_(keypoints_tensor(config.scene)) {
     set_torch_threads(c_.threads);
@@ -61,6 +62,10 @@ class Trainer {
     net_ = PoseNet(c_.arch, n_);
     optimizer_ = std::make_unique<torch::optim::Adam>(net_->parameters(), torch::optim::AdamOptions(c_.lr));
     contract_ = make_contract(c_.arch, c_.corr_type, c_.scene);
+    if (c_.family) {  // generic only: it serves the family's keypoint scales
+      contract_.keypoint_scale_min = c_.family->scale_min;
+      contract_.keypoint_scale_max = c_.family->scale_max;
+    }
     params_ = params_of(net_);
     grads_ = NetParams(c_.arch, n_);
     adam_ = make_adam_state(params_);
@@ -75,9 +80,10 @@ class Trainer {
 
   void make_batch(int64_t step, Batch* batch) const {
     const int B = c_.batch_size, m = c_.cluster_size;
-    const size_t per = static_cast<size_t>(n_) * m * dim_;
+    batch->n = batch_keypoints(c_, step);
+    const size_t per = static_cast<size_t>(batch->n) * m * dim_;
     batch->input.resize(per * B);
-    const size_t per_target = static_cast<size_t>(n_) * 3;
+    const size_t per_target = static_cast<size_t>(batch->n) * 3;
     batch->target.resize(per_target * B);
     batch->keypoints.resize(generic() ? per_target * B : 0);
     for (int i = 0; i < B; ++i) {
@@ -97,10 +103,10 @@ class Trainer {
   double train_step(int64_t step, Batch& batch, double* fwd_s = nullptr, double* bwd_s = nullptr) {
     if (!libtorch_) {
       const auto t0 = Clock::now();
-      const double loss =
-          loss_and_gradients(params_, batch.input.data(), batch.target.data(),
-                             generic() ? batch.keypoints.data() : keypoints_flat_.data(),
-                             BatchShape{c_.batch_size, c_.cluster_size, n_}, c_.threads, &grads_, ws_.get());
+      const double loss = loss_and_gradients(params_, batch.input.data(), batch.target.data(),
+                                             generic() ? batch.keypoints.data() : keypoints_flat_.data(),
+                                             BatchShape{c_.batch_size, c_.cluster_size, batch.n}, c_.threads,
+                                             &grads_, ws_.get());
       const auto t1 = Clock::now();
       adam_step(&params_, grads_, c_.lr_at(step), &adam_, c_.threads);
       module_stale_ = true;
@@ -112,12 +118,12 @@ class Trainer {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(c_.lr_at(step));
     const int64_t B = c_.batch_size;
     const torch::Tensor x =
-        torch::from_blob(batch.input.data(), {B, n_, c_.cluster_size, dim_}, torch::kFloat32);
-    const torch::Tensor target = torch::from_blob(batch.target.data(), {B, n_, 3}, torch::kFloat32);
+        torch::from_blob(batch.input.data(), {B, batch.n, c_.cluster_size, dim_}, torch::kFloat32);
+    const torch::Tensor target = torch::from_blob(batch.target.data(), {B, batch.n, 3}, torch::kFloat32);
     const auto t0 = Clock::now();
     optimizer_->zero_grad();
     const torch::Tensor kp =
-        generic() ? torch::from_blob(batch.keypoints.data(), {B, n_, 3}, torch::kFloat32) : keypoints_;
+        generic() ? torch::from_blob(batch.keypoints.data(), {B, batch.n, 3}, torch::kFloat32) : keypoints_;
     torch::Tensor loss = reconstruction_loss(net_->forward(x), kp, target, c_.arch);
     const auto t1 = Clock::now();
     loss.backward();

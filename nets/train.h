@@ -5,12 +5,14 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "nets/net_format.h"
 #include "nets/train_kernels.h"
 #include "synth/scene.h"
+#include "synth/scene_family.h"
 
 namespace pnpbench {
 
@@ -21,6 +23,10 @@ struct TrainConfig {
   // The scene the network is trained on (docs/reference.md, "Scenes"): the config's `preset` or [scene]
   // table, as for a sweep. Its weight file records it, and the network serves that scene's problems only.
   Scene scene = named_scene("paper");
+  // A generic network's alternative (docs/training.md, "Training on a family of scenes"): a [family] table,
+  // from which every sample draws a scene of its own (one keypoint count per batch) and every validation
+  // problem one of the validation stream's (held-out scenes). Exclusive with `preset` and [scene].
+  std::optional<SceneFamily> family;
   int cluster_size = 200;  // m of the training problems
   uint64_t seed = 0;       // initialisation and data stream
   int64_t samples = 0;     // budget (rounded up to whole batches)
@@ -62,10 +68,16 @@ int64_t first_lr_difference(const TrainConfig& a, const TrainConfig& b, int64_t 
 // integer): the config records of weight files and checkpoints.
 std::string toml_double(double v);
 
+// The keypoint count of the batch at `step`: the scene's, or for a family one drawn per batch.
+int batch_keypoints(const TrainConfig& config, int64_t step);
+
 // Sample g of a run of `config` (sigma ~ U[0, noise_max_px] and r ~ U[0, outlier_max] drawn from their own
 // stream, the problem from synth/'s training stream at level 0, index g) and problem i of its validation
 // level l (val_noise_px[l], val_outlier_ratio, from the validation stream of val_seed). Neither stream is one
-// a sweep can draw (synth/rng.h). Without LibTorch (nets/train_config.cc), for the tests of that.
+// a sweep can draw (synth/rng.h). With a family, sample g's scene is drawn from (seed, g) with the count of
+// its batch, and validation problem i's from (val_seed, i), the same scene at every level; a drawn scene
+// whose mask cannot give m cells is drawn again (the next attempt's seed). Without LibTorch
+// (nets/train_config.cc), for the tests of that.
 Problem training_sample(const TrainConfig& config, int64_t g);
 Problem validation_problem(const TrainConfig& config, int level, int64_t i);
 

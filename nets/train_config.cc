@@ -21,6 +21,36 @@ namespace pnpbench {
 
 using toml_config::fail;
 
+namespace {
+
+constexpr uint64_t kSceneTag = 0x7363656e65ULL, kCountTag = 0x636f756e74ULL;  // "scene", "count"
+
+// A problem of a scene drawn from `family`: the scene of seed derive_seed(scene_seed, attempt) for the
+// first attempt whose mask gives the problem its m cells within a few hundred poses.
+Problem family_problem(const SceneFamily& family, int n, uint64_t scene_seed, GeneratorOptions opts,
+                       uint64_t seed, uint64_t level, uint64_t index, Stream stream) {
+  constexpr int kAttempts = 100;
+  opts.max_redraws = 300;
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    opts.scene = family.draw(derive_seed(scene_seed, static_cast<uint64_t>(attempt)), n);
+    try {
+      return generate_problem(opts, seed, level, index, stream);
+    } catch (const std::runtime_error&) {
+      // Too few mask cells for m in this scene (an object far and small in a small image): the next one.
+    }
+  }
+  throw std::runtime_error("family: no scene of " + std::to_string(kAttempts) +
+                           " drawn gives cluster_size = " + std::to_string(opts.cluster_size) +
+                           " mask cells");
+}
+
+}  // namespace
+
+int batch_keypoints(const TrainConfig& config, int64_t step) {
+  if (!config.family) return static_cast<int>(config.scene.keypoints.size());
+  return config.family->draw_count(derive_seed(config.seed, kCountTag, static_cast<uint64_t>(step)));
+}
+
 Problem training_sample(const TrainConfig& config, int64_t g) {
   Rng rng(derive_seed(config.seed, 0x6e6f697365ULL, static_cast<uint64_t>(g)));
   GeneratorOptions opts;
@@ -29,6 +59,10 @@ Problem training_sample(const TrainConfig& config, int64_t g) {
   opts.cluster_size = config.cluster_size;
   opts.noise_px = rng.uniform(0.0, config.noise_max_px);
   opts.outlier_ratio = rng.uniform(0.0, config.outlier_max);
+  if (config.family)
+    return family_problem(*config.family, batch_keypoints(config, g / config.batch_size),
+                          derive_seed(config.seed, kSceneTag, static_cast<uint64_t>(g)), opts, config.seed, 0,
+                          static_cast<uint64_t>(g), Stream::kTraining);
   return generate_problem(opts, config.seed, 0, static_cast<uint64_t>(g), Stream::kTraining);
 }
 
@@ -39,17 +73,17 @@ Problem validation_problem(const TrainConfig& config, int level, int64_t i) {
   opts.cluster_size = config.cluster_size;
   opts.noise_px = config.val_noise_px.at(level);
   opts.outlier_ratio = config.val_outlier_ratio;
+  if (config.family) {
+    const int n =
+        config.family->draw_count(derive_seed(config.val_seed, kCountTag, static_cast<uint64_t>(i)));
+    return family_problem(
+        *config.family, n, derive_seed(config.val_seed, kSceneTag, static_cast<uint64_t>(i)), opts,
+        config.val_seed, static_cast<uint64_t>(level), static_cast<uint64_t>(i), Stream::kValidation);
+  }
   return generate_problem(opts, config.val_seed, level, static_cast<uint64_t>(i), Stream::kValidation);
 }
 
-std::string toml_double(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
+std::string toml_double(double v) { return toml_number(v); }
 
 namespace {
 
@@ -75,16 +109,27 @@ std::string TrainConfig::check() const {
     return range_error("cluster_size", 1, kMaxClusterSize);
   if (samples < 1 || samples > kMaxSamples) return range_error("samples", 1, kMaxSamples);
   if (batch_size < 1 || batch_size > kMaxBatchSize) return range_error("batch_size", 1, kMaxBatchSize);
-  const double batch_bytes = 2.0 * batch_size * static_cast<double>(scene.keypoints.size()) * cluster_size *
-                             net_input_dim(arch) * sizeof(float);
+  if (family && arch != NetArch::kGeneric)
+    return "a [family] of scenes trains a generic network only (arch = \"generic\"): the others know one "
+           "scene's keypoints";
+  if (family) {
+    const std::string err = family->check();
+    if (!err.empty()) return err;
+  }
+  // The largest keypoint count a batch can have.
+  const int n = family ? family->count_max : static_cast<int>(scene.keypoints.size());
+  const double batch_bytes =
+      2.0 * batch_size * static_cast<double>(n) * cluster_size * net_input_dim(arch) * sizeof(float);
   if (batch_bytes > kMaxBatchBytes)
     return "batch_size x cluster_size too large: two batches of input would take " +
            std::to_string(static_cast<int64_t>(batch_bytes / (1 << 20))) + " MiB (at most " +
            std::to_string(static_cast<int64_t>(kMaxBatchBytes / (1 << 20))) + ")";
-  const int n = static_cast<int>(scene.keypoints.size());
-  if (arch == NetArch::kGeneric && (n < kGenericMinClusters || n > kGenericMaxClusters))
+  const int n_min = family ? family->count_min : n;
+  if (arch == NetArch::kGeneric && (n_min < kGenericMinClusters || n > kGenericMaxClusters))
     return "a generic network takes " + std::to_string(kGenericMinClusters) + " to " +
-           std::to_string(kGenericMaxClusters) + " keypoints, the scene has " + std::to_string(n);
+           std::to_string(kGenericMaxClusters) + " keypoints, the " +
+           (family ? "family has " + std::to_string(n_min) + " to " + std::to_string(n)
+                   : "scene has " + std::to_string(n));
   if (!(lr > 0) || !std::isfinite(lr)) return "lr must be a finite number > 0";
   if (!(lr_gamma > 0 && lr_gamma <= 1)) return "lr_gamma must be in (0, 1]";
   for (double m : lr_milestones)
@@ -123,6 +168,18 @@ std::string TrainConfig::check() const {
   g.cluster_size = cluster_size;
   g.noise_px = noise_max_px;
   g.outlier_ratio = outlier_max;
+  if (family) {
+    // Every image of the family must hold m cells: its grid's with mask cells, its pixels otherwise.
+    const bool mask = std::find(family->cell_laws.begin(), family->cell_laws.end(), CellLaw::kMask) !=
+                      family->cell_laws.end();
+    for (const auto& [w, h] : family->images) {
+      const int st = family->stride;
+      const int64_t grid = static_cast<int64_t>((w - st / 2 + st - 1) / st) * ((h - st / 2 + st - 1) / st);
+      if (cluster_size > (mask ? grid : static_cast<int64_t>(w) * h))
+        return "cluster_size (m = " + std::to_string(cluster_size) + ") exceeds the cells of the " +
+               std::to_string(w) + " x " + std::to_string(h) + " image of family.images";
+    }
+  }
   return g.check();
 }
 
@@ -181,7 +238,7 @@ std::string TrainConfig::to_toml() const {
   // A named scene as it is: its name, as every record before scenes; any other: its table, at the end.
   const std::string scene_id = scene.canonical();
   const bool named = scene_id == scene.name;
-  if (named) os << "preset = \"" << scene.name << "\"\n";
+  if (named && !family) os << "preset = \"" << scene.name << "\"\n";
   os << "cluster_size = " << cluster_size << "\nseed = " << seed << "\nsamples = " << samples
      << "\nbatch_size = " << batch_size << "\nlr = " << toml_double(lr)
      << "\nlr_milestones = " << list(lr_milestones) << "\nlr_gamma = " << toml_double(lr_gamma)
@@ -192,7 +249,10 @@ std::string TrainConfig::to_toml() const {
      << "\nval_outlier_ratio = " << toml_double(val_outlier_ratio)
      << "\nval_noise_px = " << list(val_noise_px) << "\nout = " << toml_string(out)
      << "\nlog = " << toml_string(log) << "\ncheckpoint = " << toml_string(checkpoint) << "\n";
-  if (!named) os << scene.to_toml();
+  if (family)
+    os << family->to_toml();
+  else if (!named)
+    os << scene.to_toml();
   return os.str();
 }
 
@@ -223,7 +283,8 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
                                        "out",
                                        "log",
                                        "checkpoint",
-                                       "scene"};
+                                       "scene",
+                                       "family"};
   toml_config::reject_unknown_keys(root, known, "", source);
   // Required: what the run is. Optional: everything with a protocol default.
   const std::set<std::string> required = {"name", "arch", "corr_type", "seed", "samples", "out", "log"};
@@ -259,7 +320,14 @@ TrainConfig parse_train_config(const std::string& toml_text, const std::string& 
   } catch (const std::invalid_argument& e) {
     fail(source, e.what());
   }
-  c.scene = read_config_scene(root, source);
+  if (const toml::node* family = root.get("family")) {
+    if (root.get("preset") || root.get("scene"))
+      fail(source, "a [family] of scenes replaces 'preset' and [scene]: give one of them");
+    if (!family->is_table()) fail(source, "'family' must be a table");
+    c.family = read_scene_family(*family->as_table(), source);
+  } else {
+    c.scene = read_config_scene(root, source);
+  }
   integer("cluster_size", 1, kMaxClusterSize, &c.cluster_size);
   int64_t seed = 0;
   integer("seed", 0, std::numeric_limits<int64_t>::max(), &seed);

@@ -1,6 +1,7 @@
 #include "synth/generator.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
@@ -95,8 +96,39 @@ std::vector<Eigen::Vector2d> mask_cells(const Scene& scene, const Pose& pose) {
   // The camera centre and each ray in the object frame.
   const Eigen::Matrix3d Rt = pose.R.transpose();
   const Eigen::Vector3d origin = -(Rt * pose.t);
-  for (int v = stride / 2; v < cam.height; v += stride) {
-    for (int u = stride / 2; u < cam.width; u += stride) {
+  // Only the cells inside the image rectangle of the object's bounding box can be hit (the object lies in
+  // its box, and with the box in front of the camera the box's image lies within that of its corners), so
+  // the scan skips the others: the same cells in the same order, without testing the whole grid.
+  const Eigen::Vector3d& h = scene.object.half_extents;
+  double u_lo = 0, u_hi = cam.width, v_lo = 0, v_hi = cam.height;
+  bool bounded = true;
+  double bu_lo = 1e300, bu_hi = -1e300, bv_lo = 1e300, bv_hi = -1e300;
+  for (int i = 0; i < 8 && bounded; ++i) {
+    const Eigen::Vector3d x =
+        pose.apply({(i & 4) ? h.x() : -h.x(), (i & 2) ? h.y() : -h.y(), (i & 1) ? h.z() : -h.z()});
+    if (!(x.z() > 1e-9 * (1 + x.norm()))) {
+      bounded = false;  // a corner behind the camera: scan the whole grid
+      break;
+    }
+    const Eigen::Vector2d uv = cam.project(x);
+    bu_lo = std::min(bu_lo, uv.x());
+    bu_hi = std::max(bu_hi, uv.x());
+    bv_lo = std::min(bv_lo, uv.y());
+    bv_hi = std::max(bv_hi, uv.y());
+  }
+  if (bounded) {
+    u_lo = std::max(u_lo, bu_lo - 1);
+    u_hi = std::min(u_hi, bu_hi + 1);
+    v_lo = std::max(v_lo, bv_lo - 1);
+    v_hi = std::min(v_hi, bv_hi + 1);
+  }
+  // The first grid coordinate stride * i + stride / 2 at or above lo.
+  const auto first = [&](double lo) {
+    const int i = lo <= stride / 2 ? 0 : static_cast<int>(std::ceil((lo - stride / 2) / stride));
+    return i * stride + stride / 2;
+  };
+  for (int v = first(v_lo); v < cam.height && v <= v_hi; v += stride) {
+    for (int u = first(u_lo); u < cam.width && u <= u_hi; u += stride) {
       const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
       if (scene.object.ray_hits(origin, Rt * d)) cells.emplace_back(u, v);
     }

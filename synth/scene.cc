@@ -51,15 +51,7 @@ E parse_name(const Names<E> (&names)[N], const std::string& s, const std::string
   throw std::invalid_argument("unknown " + what + " '" + s + "' (expected " + accepted + ")");
 }
 
-// 17 significant digits: reads back as the same double.
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(17);
-  os << v;
-  std::string s = os.str();
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
+std::string num(double v) { return toml_number(v); }
 
 std::string vec(const Eigen::Vector3d& v) {
   return "[" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + "]";
@@ -123,6 +115,15 @@ bool plain_name(const std::string& s) {
 }
 
 }  // namespace
+
+std::string toml_number(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  std::string s = os.str();
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
 
 std::string scene_name_error(const std::string& name) {
   return plain_name(name)

@@ -104,6 +104,10 @@ struct Scene {
   bool operator!=(const Scene& other) const { return !(*this == other); }
 };
 
+// `v` as a TOML number that reads back as the same double (17 significant digits, ".0" where it would
+// read as an integer).
+std::string toml_number(double v);
+
 // Empty when `name` may name a scene (1 to 64 letters, digits, '_', '-' or '.'), else what is wrong.
 std::string scene_name_error(const std::string& name);
 

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "common/toml_config.h"
+#include "synth/scene_family.h"
 
 namespace pnpbench {
 namespace {
@@ -218,6 +219,64 @@ Scene read_scene_table(const toml::table& table, const std::string& source) {
                      "' is the name of a preset, and this scene is not that preset's: "
                      "give it a name of its own");
   return s;
+}
+
+SceneFamily read_scene_family(const toml::table& t, const std::string& source) {
+  const std::string w = "family.";
+  reject_unknown_keys(t,
+                      {"shapes", "aspect_min", "scale_min", "scale_max", "keypoint_laws", "count_min",
+                       "count_max", "images", "focal_min", "focal_max", "lateral", "distance_min",
+                       "distance_max", "max_tilt_deg", "cell_laws", "stride", "outlier_laws"},
+                      w, source);
+  SceneFamily f;
+  // A list of names of one law; an empty or misspelt one is an error naming the key.
+  const auto laws = [&](const char* key, auto parse, auto* dst) {
+    const toml::node* node = t.get(key);
+    if (!node) return;
+    const toml::array* a = node->as_array();
+    if (!a || a->empty()) fail(source, "key '" + w + key + "' must be a non-empty array of names");
+    dst->clear();
+    for (const toml::node& e : *a) {
+      const auto* name = e.as_string();
+      if (!name) fail(source, "key '" + w + key + "' must be an array of names");
+      try {
+        dst->push_back(parse(name->get()));
+      } catch (const std::invalid_argument& err) {
+        fail(source, "key '" + w + key + "': " + err.what());
+      }
+    }
+  };
+  laws("shapes", parse_object_shape, &f.shapes);
+  laws("keypoint_laws", parse_keypoint_law, &f.keypoint_laws);
+  laws("cell_laws", parse_cell_law, &f.cell_laws);
+  laws("outlier_laws", parse_outlier_law, &f.outlier_laws);
+  for (auto [key, dst] :
+       {std::pair{"aspect_min", &f.aspect_min}, std::pair{"scale_min", &f.scale_min},
+        std::pair{"scale_max", &f.scale_max}, std::pair{"focal_min", &f.focal_min},
+        std::pair{"focal_max", &f.focal_max}, std::pair{"lateral", &f.lateral},
+        std::pair{"distance_min", &f.distance_min}, std::pair{"distance_max", &f.distance_max},
+        std::pair{"max_tilt_deg", &f.max_tilt_deg}})
+    *dst = get_number(t, key, w, source, *dst);
+  for (auto [key, dst] : {std::pair{"count_min", &f.count_min}, std::pair{"count_max", &f.count_max},
+                          std::pair{"stride", &f.stride}}) {
+    const int64_t d = *dst;
+    *dst = static_cast<int>(toml_config::integer_value(t, key, w, source, &d, 1, 100000));
+  }
+  if (const toml::node* node = t.get("images")) {
+    const toml::array* a = node->as_array();
+    if (!a || a->empty()) fail(source, "key 'family.images' must be a non-empty array of [width, height]");
+    f.images.clear();
+    for (const toml::node& e : *a) {
+      const std::vector<double> v = toml_config::numbers(e, "family.images", source);
+      if (v.size() != 2 || v[0] != std::floor(v[0]) || v[1] != std::floor(v[1]) ||
+          !(v[0] >= 16 && v[0] <= 100000) || !(v[1] >= 16 && v[1] <= 100000))
+        fail(source, "key 'family.images' must hold [width, height] pairs of integers from 16 to 100000");
+      f.images.emplace_back(static_cast<int>(v[0]), static_cast<int>(v[1]));
+    }
+  }
+  const std::string err = f.check();
+  if (!err.empty()) fail(source, err);
+  return f;
 }
 
 Scene read_config_scene(const toml::table& root, const std::string& source) {

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "synth/scene.h"
+#include "synth/scene_family.h"
 
 namespace pnpbench {
 
@@ -17,5 +18,8 @@ Scene read_config_scene(const toml::table& root, const std::string& source);
 // A [scene] table: its `preset` (default paper) gives every value that the table does not; `name` (default
 // "custom") must not be a preset's unless the table leaves that preset's scene as it is.
 Scene read_scene_table(const toml::table& table, const std::string& source);
+
+// A [family] table (synth/scene_family.h): every key optional, defaulting to SceneFamily's; checked.
+SceneFamily read_scene_family(const toml::table& table, const std::string& source);
 
 }  // namespace pnpbench

@@ -617,20 +617,20 @@ TEST_F(GenericNet, AnyClusterCountFromFourToSixteenInOneBatch) {
   EXPECT_NE(batch[1].t, batch[2].t);
 }
 
-TEST_F(GenericNet, RefusesClusterCountsOutsideFourToSixteenAndScalesOutsideItsTraining) {
+TEST_F(GenericNet, RefusesClusterCountsOutsideFourToTwentyAndScalesOutsideItsTraining) {
   const auto net = solver(config_->out);
   const Problem p = small_problem(4.0, 0);
-  std::vector<int> seventeen = iota(8);
-  for (int k = 0; k < 9; ++k) seventeen.push_back(k % 8);
+  std::vector<int> twenty_one = iota(8);
+  for (int k = 0; k < 13; ++k) twenty_one.push_back(k % 8);
   // The encoding refuses both naming the range; the solver fails each problem with the reason (3 clusters:
   // the validity check of every solver's problems says it first).
   const std::vector<std::tuple<Problem, std::string, std::string>> bad = {
       {permuted_clusters(p, {0, 1, 2}),
-       "net-generic serves problems of 4 to 16 keypoint clusters, the problem has 3",
+       "net-generic serves problems of 4 to 20 keypoint clusters, the problem has 3",
        "a problem needs at least 4 keypoints, this one has 3"},
-      {permuted_clusters(p, seventeen),
-       "net-generic serves problems of 4 to 16 keypoint clusters, the problem has 17",
-       "net-generic serves problems of 4 to 16 keypoint clusters, the problem has 17"}};
+      {permuted_clusters(p, twenty_one),
+       "net-generic serves problems of 4 to 20 keypoint clusters, the problem has 21",
+       "net-generic serves problems of 4 to 20 keypoint clusters, the problem has 21"}};
   for (const auto& [q, message, solver_message] : bad) {
     const Estimate e = net->solve(q);
     EXPECT_FALSE(e.success);

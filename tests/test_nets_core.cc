@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -236,6 +237,73 @@ TEST(TrainConfig, TrainsOnTheSceneOfItsConfig) {
   expect_error([&] { parse_train_config(base + "preset = \"cube\"\n", "t.toml"); }, "unknown scene 'cube'");
   expect_error([&] { parse_train_config(base + "[scene.camera]\nfx = -1.0\n", "t.toml"); },
                "scene.camera.fx");
+}
+
+// Issue 27: a generic network's config may give a [family] of scenes instead of one scene: every sample
+// draws a scene of its own (one keypoint count per batch), every validation problem one of the validation
+// stream, the same at every level; the record reads back, and what cannot work is refused naming the key.
+TEST(TrainConfig, TrainsAGenericNetworkOnAFamilyOfScenes) {
+  const std::string base =
+      "name = \"x\"\narch = \"generic\"\ncorr_type = \"point\"\nseed = 1\nsamples = 640\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\ncluster_size = 20\nbatch_size = 8\nval_noise_px = [5.0, 15.0]\n";
+  const std::string family = "[family]\ncount_min = 4\ncount_max = 9\nimages = [[640, 480], [320, 240]]\n";
+  const TrainConfig c = parse_train_config(base + family, "t.toml");
+  ASSERT_TRUE(c.family.has_value());
+  EXPECT_EQ(c.family->count_max, 9);
+  EXPECT_EQ(c.family->images.size(), 2u);
+  EXPECT_EQ(c.to_toml().find("preset ="), std::string::npos) << c.to_toml();
+  EXPECT_NE(c.to_toml().find(c.family->to_toml()), std::string::npos);
+  const TrainConfig back = parse_train_config(c.to_toml(), "record");
+  EXPECT_EQ(back.to_toml(), c.to_toml());
+  EXPECT_TRUE(*back.family == *c.family);
+
+  // One count per batch, several over the run; every sample of a batch has it.
+  std::set<int> counts;
+  for (int64_t step = 0; step < 12; ++step) {
+    const int n = batch_keypoints(c, step);
+    counts.insert(n);
+    for (int64_t i = 0; i < c.batch_size; i += 7)
+      EXPECT_EQ(training_sample(c, step * c.batch_size + i).num_keypoints(), n) << step << " " << i;
+  }
+  EXPECT_GE(counts.size(), 3u);
+  EXPECT_GE(*counts.begin(), 4);
+  EXPECT_LE(*counts.rbegin(), 9);
+  // Each sample its own scene, a pure function of (seed, g).
+  const Problem a = training_sample(c, 5), b = training_sample(c, 6);
+  EXPECT_EQ(a.scene, "family");
+  EXPECT_NE(a.keypoints_obj, b.keypoints_obj);
+  EXPECT_EQ(training_sample(c, 5).corrs.size(), a.corrs.size());
+  EXPECT_EQ(training_sample(c, 5).keypoints_obj, a.keypoints_obj);
+  EXPECT_EQ(training_sample(c, 5).cam_from_obj.t, a.cam_from_obj.t);
+  // Validation: a scene per problem, the same at both levels, none of the training stream's.
+  const Problem v0 = validation_problem(c, 0, 3), v1 = validation_problem(c, 1, 3);
+  EXPECT_EQ(v0.keypoints_obj, v1.keypoints_obj);
+  EXPECT_EQ(v0.camera.fx, v1.camera.fx);
+  EXPECT_NE(v0.keypoints_obj, validation_problem(c, 0, 4).keypoints_obj);
+  for (int64_t g = 0; g < 64; ++g) EXPECT_NE(training_sample(c, g).keypoints_obj, v0.keypoints_obj) << g;
+
+  expect_error([&] { parse_train_config(base + "preset = \"paper\"\n" + family, "t.toml"); },
+               "t.toml: a [family] of scenes replaces 'preset' and [scene]");
+  std::string grouped = base;
+  grouped.replace(grouped.find("generic"), 7, "grouped");
+  expect_error([&] { parse_train_config(grouped + family, "t.toml"); },
+               "a [family] of scenes trains a generic network only");
+  expect_error([&] { parse_train_config(base + "[family]\ncount_max = 21\n", "t.toml"); },
+               "a generic network takes 4 to 20 keypoints, the family has 4 to 21");
+  expect_error([&] { parse_train_config(base + "[family]\ncount_typo = 3\n", "t.toml"); },
+               "unknown key 'family.count_typo'");
+  expect_error([&] { parse_train_config(base + "[family]\nshapes = [\"sphere\"]\n", "t.toml"); },
+               "family.shapes: 'sphere' is not drawn");
+  expect_error([&] { parse_train_config(base + "[family]\nshapes = [\"cone\"]\n", "t.toml"); },
+               "key 'family.shapes': unknown object shape 'cone'");
+  expect_error([&] { parse_train_config(base + "[family]\nkeypoint_laws = [\"box_corners\"]\n", "t.toml"); },
+               "family.keypoint_laws must hold 'farthest_point'");
+  expect_error([&] { parse_train_config(base + "[family]\ndistance_min = 0.5\n", "t.toml"); },
+               "family.distance_min and distance_max");
+  expect_error([&] { parse_train_config(base + "[family]\nimages = [[640, 480.5]]\n", "t.toml"); },
+               "family.images");
+  expect_error([&] { parse_train_config(base + "[family]\nimages = [[32, 24]]\nstride = 8\n", "t.toml"); },
+               "cluster_size (m = 20) exceeds the cells of the 32 x 24 image of family.images");
 }
 
 // A weight file records its network's scene as a [scene] table (and a named scene's name as `preset`, all

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -20,6 +21,7 @@
 #include "nets/train.h"
 #include "synth/generator.h"
 #include "synth/scene.h"
+#include "synth/scene_family.h"
 #include "tests/temp_path.h"
 
 namespace pnpbench {
@@ -126,6 +128,7 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/scenes/box12_hd_noise.toml", "37338e936bbc4a4b"},
     {"experiments/recipe/train_grouped_point_lr1e-3.toml", "3e655ece6d969a00"},
     {"experiments/recipe/train_grouped_point_lr1e-4.toml", "3e655ece6d969a00"},
+    {"experiments/train_generic_point.toml", "c73ecaf9f22edc98"},  // issue 27: recorded when added
     {"experiments/train_grouped_planar_point.toml", "bf7637f229188b5f"},
     {"experiments/train_grouped_point.toml", "3e655ece6d969a00"},
     {"experiments/train_grouped_reference_point.toml", "00911d7f27f81ca0"},
@@ -296,5 +299,53 @@ TEST(Scene, EveryBadValueIsNamed) {
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.toml << "\n gave: " << e;
   }
 }
+// Issue 27: the family a generic network trains on draws complete, valid scenes: every shape, camera, cell
+// and outlier law of its lists, the keypoints' diameter in the scale range, the translation box in units of
+// it, planes front-facing; a pure function of the seed.
+TEST(SceneFamily, DrawsValidScenesOfEveryShapeAndLaw) {
+  const SceneFamily f;
+  ASSERT_EQ(f.check(), "");
+  std::set<std::string> shapes, cells, outliers;
+  std::set<int> widths, counts;
+  int corners = 0;
+  for (uint64_t seed = 0; seed < 400; ++seed) {
+    const int n = f.draw_count(seed);
+    counts.insert(n);
+    const Scene s = f.draw(seed, n);
+    ASSERT_EQ(s.check(), "") << seed;
+    ASSERT_EQ(static_cast<int>(s.keypoints.size()), n);
+    const double scale = max_pairwise_distance(s.keypoints);
+    EXPECT_GE(scale, f.scale_min * (1 - 1e-12));
+    EXPECT_LE(scale, f.scale_max * (1 + 1e-12));
+    EXPECT_NEAR(s.t_min.z(), f.distance_min * scale, 1e-9 * scale);
+    EXPECT_NEAR(s.t_max.x(), f.lateral * scale, 1e-9 * scale);
+    EXPECT_EQ(s.rotation,
+              s.object.shape == ObjectShape::kPlane ? RotationLaw::kFrontFacing : RotationLaw::kUniform);
+    EXPECT_DOUBLE_EQ(s.camera.cx, s.camera.width / 2.0);
+    EXPECT_GE(s.camera.fx, f.focal_min * s.camera.width);
+    EXPECT_LE(s.camera.fx, f.focal_max * s.camera.width);
+    shapes.insert(to_string(s.object.shape));
+    cells.insert(to_string(s.cells));
+    outliers.insert(to_string(s.outliers));
+    widths.insert(s.camera.width);
+    // Box corners: n = 8 and every keypoint at a corner of the object's half-extents.
+    const Eigen::Vector3d& h = s.object.half_extents;
+    bool at_corners = n == 8 && s.object.shape != ObjectShape::kPlane;
+    for (const auto& k : s.keypoints) at_corners = at_corners && k.cwiseAbs().isApprox(h, 1e-12);
+    corners += at_corners;
+    EXPECT_EQ(f.draw(seed, n).to_toml(), s.to_toml());
+  }
+  EXPECT_EQ(shapes, (std::set<std::string>{"box", "ellipsoid", "plane"}));
+  EXPECT_EQ(cells, (std::set<std::string>{"mask", "uniform"}));
+  EXPECT_EQ(outliers, (std::set<std::string>{"paper", "reference"}));
+  EXPECT_EQ(widths, (std::set<int>{640, 1280, 1920}));
+  EXPECT_EQ(*counts.begin(), 4);
+  EXPECT_EQ(*counts.rbegin(), 20);
+  EXPECT_GT(corners, 0);
+  EXPECT_NE(f.draw(1, 8).to_toml(), f.draw(2, 8).to_toml());
+  EXPECT_THROW(f.draw(1, 21), std::invalid_argument);
+  EXPECT_THROW(f.draw(1, 3), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace pnpbench

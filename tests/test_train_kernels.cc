@@ -144,11 +144,11 @@ TEST(TrainKernels, GradientsMatchLibTorchAutograd) {
   }
 }
 
-// The generic network's cluster MLP and max-pool over the clusters on batches of 4, 5 and 16 clusters
+// The generic network's cluster MLP and max-pool over the clusters on batches of 4, 5 and 20 clusters
 // (with_clusters).
 TEST(TrainKernels, GenericGradientsMatchLibTorchAutogradForAnyClusterCount) {
   const NetParams params = random_params(NetArch::kGeneric, 14);
-  for (const int n : {4, 5, 16}) {
+  for (const int n : {4, 5, 20}) {
     const Batch b = make_batch(NetArch::kGeneric, 4, 23, true, n);
     NetParams ours(NetArch::kGeneric, params.num_keypoints), ref = ours;
     TrainWorkspacePtr ws = make_train_workspace();
