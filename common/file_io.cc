@@ -12,6 +12,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 #include <stdexcept>
 
@@ -192,6 +193,58 @@ void AtomicFile::commit() {
     }
   }
   committed_ = true;
+}
+
+namespace {
+
+std::string host_name() {
+  char buf[256] = {};
+  if (gethostname(buf, sizeof buf - 1) != 0) return "?";
+  return buf;
+}
+
+}  // namespace
+
+LockFile::LockFile(const std::string& path, const std::string& what) : path_(path) {
+  const std::string me = std::to_string(getpid()) + " " + host_name() + "\n";
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const int fd = open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd >= 0) {
+      const bool ok = ::write(fd, me.data(), me.size()) == static_cast<ssize_t>(me.size());
+      close(fd);
+      if (!ok) {
+        unlink(path.c_str());
+        throw std::runtime_error(path + ": cannot write the lock file of " + what);
+      }
+      slot_ = register_temporary(path);
+      return;
+    }
+    if (errno != EEXIST)
+      throw std::runtime_error(path + ": cannot create the lock file of " + what + ": " +
+                               std::strerror(errno));
+    std::ifstream is(path);
+    long long pid = 0;
+    std::string host;
+    if (!(is >> pid >> host) || pid <= 0)
+      throw std::runtime_error(path + ": a lock file of " + what +
+                               " that is not pnpbench's (no 'PID HOST' in it): remove it if no run uses " +
+                               what);
+    const bool here = host == host_name();
+    if (!here || kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM)
+      throw std::runtime_error(
+          path + ": " + what + " is in use by process " + std::to_string(pid) + " on " + host +
+          (here ? "" : " (another host: cannot tell whether it still runs)") +
+          "; one run at a time (remove the lock file if that process is not a pnpbench run)");
+    std::cerr << "warning: " << path << ": removing the stale lock of process " << pid
+              << ", which no longer runs\n";
+    unlink(path.c_str());
+  }
+  throw std::runtime_error(path + ": cannot take the lock file of " + what + " (it keeps reappearing)");
+}
+
+LockFile::~LockFile() {
+  release_temporary(slot_);
+  unlink(path_.c_str());
 }
 
 void install_temporary_cleanup() {

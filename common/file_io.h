@@ -34,6 +34,24 @@ class AtomicFile {
   bool committed_ = false;
 };
 
+// One writer at a time for a file (a training run's checkpoint): a lock file `path` created exclusively,
+// holding this process's pid and host name. A lock of a process that still runs on this host (or of another
+// host, which cannot be checked) throws std::runtime_error "PATH: WHAT is in use by process PID on HOST ...";
+// a lock of a process that no longer runs (a stale lock, left by a crash or SIGKILL) is replaced, with a
+// warning on stderr. Removed by the destructor and, like AtomicFile's temporaries, on SIGINT, SIGTERM and
+// SIGHUP.
+class LockFile {
+ public:
+  LockFile(const std::string& path, const std::string& what);
+  ~LockFile();
+  LockFile(const LockFile&) = delete;
+  LockFile& operator=(const LockFile&) = delete;
+
+ private:
+  std::string path_;
+  int slot_ = -1;
+};
+
 // SIGINT, SIGTERM and SIGHUP remove the temporary of every AtomicFile being written, then end the process as
 // the signal would (the shell's status 128 + the signal's number). For main() of a program that writes.
 void install_temporary_cleanup();

@@ -308,6 +308,13 @@ void truncate_log(const std::string& path, const std::string& header, int64_t st
 TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
   const std::string err = config.check();
   if (!err.empty()) throw std::invalid_argument("training config: " + err);
+  const LockFile lock(config.checkpoint + ".lock", "the checkpoint " + config.checkpoint);
+  if (!options.resume && !options.overwrite && std::filesystem::exists(config.checkpoint))
+    throw std::runtime_error(
+        config.checkpoint +
+        ": a checkpoint of an earlier run exists: continue it with --resume, or start over "
+        "with --overwrite (which replaces it and the log " +
+        config.log + ")");
   Trainer trainer(config);
   const int64_t total = config.total_steps();
   const std::string header = log_header(config);
@@ -315,19 +322,29 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
   double elapsed_before = 0;
   double resumed_loss_sum = 0;
   int64_t resumed_loss_count = 0;
+  // Appended row by row (a run may stop at any step); a failed append (a full disk) ends the run. A fresh
+  // run writes its log only with its first row (see train.h).
+  std::ofstream log;
+  const auto open_log = [&] {
+    log.open(config.log, std::ios::app);
+    if (!log) throw std::runtime_error(config.log + ": cannot open for appending");
+  };
   if (options.resume) {
     step =
         trainer.load_checkpoint(config.checkpoint, &elapsed_before, &resumed_loss_sum, &resumed_loss_count);
     truncate_log(config.log, header, step);
+    open_log();
     if (options.progress) std::cerr << config.name << ": resumed at step " << step << " of " << total << '\n';
-  } else {
-    ensure_parent(config.log);
-    write_file_atomically(config.log, header + '\n');
   }
-  // Appended row by row (a run may stop at any step); a failed append (a full disk) ends the run.
-  std::ofstream log(config.log, std::ios::app);
-  if (!log) throw std::runtime_error(config.log + ": cannot open for appending");
+  bool wrote_checkpoint = false;
   auto log_row = [&](const std::string& row) {
+    if (!log.is_open()) {
+      ensure_parent(config.log);
+      write_file_atomically(config.log, header + '\n' + row + '\n');
+      if (!wrote_checkpoint) std::filesystem::remove(config.checkpoint);  // the replaced run's
+      open_log();
+      return;
+    }
     log << row << '\n' << std::flush;
     if (!log) throw std::runtime_error(config.log + ": write failed (disk full or file too large?)");
   };
@@ -392,9 +409,16 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
       }
     }
     const bool stopping = options.stop_after > 0 && done_here >= options.stop_after && step < total;
-    if (step % config.checkpoint_every == 0 || stopping || step == total)
+    if (step % config.checkpoint_every == 0 || stopping || step == total) {
+      if (!log.is_open()) {  // a fresh run's first checkpoint comes with its log (header only so far)
+        ensure_parent(config.log);
+        write_file_atomically(config.log, header + '\n');
+        open_log();
+      }
       trainer.save_checkpoint(step, elapsed_before + seconds_since(t0), loss_sum, loss_count,
                               config.checkpoint);
+      wrote_checkpoint = true;
+    }
     if (stopping) break;
   }
   if (step > total)

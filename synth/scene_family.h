@@ -19,7 +19,7 @@ struct SceneFamily {
   // then the object scaled so that its keypoints' diameter (largest pairwise distance) is the drawn scale,
   // log-uniform in [scale_min, scale_max].
   std::vector<ObjectShape> shapes{ObjectShape::kBox, ObjectShape::kEllipsoid, ObjectShape::kPlane};
-  double aspect_min = 0.25;
+  double aspect_min = 0.2;
   double scale_min = 0.1, scale_max = 10.0;
   // The keypoints: their number n drawn uniformly from [count_min, count_max] (for training, one n per
   // batch), then a law drawn uniformly from those of `keypoint_laws` that give n points on the shape:
@@ -34,7 +34,7 @@ struct SceneFamily {
   double focal_min = 0.6, focal_max = 1.6;
   // The pose, in units of the keypoints' diameter s: t uniform in s x ([-lateral, lateral]^2 x [distance_min,
   // distance_max]); rotations uniform on SO(3) for solids, front-facing (at most max_tilt_deg) for planes.
-  double lateral = 1.0;
+  double lateral = 1.25;
   double distance_min = 1.1, distance_max = 4.8;
   double max_tilt_deg = 60.0;
   // Cells and outliers: a law each drawn uniformly from these lists; mask cells on a grid of `stride`.

@@ -516,6 +516,8 @@ TEST(Cli, AbsurdSizesAreRefusedUpFront) {
     EXPECT_EQ(file_contents(train_cfg), before);
     expect_error(run("train --config " + tmp("ok.toml") + " --samples 100000000000000000000000"),
                  "--samples: value 100000000000000000000000 is out of range");
+    expect_error(run("train --config " + tmp("ok.toml") + " --resume --overwrite"),
+                 "--resume excludes --overwrite");
   }
 }
 

@@ -3,6 +3,7 @@
 // Budgets are tiny (m = 16, batch 8) so that the whole file runs in seconds.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -393,7 +394,9 @@ TEST_F(Nets, ResumeEqualsAnUninterruptedRun) {
   // 40 steps = step 10 < 15).
   other = parts;
   other.lr_milestones = {0.25};
-  ASSERT_EQ(train(parts, {false, 15, false}).steps, 15);
+  TrainRunOptions again{false, 15, false};
+  again.overwrite = true;
+  ASSERT_EQ(train(parts, again).steps, 15);
   expect_error([&] { train(other, {true, 0, false}); }, "step 10 of the checkpoint ran at lr");
 }
 
@@ -469,6 +472,78 @@ TEST(TrainRun, BadValuesStopARunBeforeItWritesAnything) {
   c.val_noise_px = {-5};
   expect_error([&] { train(c, {false, 0, false}); }, "val_noise_px must hold finite numbers >= 0");
   EXPECT_EQ(file_contents(c.log), "an earlier log\n");
+}
+
+// Issue 28: a run keeps what an earlier one left until it has trained. Without --resume an existing
+// checkpoint is an error unless `overwrite`; with it, a config that fails on its first sample leaves the log
+// and the checkpoint as they were, and one that trains replaces both.
+TEST(TrainRun, AFreshRunKeepsTheEarlierLogAndCheckpointUntilItHasTrained) {
+  TrainConfig c = tiny_config("keeps", NetArch::kGrouped, 4);
+  c.log_every = 2;
+  c.checkpoint_every = 2;
+  ASSERT_TRUE(train(c, {false, 0, false}).finished);
+  const std::string log = file_contents(c.log), ckpt = file_contents(c.checkpoint);
+  expect_error(
+      [&] {
+        train(c, {false, 0, false});
+      },
+      "a checkpoint of an earlier run exists: continue it "
+      "with --resume, or start over with --overwrite");
+  EXPECT_EQ(file_contents(c.log), log);
+  EXPECT_EQ(file_contents(c.checkpoint), ckpt);
+  // A scene whose mask can never hold m cells (a sphere a few pixels wide): the first sample fails.
+  TrainConfig unreachable = c;
+  unreachable.scene.name = "speck";
+  unreachable.scene.object.half_extents = {0.01, 0.01, 0.01};
+  ASSERT_EQ(unreachable.check(), "");
+  TrainRunOptions overwrite{false, 0, false};
+  overwrite.overwrite = true;
+  expect_error([&] { train(unreachable, overwrite); }, "mask cells");
+  EXPECT_EQ(file_contents(c.log), log);
+  EXPECT_EQ(file_contents(c.checkpoint), ckpt);
+  // Over it with another seed: both files are this run's.
+  TrainConfig other = c;
+  other.seed = 6;
+  ASSERT_TRUE(train(other, overwrite).finished);
+  EXPECT_NE(file_contents(c.checkpoint), ckpt);
+  EXPECT_NE(file_contents(c.log), log);
+  EXPECT_EQ(read_csv(c.log).size(), 2u);  // its own rows only
+  EXPECT_FALSE(std::filesystem::exists(c.checkpoint + ".lock"));
+}
+
+// One run per checkpoint: the lock file of a live process (this one) stops a second run, naming the process;
+// a lock left by a process that no longer runs is replaced with a warning.
+TEST(TrainRun, OneRunAtATimePerCheckpointAndAStaleLockIsReplaced) {
+  TrainConfig c = tiny_config("locked", NetArch::kGrouped, 2);
+  const std::string lock = c.checkpoint + ".lock";
+  write(
+      lock, std::to_string(getpid()) + " " + [] {
+        char host[256] = {};
+        gethostname(host, sizeof host - 1);
+        return std::string(host);
+      }() + "\n");
+  expect_error([&] { train(c, {false, 0, false}); }, "is in use by process " + std::to_string(getpid()));
+  EXPECT_FALSE(std::filesystem::exists(c.checkpoint));
+  EXPECT_TRUE(std::filesystem::exists(lock));  // not this run's to remove
+  // A child that has exited: its pid no longer runs.
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  ASSERT_GT(child, 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  std::string text = file_contents(lock);
+  write(lock, std::to_string(child) + text.substr(text.find(' ')));
+  ::testing::internal::CaptureStderr();
+  ASSERT_TRUE(train(c, {false, 0, false}).finished);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("removing the stale lock of process " + std::to_string(child)), std::string::npos)
+      << err;
+  EXPECT_FALSE(std::filesystem::exists(lock));
+  write(lock, "not a lock\n");
+  TrainRunOptions resume{true, 0, false};
+  expect_error([&] { train(c, resume); },
+               "a lock file of the checkpoint " + c.checkpoint + " that is not pnpbench's");
+  std::filesystem::remove(lock);
 }
 
 // Without a `weights` option a learned solver loads every shipped file of its architecture and serves each

@@ -23,7 +23,7 @@ struct TrainCli {
   int64_t samples = 0;
   int64_t stop_after = 0;
   int threads = 0;
-  bool resume = false, quiet = false;
+  bool resume = false, overwrite = false, quiet = false;
 };
 
 void set_train_config_from_cli(const TrainCli& cli, TrainConfig* config) {
@@ -51,6 +51,7 @@ int run_train(const TrainCli& cli) {
   refuse_output_over_input(config.checkpoint, "checkpoint", cli.config, "--config");
   TrainRunOptions options;
   options.resume = cli.resume;
+  options.overwrite = cli.overwrite;
   options.stop_after = cli.stop_after;
   options.progress = !cli.quiet;
   const TrainSummary s = train(config, options);
@@ -135,7 +136,11 @@ void add_train_commands(CLI::App& app, int* exit_code) {
   train->add_option("--checkpoint", train_cli->checkpoint, "Checkpoint file (overrides the config)");
   train->add_option("--threads", train_cli->threads, "LibTorch threads (overrides the config)")
       ->check(threads_range(1));
-  train->add_flag("--resume", train_cli->resume, "Continue from the checkpoint");
+  CLI::Option* resume = train->add_flag("--resume", train_cli->resume, "Continue from the checkpoint");
+  train
+      ->add_flag("--overwrite", train_cli->overwrite,
+                 "Start over although a checkpoint exists (replacing it and the log)")
+      ->excludes(resume);
   train->add_option("--stop-after", train_cli->stop_after, "Stop after this many steps, with a checkpoint")
       ->check(integer_flag(1, INT64_MAX));
   train->add_flag("--quiet", train_cli->quiet, "No progress lines");
