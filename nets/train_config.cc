@@ -96,6 +96,8 @@ constexpr int64_t kMaxThreads = 256;
 constexpr int64_t kMaxValSamples = 100'000;
 constexpr int64_t kMaxEvery = 1'000'000'000;        // log_every, checkpoint_every, val_every
 constexpr double kMaxBatchBytes = 4.0 * (1 << 30);  // two batches of network input in memory
+constexpr double kMaxRunBytes = 8.0 * (1 << 30);    // the batches and the validation sets together
+constexpr size_t kMaxValLevels = 64;
 
 std::string range_error(const std::string& key, int64_t lo, int64_t hi) {
   return key + " must be an integer from " + std::to_string(lo) + " to " + std::to_string(hi);
@@ -147,6 +149,22 @@ std::string TrainConfig::check() const {
   if (val_samples < 1 || val_samples > kMaxValSamples) return range_error("val_samples", 1, kMaxValSamples);
   if (!(val_outlier_ratio >= 0 && val_outlier_ratio < 1)) return "val_outlier_ratio must be in [0, 1)";
   if (val_noise_px.empty()) return "val_noise_px must hold at least one level";
+  if (val_noise_px.size() > kMaxValLevels)
+    return "val_noise_px holds " + std::to_string(val_noise_px.size()) + " levels (at most " +
+           std::to_string(kMaxValLevels) + ")";
+  // The validation sets are held for the whole run: n x m correspondences (and their outlier flags) per
+  // problem, val_samples problems per level.
+  const double val_bytes = static_cast<double>(val_noise_px.size()) * val_samples * n * cluster_size *
+                           (sizeof(Correspondence) + 1);
+  if (batch_bytes + val_bytes > kMaxRunBytes)
+    return "the run would hold about " +
+           std::to_string(static_cast<int64_t>((batch_bytes + val_bytes) / (1 << 20))) +
+           " MiB (two batches of input " + std::to_string(static_cast<int64_t>(batch_bytes / (1 << 20))) +
+           " MiB, validation sets " + std::to_string(static_cast<int64_t>(val_bytes / (1 << 20))) +
+           " MiB: " + std::to_string(val_noise_px.size()) + " levels x val_samples " +
+           std::to_string(val_samples) + " x " + std::to_string(n) + " keypoints x cluster_size " +
+           std::to_string(cluster_size) + " correspondences); at most " +
+           std::to_string(static_cast<int64_t>(kMaxRunBytes / (1 << 20))) + " MiB";
   for (double v : val_noise_px)
     if (!(v >= 0) || !std::isfinite(v)) return "val_noise_px must hold finite numbers >= 0";
   if (out.empty() || log.empty() || checkpoint.empty()) return "out, log and checkpoint must name files";

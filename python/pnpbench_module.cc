@@ -346,7 +346,8 @@ std::string config_dict_toml(const py::dict& config) {
 // A config argument: a dict (the TOML file as a dict: {"seed": 1, "solvers": [...], "sweep": {...},
 // "scene": {...}}), or a path or shipped config's name (config_path).
 SweepConfig config_arg(const py::handle& given, const py::handle& samples, const py::handle& seed) {
-  const auto n = integer_arg(samples, "samples", 1, std::numeric_limits<int64_t>::max());
+  // The CLI's limit (--samples, a config's `samples`) and its message.
+  const auto n = integer_arg(samples, "samples", 1, kMaxSweepSamples);
   const auto s = integer_arg(seed, "seed", 0, std::numeric_limits<int64_t>::max());
   SweepConfig config;
   if (py::isinstance<py::dict>(given)) {
@@ -1163,6 +1164,19 @@ PYBIND11_MODULE(pnpbench, m) {
       "generate",
       [](const py::object& config_name, const py::object& samples, const py::object& seed) {
         const SweepConfig config = config_arg(config_name, samples, seed);
+        // Every problem is held in memory (the CLI's generate streams them to a file): refused up front above
+        // a bound, as the CLI refuses sizes.
+        constexpr double kMaxBytes = 4.0 * (1 << 30);
+        const double bytes = static_cast<double>(config.samples) * config.num_levels() *
+                             static_cast<double>(config.base.scene.keypoints.size()) *
+                             config.base.cluster_size * (sizeof(Correspondence) + 1);
+        if (bytes > kMaxBytes)
+          throw py::value_error(
+              "generate: " + std::to_string(config.samples) + " problems a level at " +
+              std::to_string(config.num_levels()) + " levels would hold " +
+              std::to_string(static_cast<int64_t>(bytes / (1 << 20))) +
+              " MiB of correspondences (at most 4096 MiB in memory): ask for fewer samples, or "
+              "write them to a file with `pnpbench generate --out FILE`");
         std::vector<ProblemRecord> records;
         {
           py::gil_scoped_release release;

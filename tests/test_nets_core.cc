@@ -173,6 +173,24 @@ TEST(TrainConfig, TheRecordOfAnyNameAndPathReadsBack) {
   EXPECT_NE(c.to_toml().find("name = \"net-grouped-point\"\n"), std::string::npos);
 }
 
+// Issue 28: a config within every single limit could need about 123 GB for its validation sets and ran until
+// it was out of memory: the run's total (two batches and the validation sets) is refused up front, naming it.
+TEST(TrainConfig, TheRunsTotalMemoryIsBoundedBeforeItStarts) {
+  const std::string base =
+      "name = \"x\"\narch = \"grouped\"\ncorr_type = \"point\"\nseed = 1\nsamples = 64\nout = \"a.pnw\"\n"
+      "log = \"a.csv\"\n";
+  EXPECT_NO_THROW(parse_train_config(base + "val_samples = 10000\n", "t.toml"));
+  expect_error([&] { parse_train_config(base + "val_samples = 100000\ncluster_size = 4800\n", "t.toml"); },
+               "the run would hold about");
+  expect_error([&] { parse_train_config(base + "val_samples = 100000\ncluster_size = 4800\n", "t.toml"); },
+               "validation sets 241699 MiB: 2 levels x val_samples 100000 x 8 keypoints x cluster_size 4800 "
+               "correspondences); at most 8192 MiB");
+  std::string levels = "val_noise_px = [";
+  for (int i = 0; i < 65; ++i) levels += (i ? ", " : "") + std::to_string(i) + ".0";
+  expect_error([&] { parse_train_config(base + levels + "]\n", "t.toml"); },
+               "val_noise_px holds 65 levels (at most 64)");
+}
+
 // A resumed run compares the checkpoint's recorded to_toml() with its config's, and the shipped trainings
 // run for days from checkpoints written by earlier builds: every shipped training config must give exactly
 // the record it gave before scenes came to training configs (tests/data/train_records/, written by that

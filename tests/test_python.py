@@ -335,6 +335,10 @@ translation_max = [1, 1, 12]
         for kwargs, message in [(dict(samples=0), "samples 0 is out of range (allowed: 1 to"),
                                 (dict(seed=-1), "seed -1 is out of range (allowed: 0 to"),
                                 (dict(samples=2 ** 70), "samples 1180591620717411303424 is out of range"),
+                                # The CLI's limit and its message (issue 28: any count was taken).
+                                (dict(samples=10 ** 7 + 1), "samples 10000001 is out of range (allowed: 1 to 10000000)"),
+                                # Within it, but more than memory can hold: refused before anything is drawn.
+                                (dict(samples=10 ** 7), "at most 4096 MiB in memory"),
                                 (dict(samples=1.5), "samples must be an integer, got 1.5")]:
             with self.assertRaises(ValueError) as e:
                 pnpbench.generate(self.config, **kwargs)
