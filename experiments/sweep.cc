@@ -246,6 +246,9 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
                     per_level * config.num_levels());
 
   int64_t done = 0;
+  const auto check_stop = [&] {
+    if (options.stop && options.stop->load()) throw SweepInterrupted();
+  };
   for (int level = 0; level < config.num_levels(); ++level) {
     const GeneratorOptions& gen = out.levels[level];
     // A solver that tunes per level (ransac-epnp-tuned) is replaced, for this level, by the plain solver
@@ -265,6 +268,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
                                    ", outlier_ratio=" + format_number(gen.outlier_ratio, 6);
     for (int64_t begin = 0; begin < per_level; begin += options.chunk) {
       const int64_t end = std::min(per_level, begin + options.chunk);
+      check_stop();
       std::vector<Problem> problems(end - begin);
       std::string gen_error;
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
@@ -280,6 +284,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
       std::vector<const Problem*> ptrs;
       for (const Problem& p : problems) ptrs.push_back(&p);
       for (size_t s = 0; s < solvers.size(); ++s) {
+        check_stop();
         const std::vector<Estimate> est = level_solver(s).solve_batch(ptrs, threads, config.pose_validity);
         if (est.size() != ptrs.size())
           throw std::logic_error("solver '" + config.solvers[s] + "' returned the wrong number of estimates");

@@ -4,10 +4,12 @@
 // configs come from experiments/config.h, the files it feeds from summary.h and parts.h.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -73,7 +75,14 @@ struct SweepRunOptions {
   // config.solvers found here is made by its function, from the config's options for it, instead of by the
   // registry, and is never tuned per level. The caller keeps the names apart from the registry's.
   std::map<std::string, std::function<std::unique_ptr<Solver>(const SolverParams&)>> extra_solvers;
+  // Set by another thread to stop the sweep (the Python module's Ctrl-C): checked before each chunk's
+  // generation and each solver's batch, it ends run_sweep with SweepInterrupted.
+  const std::atomic<bool>* stop = nullptr;
   std::string check() const;
+};
+
+struct SweepInterrupted : std::runtime_error {
+  SweepInterrupted() : std::runtime_error("sweep interrupted") {}
 };
 
 struct SweepResults {

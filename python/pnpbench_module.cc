@@ -15,6 +15,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <climits>
 #include <cmath>
@@ -28,6 +29,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/parse.h"
@@ -962,12 +964,43 @@ py::list py_sweep(const py::object& config_name, const py::object& samples, cons
     config = with_added_solvers(config, added);
   }
   std::vector<SummaryRow> rows;
-  try {
+  // The sweep runs on a worker thread while this one (Python's main thread, where its signal handlers run)
+  // checks for signals every 50 ms: Ctrl-C stops the sweep at its next chunk or solver batch and raises
+  // KeyboardInterrupt, with no part file written.
+  std::atomic<bool> stop{false}, done{false};
+  options.stop = &stop;
+  // Chunks of 32 problems (the CLI's are 256): a chunk of a slow solver's batch is what Ctrl-C waits for at
+  // most, and the numbers do not depend on the chunk (tests/test_sweep.cc).
+  options.chunk = 32;
+  std::exception_ptr failure;
+  bool interrupted = false;
+  {
     py::gil_scoped_release release;
-    SerialOpenCv serial;
-    const SweepResults results = run_sweep(config, options);
-    if (part_path) write_part_csv(results, *part_path);
-    rows = summary_rows(results);
+    std::thread worker([&] {
+      try {
+        SerialOpenCv serial;
+        const SweepResults results = run_sweep(config, options);
+        if (part_path) write_part_csv(results, *part_path);
+        rows = summary_rows(results);
+      } catch (...) {
+        failure = std::current_exception();
+      }
+      done = true;
+    });
+    while (!done) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      if (done || interrupted) continue;
+      py::gil_scoped_acquire acquire;
+      if (PyErr_CheckSignals() != 0) {  // the handler raised (KeyboardInterrupt): stop, keep the error
+        interrupted = true;
+        stop = true;
+      }
+    }
+    worker.join();
+  }
+  if (interrupted) throw py::error_already_set();
+  try {
+    if (failure) std::rethrow_exception(failure);
   } catch (const PythonAbort&) {
     python.raise_abort();
   }

@@ -584,6 +584,28 @@ class ScoreTest(TempDirTest):
 
 
 class SweepTest(TempDirTest):
+    def test_ctrl_c_raises_keyboard_interrupt_promptly_and_writes_no_part(self):
+        # Issue 28: Ctrl-C waited for the whole sweep and then discarded it. 2000 problems a level at high
+        # noise for RANSAC take minutes; the interrupt arrives after half a second and must end the call long
+        # before that (the sweep checks for it before each chunk and each solver's batch).
+        import signal
+        import threading
+        import time
+        config = self.write("long.toml", POINT_CONFIG.replace("samples = 3", "samples = 2000")
+                            .replace("values = [0.0, 3.0]", "values = [27.0, 28.0, 29.0, 30.0]"))
+        part = os.path.join(self.tmp, "long.part1.csv")
+        timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+        start = time.monotonic()
+        timer.start()
+        with self.assertRaises(KeyboardInterrupt):
+            pnpbench.sweep(config, threads=1, shard=(1, 1), part=part)
+        elapsed = time.monotonic() - start
+        timer.join()
+        self.assertLess(elapsed, 30.0)
+        self.assertFalse(os.path.exists(part))
+        # The module still works after it.
+        self.assertEqual(len(pnpbench.sweep(config, samples=2, threads=1)), 8)
+
     def test_rows_equal_the_cli_csv(self):
         config = self.write("s.toml", POINT_CONFIG.replace('"ransac-epnp"]', '"ransac-epnp", "ransac-epnp-tuned"]') +
                             '[solver_options."ransac-epnp-tuned"]\ntuning_samples = 5\n')
