@@ -302,6 +302,96 @@ TEST_F(SweepDeterminism, PartRowsAreRangeCheckedBehindTheirChecksum) {
   }
 }
 
+// Issue 28, item 9: every refusal of merge, fed the input it exists to refuse (with the checksum recomputed
+// where the check lies behind it), so that removing or weakening any one of them fails here. The refusals of
+// rows' numbers are PartRowsAreRangeCheckedBehindTheirChecksum's; of another sweep, name, duplicate shard,
+// version 1 part and another build, test_cli's, the test above's and test_plugin's.
+TEST_F(SweepDeterminism, EveryRefusalOfMergeIsTestedByTheInputItRefuses) {
+  std::string text = kSmallSweep;
+  text.replace(text.find("samples = 30"), 12, "samples = 4");
+  const std::string both = "[\"ransac-epnp\", \"epnp-all\"]";
+  text.replace(text.find(both), both.size(), "[\"epnp-all\"]");
+  const SweepConfig small = parse_sweep_config(text, "small.toml");
+  ASSERT_EQ(small.solvers.size(), 1u);
+  SweepRunOptions opts = quiet();
+  const auto part_of = [&](int k, int n) {
+    opts.shard_index = k;
+    opts.shard_count = n;
+    const std::string path = temp_path("m" + std::to_string(k) + "of" + std::to_string(n) + ".csv");
+    write_part_csv(run_sweep(small, opts), path);
+    return file_contents(path);
+  };
+  const std::string one = part_of(1, 2), two = part_of(2, 2), three = part_of(2, 3);
+  ASSERT_NO_THROW(merge_parts({temp_path("m1of2.csv"), temp_path("m2of2.csv")}));
+  int count = 0;
+  // The merge of `first` (as written, or edited) with `second`; "" when it merges.
+  const auto error_of = [&](const std::string& first, const std::string& second, bool rechecksum = true) {
+    const std::string a = temp_path("r" + std::to_string(++count) + "a.csv"),
+                      b = temp_path("r" + std::to_string(count) + "b.csv");
+    std::ofstream(a) << (rechecksum ? with_checksum(first) : first);
+    std::ofstream(b) << second;
+    try {
+      merge_parts({a, b});
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const auto edit = [](std::string text, const std::string& from, const std::string& to) {
+    const size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return at == std::string::npos ? text : text.replace(at, from.size(), to);
+  };
+  const auto expect_refusal = [](const std::string& error, const std::string& needle) {
+    EXPECT_NE(error.find(needle), std::string::npos) << "expected '" << needle << "', got: " << error;
+  };
+  EXPECT_EQ(error_of(one, two), "") << "the helper's files merge";
+  expect_refusal(error_of(edit(one, "# checksum fnv1a64 ", "# sum "), two, false),
+                 ":2: expected the line '# checksum fnv1a64 HEX'");
+  expect_refusal(error_of(edit(one, "solver_idx,", "solver,"), two), "expected the column header");
+  expect_refusal(error_of(edit(one, "# seed 99\n", ""), two), "header line '# seed' missing");
+  expect_refusal(error_of(edit(one, "# samples 4\n", "# samples four\n"), two), "bad header: ");
+  expect_refusal(error_of(edit(one, "# swept noise_px\n", "# swept noise_px\n# digest 0\n"), two),
+                 "malformed digest line '# digest 0'");
+  expect_refusal(error_of(edit(one, "# swept noise_px\n", "# swept outlier_ratio\n"), two),
+                 "header line '# swept outlier_ratio' does not match the embedded config");
+  expect_refusal(error_of(edit(one, "# shard 1/2\n", "# shard 3/2\n"), two),
+                 "--shard must be K/N with 1 <= K <= N <= 2147483647, got '3/2'");
+  expect_refusal(error_of(one, three), "shard 2/3 does not match the other parts' shard count 2");
+  expect_refusal(error_of(edit(one, "# swept noise_px\n", "# swept noise_px\n# note 0 7 x\n"), two),
+                 "malformed note line '# note 0 7 x'");
+  EXPECT_EQ(error_of(two, with_checksum(edit(one, "# swept noise_px\n", "# swept noise_px\n# note 0 1 b\n"))),
+            "")
+      << "a note in one part alone is that level's note";
+  expect_refusal(error_of(edit(two, "# swept noise_px\n", "# swept noise_px\n# note 0 1 a\n"),
+                          with_checksum(edit(one, "# swept noise_px\n", "# swept noise_px\n# note 0 1 b\n"))),
+                 "solver note of solver 0, level 1 differs between parts");
+  // Rows: too few fields; a problem of the other shard; one missing in the middle and one at the end.
+  const size_t row_at = one.find("\n0,0,0,") + 1;
+  const std::string row = one.substr(row_at, one.find('\n', row_at) - row_at);
+  expect_refusal(error_of(edit(one, row + "\n", "0,0,0,1\n"), two), "expected 13 fields, got 4");
+  expect_refusal(error_of(edit(one, "\n0,0,0,", "\n0,0,1,"), two), "problem 1 does not belong to shard 1/2");
+  expect_refusal(error_of(edit(one, row + "\n", ""), two), "merge: problem 0 missing or doubled");
+  const size_t last_at = two.find("\n0,1,3,") + 1;
+  const std::string last = two.substr(last_at, two.find('\n', last_at) + 1 - last_at);
+  expect_refusal(error_of(edit(two, last, ""), one),
+                 "merge: a solver and level holds 3 problems, expected 4");
+  // Files that are not there, or none.
+  try {
+    merge_parts({});
+    ADD_FAILURE() << "merged no parts";
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "merge: no part files given");
+  }
+  try {
+    merge_parts({temp_path("nowhere.csv")});
+    ADD_FAILURE() << "merged a missing file";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("nowhere.csv: cannot open part file"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(SweepConfig, IntegersKeepTheirRangeAndNamesArePlain) {
   const std::string ok = kSmallSweep;
   auto with = [&](const std::string& from, const std::string& to) {
