@@ -187,6 +187,21 @@ TEST(Compare, MalformedFilesAreNamed) {
   EXPECT_NE(error_of(planted(1, 3, "0.1234567891") + "ransac-epnp,point,paper,0.1234567892,0.1,0,1,x,1\n")
                 .find("a second row for solver 'ransac-epnp' at noise_px 0.123457"),
             std::string::npos);
+  // Issue 28, item 9: the reader's other refusals, each by the input it refuses. Levels are keys: nan, inf
+  // or a negative level cannot key a row.
+  for (const char* level : {"nan", "inf", "-1"})
+    EXPECT_NE(
+        error_of(planted(1, 3, level))
+            .find("column 'noise_px' '" + std::string(level) + "' is not a level: a finite number >= 0"),
+        std::string::npos)
+        << level;
+  EXPECT_NE(error_of(planted(2, 4, "nan")).find("column 'outlier_ratio' 'nan' is not a level"),
+            std::string::npos);
+  EXPECT_NE(error_of(std::string(kHeader).replace(0, 6, "corr_type") + kRows)
+                .find("column 'corr_type' appears twice in the header"),
+            std::string::npos);
+  EXPECT_NE(error_of("\"solver,corr_type\n").find("unterminated quote in the header"), std::string::npos);
+  EXPECT_NE(error_of(planted(0, 0, "\"ransac")).find(":2: unterminated quote"), std::string::npos);
   try {
     read_summary_csv(tmp("does-not-exist.csv"));
     ADD_FAILURE() << "no error for a missing file";
