@@ -30,7 +30,7 @@ Eigen::Matrix<double, Dim, 1> rms_singular_values(Eigen::Matrix<double, Eigen::D
 }
 
 std::string image_degeneracy(const Problem& problem) {
-  const double tol = kDegenerateImageRel * std::max(problem.camera.width, problem.camera.height);
+  const double tol = kCoincidentRel * std::max(problem.camera.width, problem.camera.height);
   const bool vector = problem.corr_type == CorrType::kVector;
   Eigen::Matrix<double, Eigen::Dynamic, 2> points(problem.corrs.size(), 2);
   for (size_t i = 0; i < problem.corrs.size(); ++i) {
@@ -42,24 +42,26 @@ std::string image_degeneracy(const Problem& problem) {
   const Eigen::Vector2d s = rms_singular_values<2>(points, &axes);
   // Vector mode: rays from one cell all meet there, so coincident cells place every keypoint at one point.
   if (s(0) <= tol) return std::string(what) + " coincide (RMS spread " + short_number(s(0)) + " px)";
-  if (s(1) > tol) return "";
+  if (s(1) > kCollinearRel * s(0)) return "";
   if (!vector)
-    return std::string(what) + " lie on one line (RMS distance " + short_number(s(1)) + " px from it)";
+    return std::string(what) + " lie on one line (RMS distance " + short_number(s(1)) + " px from it, " +
+           short_number(s(1) / s(0)) + " of their spread)";
   // Collinear cells still locate keypoints off their line unless every direction runs along it.
   const Eigen::Vector2d along = axes.col(0);
   for (const Correspondence& c : problem.corrs)
-    if (std::abs(along.x() * c.dy - along.y() * c.dx) > kDegenerateImageRel * std::hypot(c.dx, c.dy))
-      return "";
+    if (std::abs(along.x() * c.dy - along.y() * c.dx) > kCollinearRel * std::hypot(c.dx, c.dy)) return "";
   return std::string(what) + " lie on one line and every direction runs along it";
 }
 
 std::string object_degeneracy(const Problem& problem) {
-  const double tol = kDegenerateObjectRel * problem.diameter;
+  const double tol = kCoincidentRel * problem.diameter;
   Eigen::Matrix<double, Eigen::Dynamic, 3> points(problem.num_keypoints(), 3);
   for (int k = 0; k < problem.num_keypoints(); ++k) points.row(k) = problem.keypoints_obj[k].transpose();
   const Eigen::Vector3d s = rms_singular_values<3>(points, nullptr);
   if (s(0) <= tol) return "the keypoints coincide (RMS spread " + short_number(s(0)) + ")";
-  if (s(1) <= tol) return "the keypoints lie on one line (RMS distance " + short_number(s(1)) + " from it)";
+  if (s(1) <= kCollinearRel * s(0))
+    return "the keypoints lie on one line (RMS distance " + short_number(s(1)) + " from it, " +
+           short_number(s(1) / s(0)) + " of their spread)";
   return "";
 }
 

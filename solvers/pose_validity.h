@@ -24,8 +24,14 @@ constexpr double kRotationTolerance = 1e-6;  // largest |R^T R - I| entry of a r
 // the poses that shrink the object onto one cluster, 0.002 to 0.4 px across, err3d 1e3 to 3e5, which RANSAC
 // finds at 45 to 50 % outliers; legitimate poses of the protocol are 150 px and more.)
 constexpr double kMinProjectedSizePx = 1.0;
-constexpr double kDegenerateImageRel = 1e-9;   // RMS distance from a line, times max(width, height)
-constexpr double kDegenerateObjectRel = 1e-9;  // RMS distance from a line, times the diameter
+// Degeneracy, relative to the data (issue 28: points 1e-5 px from a line passed an absolute 1e-9 x the image
+// and gave "successful" poses 200 to 800 units away): points coincide when their RMS spread is at most
+// kCoincidentRel x max(width, height) (the image) or x the diameter (the keypoints), and lie on one line when
+// their RMS distance from the best-fitting line is at most kCollinearRel x their own RMS spread. Real spreads
+// are far above both (a noiseless planar target tilted by 60 degrees has a ratio above 0.4; noise adds its
+// own sigma).
+constexpr double kCoincidentRel = 1e-6;
+constexpr double kCollinearRel = 1e-6;
 
 // Empty when the problem can determine a pose, else why not: its image evidence (point mode: the predicted
 // points (x + dx, y + dy); vector mode: the cells, or the cells with every direction along their line)

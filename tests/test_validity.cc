@@ -113,8 +113,17 @@ TEST(DegenerateProblem, CoincidentOrCollinearImagePointsAre) {
   for (Correspondence& c : line.corrs) c.dy = 0.5 * (c.x + c.dx) + 3 - c.y;
   EXPECT_TRUE(contains(degenerate_problem_reason(line), "lie on one line"))
       << degenerate_problem_reason(line);
-  // 1e-6 px off the line (1.5e-9 of the image) is off it.
-  line.corrs[17].dy += 1e-6 * std::sqrt(static_cast<double>(line.corrs.size()));
+  // Issue 28: 1e-5 px off a line of slope 0.5 (8.94e-6 px from it; the points spread over hundreds of
+  // pixels) is on it, whatever the image's size: the rule is relative to the points' own spread. 1 px off
+  // (RMS) is off it.
+  Problem near = line;
+  for (size_t i = 0; i < near.corrs.size(); ++i) near.corrs[i].dy += i % 2 ? 1e-5 : -1e-5;
+  EXPECT_TRUE(contains(degenerate_problem_reason(near), "lie on one line (RMS distance 8.94e-06 px from it"))
+      << degenerate_problem_reason(near);
+  near.camera.width = near.camera.height = 100000;
+  EXPECT_TRUE(contains(degenerate_problem_reason(near), "lie on one line"))
+      << degenerate_problem_reason(near);
+  for (size_t i = 0; i < line.corrs.size(); ++i) line.corrs[i].dy += i % 2 ? 1.0 : -1.0;
   EXPECT_EQ(degenerate_problem_reason(line), "");
 }
 
@@ -143,6 +152,11 @@ TEST(DegenerateProblem, CoincidentOrCollinearKeypointsAre) {
     line.keypoints_obj[k] = Eigen::Vector3d(1, 2, 3) * (k - 3.5) / 4;
   EXPECT_TRUE(contains(degenerate_problem_reason(line), "the keypoints lie on one line"))
       << degenerate_problem_reason(line);
+  // Relative to their spread: 1e-8 of the diameter off the line is on it, 1e-3 off it is not.
+  line.keypoints_obj[2] += Eigen::Vector3d(1, 0, 0) * 1e-8 * line.diameter;
+  EXPECT_TRUE(contains(degenerate_problem_reason(line), "the keypoints lie on one line"));
+  line.keypoints_obj[2] += Eigen::Vector3d(1, 0, 0) * 1e-3 * line.diameter;
+  EXPECT_EQ(degenerate_problem_reason(line), "");
 }
 
 // Issue 12: with every correspondence identical these four returned "successes" with t of about 1e14.
