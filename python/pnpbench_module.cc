@@ -1036,7 +1036,53 @@ def _code_digest(fn):
     return h.hexdigest()[:16]
 )";
 
+// Every object the module exposes is valid from its creation (issue 28): `pnpbench.Problem.__new__(Problem)`
+// (or copy.copy, or a subclass that skips __init__) made an instance whose C++ value was never constructed,
+// and reading it crashed the interpreter. The classes' tp_new refuses any creation but the one a call of the
+// class makes (pybind11's metaclass __call__, which then runs __init__ and checks it ran): the metaclass's
+// call marks the type it creates, and tp_new consumes the mark.
+thread_local PyTypeObject* g_called_type = nullptr;
+ternaryfunc g_meta_call = nullptr;
+std::vector<std::pair<PyTypeObject*, newfunc>> g_guarded_new;
+
+PyObject* marking_meta_call(PyObject* type, PyObject* args, PyObject* kwargs) {
+  PyTypeObject* const saved = g_called_type;
+  g_called_type = reinterpret_cast<PyTypeObject*>(type);
+  PyObject* result = g_meta_call(type, args, kwargs);
+  g_called_type = saved;
+  return result;
+}
+
+PyObject* guarded_new(PyTypeObject* subtype, PyObject* args, PyObject* kwargs) {
+  if (g_called_type != subtype) {
+    PyErr_Format(
+        PyExc_TypeError,
+        "%s objects are made by calling the class (%s(...)); __new__ alone would leave one without its "
+        "value",
+        subtype->tp_name, subtype->tp_name);
+    return nullptr;
+  }
+  g_called_type = nullptr;
+  for (PyTypeObject* t = subtype; t; t = t->tp_base)
+    for (const auto& [type, base_new] : g_guarded_new)
+      if (type == t) return base_new(subtype, args, kwargs);
+  PyErr_SetString(PyExc_SystemError, "pnpbench: no tp_new for this type");
+  return nullptr;
+}
+
+void guard_creation(const py::handle& cls) {
+  auto* type = reinterpret_cast<PyTypeObject*>(cls.ptr());
+  PyTypeObject* meta = Py_TYPE(cls.ptr());
+  if (meta->tp_call != marking_meta_call) {
+    g_meta_call = meta->tp_call;
+    meta->tp_call = marking_meta_call;
+  }
+  g_guarded_new.emplace_back(type, type->tp_new);
+  type->tp_new = guarded_new;
+}
+
 }  // namespace
+
 }  // namespace pnpbench
 
 PYBIND11_MODULE(pnpbench, m) {
@@ -1174,6 +1220,7 @@ PYBIND11_MODULE(pnpbench, m) {
                " " + s.tag + ">";
       });
 
+  for (const char* name : {"Problem", "Estimate", "PythonSolver"}) guard_creation(m.attr(name));
   m.def(
       "solvers",
       [] {

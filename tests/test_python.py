@@ -956,5 +956,86 @@ class ConfigNameTest(TempDirTest):
             self.assertRegex(r.stdout, r"(?m)^%s +err3d" % name)
 
 
+# Issue 28, item 7: nothing a caller does from Python without touching memory by hand crashes the interpreter.
+ROBUSTNESS_CHILD = r"""
+import math, random, sys
+import numpy as np
+import pnpbench
+rng = random.Random(int(sys.argv[1]))
+config = {"seed": 1, "samples": 1, "solvers": ["epnp-all"],
+          "sweep": {"variable": "noise_px", "values": [1.0], "outlier_ratio": 0.1}}
+good = pnpbench.generate(config)[0]
+estimate = pnpbench.solve("epnp-all", [good])[0]
+kp = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
+cells = np.full((8, 5, 2), 100.0) + np.arange(80).reshape(8, 5, 2)
+pool = [None, True, 0, -1, 1, 3, 2 ** 70, -2 ** 70, 1.5, math.nan, math.inf, "", "x", "point", "vector",
+        "epnp-all", "ransac-epnp", "net-grouped", [], [1, 2], [[1.0, 2.0, 3.0]] * 8, {}, {"seed": 1},
+        {"sweep": 3}, dict(config, samples=-1), dict(config, solvers=["nope"]), np.zeros((0, 3)),
+        np.zeros((8, 3)), np.ones((8, 5, 2)), np.full((8, 5, 2), np.nan), np.zeros((8, 3), dtype=np.int8),
+        np.zeros((2, 2, 2, 2)), kp * 1e300, object(), good, [good], [good, None], estimate, [estimate],
+        [estimate, estimate], lambda *a, **k: None, lambda *a: 1 / 0, (1, 2), (800, 800, 320, 240, 640, 480),
+        (0, 0, 0, 0, 0, 0), b"bytes", (np.eye(3), np.zeros(3)), (np.eye(3) * 2, np.ones(3)),
+        (np.eye(3), np.array([0, 0, math.nan]))]
+# Each entry point with arguments that work; every call replaces one to three of them by values of the
+# pool (or drops them), so that most calls reach far into the argument handling before anything fails.
+entry = [(pnpbench.Problem, dict(keypoints=kp, cells=cells, offsets=np.ones((8, 5, 2)), corr_type="point",
+                                 camera=(800, 800, 320, 240, 640, 480), pose=(np.eye(3), np.array([0, 0, 6.0])),
+                                 diameter=2.0, seed=0)),
+         (pnpbench.Estimate, dict(solver="x", success=True, R=np.eye(3), t=np.zeros(3), inliers=3, ms=1.0,
+                                  invalid=False, message="m")),
+         (pnpbench.PythonSolver, dict(fn=lambda p: None, batch=False, version="1")),
+         (pnpbench.generate, dict(config_path=config, samples=1, seed=1)),
+         (pnpbench.solve, dict(name="epnp-all", problems=[good], threads=1)),
+         (pnpbench.score, dict(problems=[good], estimates=[estimate], failure_policy="exclude", solver="s")),
+         (pnpbench.score_rows, dict(problems=[good], estimates=[estimate], failure_policy="count", solver="s")),
+         (pnpbench.sweep, dict(config_path=config, samples=1, threads=1, seed=2,
+                               solvers={"py": pnpbench.PythonSolver(lambda p: None)})),
+         (pnpbench.load_problems, dict(path="/nonexistent")), (pnpbench.merge, dict(parts=[])),
+         (pnpbench.solvers, dict())]
+calls = succeeded = 0
+for _ in range(int(sys.argv[2])):
+    fn, valid = rng.choice(entry)
+    kwargs = dict(valid)
+    for key in rng.sample(sorted(kwargs), min(len(kwargs), rng.randint(1, 3))):
+        if rng.random() < 0.2:
+            del kwargs[key]
+        else:
+            kwargs[key] = rng.choice(pool)
+    try:
+        result = fn(**kwargs)
+        repr(result)
+        for x in (result if isinstance(result, list) else [result])[:3]:
+            for attr in dir(x):
+                if not attr.startswith("_"):
+                    getattr(x, attr)
+        succeeded += 1
+    except Exception:
+        pass
+    calls += 1
+for cls in (pnpbench.Problem, pnpbench.Estimate, pnpbench.PythonSolver):
+    try:
+        cls.__new__(cls)
+        print("created", cls)
+        sys.exit(3)
+    except TypeError:
+        pass
+print("done", calls, "succeeded", succeeded)
+"""
+
+
+class RobustnessTest(unittest.TestCase):
+    def test_random_arguments_and_bare_new_never_crash_the_interpreter(self):
+        # A child interpreter makes 600 calls of random arguments (fixed seeds) to every entry point and
+        # reads every attribute of what comes back; an exception is fine, a crash is what this looks for.
+        # pnpbench.Problem.__new__(pnpbench.Problem) made an object without its C++ value, and reading it
+        # crashed: it is a TypeError now.
+        for seed in (1, 2):
+            r = subprocess.run([sys.executable, "-c", ROBUSTNESS_CHILD, str(seed), "300"], capture_output=True,
+                               text=True, timeout=300)
+            self.assertEqual(r.returncode, 0, f"seed {seed}: exit {r.returncode}\n{r.stderr[-2000:]}")
+            self.assertIn("done 300", r.stdout)
+            self.assertGreater(int(r.stdout.split()[-1]), 20, "some calls must get through: " + r.stdout)
+
+
 if __name__ == "__main__":
     unittest.main()
