@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -62,15 +63,21 @@ noise_px = 3
 
 class ScoreFiles : public ::testing::Test {
  protected:
-  void SetUp() override {
+  // The problems and both solvers' estimates, made once for the suite (each CLI process costs about a
+  // second); the tests only read them.
+  static void SetUpTestSuite() {
     write_text(tmp("cfg.toml"), config("exclude"));
-    ASSERT_EQ(run_cli("generate --config " + tmp("cfg.toml") + " --out " + tmp("problems.csv")).rc, 0);
+    setup_error_ = run_cli("generate --config " + tmp("cfg.toml") + " --out " + tmp("problems.csv")).out;
+    if (!std::filesystem::exists(tmp("problems.csv"))) return;
+    setup_error_.clear();
     for (const char* s : {"epnp-all", "ransac-epnp"}) {
       const testing::CliResult r = run_cli("solve --solver " + std::string(s) + " --in " +
                                            tmp("problems.csv") + " --out " + tmp(std::string(s) + ".csv"));
-      ASSERT_EQ(r.rc, 0) << r.out;
+      if (r.rc != 0) setup_error_ += r.out;
     }
   }
+  void SetUp() override { ASSERT_EQ(setup_error_, "") << "making the suite's files failed"; }
+  static std::string setup_error_;
   static std::string config(const std::string& policy) {
     std::string c = kConfig;
     return c.replace(c.find("POLICY"), 6, policy);
@@ -87,6 +94,8 @@ class ScoreFiles : public ::testing::Test {
                    tmp("out.csv") + extra);
   }
 };
+
+std::string ScoreFiles::setup_error_;
 
 TEST_F(ScoreFiles, SolveEstimatesReproduceTheSweepRows) {
   ASSERT_EQ(run_cli("sweep --quiet --config " + tmp("cfg.toml") + " --out " + tmp("sweep.csv")).rc, 0);
@@ -218,25 +227,40 @@ TEST_F(ScoreFiles, MalformedEstimatesNameFileAndLine) {
       {with_field(2, "0"), ":2: r00 is given for a failure (success 0): a failed estimate has no pose"},
       {row + ",extra", ":2: expected 23 fields, got 24"},
   };
+  // Through the reader that `score` uses (a process per case cost a second each); the command's own
+  // message is checked on one case.
+  const auto read_error = [](const std::string& path) {
+    try {
+      read_estimates_csv(path);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  const auto expect_read_error = [&](const std::string& path, const std::string& message) {
+    const std::string e = read_error(path);
+    EXPECT_NE(e.find(message), std::string::npos) << "expected '" << message << "', got: " << e;
+  };
   for (const Case& c : cases) {
     write_text(tmp("bad.csv"), header + "\n" + c.line + "\n");
-    expect_error(score(tmp("bad.csv")), tmp("bad.csv") + c.message);
+    expect_read_error(tmp("bad.csv"), tmp("bad.csv") + c.message);
   }
+  write_text(tmp("bad.csv"), header + "\n" + cases.front().line + "\n");
+  expect_error(score(tmp("bad.csv")), tmp("bad.csv") + cases.front().message);
   write_text(tmp("bad.csv"), "problem,solver,success,r00\n");
-  expect_error(score(tmp("bad.csv")),
-               ":1: not a pnpbench estimates CSV: column 'r01' missing from the header");
+  expect_read_error(tmp("bad.csv"), ":1: not a pnpbench estimates CSV: column 'r01' missing from the header");
   write_text(tmp("bad.csv"), header + ",colour\n");
-  expect_error(
-      score(tmp("bad.csv")),
+  expect_read_error(
+      tmp("bad.csv"),
       ":1: unknown column 'colour' in the header (an estimates CSV has problem, solver, success, inliers, "
       "ms, r00, r01, r02, r10, r11, r12, r20, r21, r22, t0, t1, t2, err3d, err2d_px, rot_deg, trans_pct, "
       "invalid, message)");
   write_text(tmp("bad.csv"), "problem,problem\n");
-  expect_error(score(tmp("bad.csv")), ":1: column 'problem' appears twice in the header");
+  expect_read_error(tmp("bad.csv"), ":1: column 'problem' appears twice in the header");
   write_text(tmp("bad.csv"), "# nothing\n");
-  expect_error(score(tmp("bad.csv")), "bad.csv: empty file: expected an estimates CSV header");
+  expect_read_error(tmp("bad.csv"), "bad.csv: empty file: expected an estimates CSV header");
   write_text(tmp("bad.csv"), header + "\n");
-  expect_error(score(tmp("bad.csv")), "bad.csv: no estimates in the file");
+  expect_read_error(tmp("bad.csv"), "bad.csv: no estimates in the file");
   expect_error(score(tmp("nowhere.csv")), "File does not exist");
 }
 
