@@ -27,4 +27,6 @@ part vector 1/1 >"$out/one_shard_vector"
   >"$out/three_shards_repeats_raw"
 "$exe" generate --config fuzz/seeds/parts_tiny.toml --samples 1 --out fuzz/corpus/fuzz_problems_csv/point.csv
 "$exe" generate --config fuzz/seeds/parts_vector.toml --out fuzz/corpus/fuzz_problems_csv/vector.csv
+"$exe" solve --solver ransac-epnp --in fuzz/corpus/fuzz_problems_csv/point.csv \
+  --out fuzz/corpus/fuzz_estimates_csv/solve_ransac_epnp.csv
 ls -l "$out" fuzz/corpus/fuzz_problems_csv
