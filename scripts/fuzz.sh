@@ -18,7 +18,8 @@ seconds=${PNPBENCH_FUZZ_SECONDS:-60}
 jobs=${PNPBENCH_FUZZ_JOBS:-$(nproc)}
 seed=${PNPBENCH_FUZZ_SEED:-0}
 runs=${PNPBENCH_FUZZ_RUNS:--1}
-all=(fuzz_problems_csv fuzz_sweep_toml fuzz_train_toml fuzz_net_file fuzz_checkpoint fuzz_parts fuzz_summary_csv)
+all=(fuzz_problems_csv fuzz_sweep_toml fuzz_train_toml fuzz_net_file fuzz_checkpoint fuzz_parts fuzz_summary_csv
+     fuzz_estimates_csv)
 targets=("$@")
 [ $# -gt 0 ] || targets=("${all[@]}")
 
