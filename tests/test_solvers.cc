@@ -31,8 +31,7 @@ std::vector<std::string> registered_names() {
   const size_t base_count = names.size();
   for (size_t i = 0; i < base_count; ++i) {
     try {
-      if (SolverRegistry::instance().make(names[i])->accepts(CorrType::kPoint))
-        names.push_back(names[i] + "+lm");
+      if (testing::takes_points(names[i])) names.push_back(names[i] + "+lm");
     } catch (const std::exception&) {
       // The base solver's own tests report why it cannot be made.
     }
@@ -69,6 +68,12 @@ class SolverProperties : public ::testing::TestWithParam<std::string> {
 TEST_P(SolverProperties, AcceptsSomeCorrespondenceTypeAndKnowsItsName) {
   EXPECT_FALSE(types_.empty());
   EXPECT_EQ(solver_->name(), GetParam());
+}
+
+// The suites' shortcut (tests/registered_solvers.h, takes_points) says what the made solver says.
+TEST_P(SolverProperties, TakesPointsAgreesWithAccepts) {
+  if (is_lm(GetParam())) GTEST_SKIP() << "NAME+lm is listed from NAME";
+  EXPECT_EQ(testing::takes_points(GetParam()), solver_->accepts(CorrType::kPoint)) << GetParam();
 }
 
 TEST_P(SolverProperties, RecoversThePoseOnNoiselessInlierData) {

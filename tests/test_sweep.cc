@@ -733,7 +733,7 @@ std::vector<std::string> every_swept_solver() {
   std::vector<std::string> names;
   for (const std::string& name : testing::makeable_solver_names()) {
     names.push_back(name);
-    if (SolverRegistry::instance().make(name)->accepts(CorrType::kPoint)) names.push_back(name + "+lm");
+    if (testing::takes_points(name)) names.push_back(name + "+lm");
   }
   return names;
 }
