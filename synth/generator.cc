@@ -117,9 +117,10 @@ std::vector<Eigen::Vector2d> mask_cells(const Scene& scene, const Pose& pose) {
     bv_hi = std::max(bv_hi, uv.y());
   }
   if (bounded) {
-    u_lo = std::max(u_lo, bu_lo - 1);
+    // Clamped to the image (a box wholly beside it gives an empty range, and no int overflows below).
+    u_lo = std::min(std::max(u_lo, bu_lo - 1), static_cast<double>(cam.width));
     u_hi = std::min(u_hi, bu_hi + 1);
-    v_lo = std::max(v_lo, bv_lo - 1);
+    v_lo = std::min(std::max(v_lo, bv_lo - 1), static_cast<double>(cam.height));
     v_hi = std::min(v_hi, bv_hi + 1);
   }
   // The first grid coordinate stride * i + stride / 2 at or above lo.
