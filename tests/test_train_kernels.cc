@@ -41,8 +41,10 @@ NetParams random_params(NetArch arch, uint32_t seed) {
 Problem with_clusters(const Problem& p, int n) {
   Problem q = p;
   q.scene.clear();
-  for (int k = 0; q.num_keypoints() < n; ++k) {
-    q.keypoints_obj.push_back(p.keypoints_obj[k] + Eigen::Vector3d(3, 0, 0));
+  // Copies of p's clusters, round after round, their keypoints shifted by 3 more each round.
+  for (int i = 0; q.num_keypoints() < n; ++i) {
+    const int k = i % p.num_keypoints();
+    q.keypoints_obj.push_back(p.keypoints_obj[k] + Eigen::Vector3d(3.0 * (1 + i / p.num_keypoints()), 0, 0));
     q.corrs.insert(q.corrs.end(), p.corrs.begin() + p.cluster_begin[k],
                    p.corrs.begin() + p.cluster_begin[k + 1]);
     q.is_outlier.insert(q.is_outlier.end(), p.is_outlier.begin() + p.cluster_begin[k],
