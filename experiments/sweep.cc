@@ -17,6 +17,7 @@
 
 #include "common/parse.h"
 #include "experiments/csv.h"
+#include "solvers/lm_refine.h"
 #include "solvers/registry.h"
 #include "synth/generator.h"
 #include "synth/rng.h"
@@ -203,6 +204,31 @@ std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::
   return solver;
 }
 
+// For each solver, the index of the solver whose estimates it refines in the same sweep, or -1: NAME+lm
+// with NAME before it, both the registry's, and NAME's options those of NAME+lm but its lm_* ones. Such a
+// NAME+lm refines NAME's estimates instead of computing them again (not at a level where NAME is tuned).
+std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions& options) {
+  std::vector<int> base(config.solvers.size(), -1);
+  const std::string suffix = kLmSuffix;
+  const std::vector<std::string> lm_keys = LmRefineOptions::keys();
+  for (size_t s = 0; s < config.solvers.size(); ++s) {
+    const std::string& name = config.solvers[s];
+    if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+      continue;
+    const std::string of = name.substr(0, name.size() - suffix.size());
+    const auto it = std::find(config.solvers.begin(), config.solvers.begin() + s, of);
+    if (it == config.solvers.begin() + s || options.extra_solvers.count(name) ||
+        options.extra_solvers.count(of))
+      continue;
+    SolverParams without_lm;
+    for (const auto& kv : config.solver_params(name).values)
+      if (std::find(lm_keys.begin(), lm_keys.end(), kv.first) == lm_keys.end()) without_lm.values.insert(kv);
+    if (without_lm.values == config.solver_params(of).values)
+      base[s] = static_cast<int>(it - config.solvers.begin());
+  }
+  return base;
+}
+
 SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options) {
   const std::string err = options.check();
   if (!err.empty()) throw std::invalid_argument(err);
@@ -245,6 +271,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   Progress progress(options.progress, config.name.empty() ? "sweep" : config.name,
                     per_level * config.num_levels());
 
+  const std::vector<int> refines = refined_bases(config, options);
   int64_t done = 0;
   const auto check_stop = [&] {
     if (options.stop && options.stop->load()) throw SweepInterrupted();
@@ -283,9 +310,15 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
       if (!gen_error.empty()) throw std::runtime_error(gen_error);  // "generator: ..." already
       std::vector<const Problem*> ptrs;
       for (const Problem& p : problems) ptrs.push_back(&p);
+      std::vector<std::vector<Estimate>> chunk(solvers.size());
       for (size_t s = 0; s < solvers.size(); ++s) {
         check_stop();
-        const std::vector<Estimate> est = level_solver(s).solve_batch(ptrs, threads, config.pose_validity);
+        const int b = refines[s];
+        if (b >= 0 && !tuned[b] && level_solver(s).refines_a_base())
+          chunk[s] = level_solver(s).solve_batch_from_base(ptrs, chunk[b], threads, config.pose_validity);
+        else
+          chunk[s] = level_solver(s).solve_batch(ptrs, threads, config.pose_validity);
+        const std::vector<Estimate>& est = chunk[s];
         if (est.size() != ptrs.size())
           throw std::logic_error("solver '" + config.solvers[s] + "' returned the wrong number of estimates");
         for (size_t i = 0; i < est.size(); ++i)

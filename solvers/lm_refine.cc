@@ -74,6 +74,7 @@ class LmRefinedSolver final : public Solver {
       : base_(std::move(base)), options_(options) {}
   std::string name() const override { return base_->name() + kLmSuffix; }
   bool accepts(CorrType type) const override { return type == CorrType::kPoint && base_->accepts(type); }
+  bool refines_a_base() const override { return true; }
   Estimate solve(const Problem& problem) const override {
     return refine_pose_lm(problem, base_->solve(problem), options_);
   }
@@ -83,7 +84,10 @@ class LmRefinedSolver final : public Solver {
   // rule: under kChecked an invalid base pose is a failure, never refined. Refinement runs per problem.
   std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
                                        PoseValidity validity) const override {
-    std::vector<Estimate> out = base_->solve_batch(problems, threads, validity);
+    return do_refine_batch(problems, base_->solve_batch(problems, threads, validity), threads);
+  }
+  std::vector<Estimate> do_refine_batch(const std::vector<const Problem*>& problems,
+                                        std::vector<Estimate> out, int threads) const override {
     const long n = static_cast<long>(problems.size());
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
     for (long i = 0; i < n; ++i) {

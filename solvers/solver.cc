@@ -61,8 +61,9 @@ Estimate timed_solve(const Solver& solver, const Problem& problem, PoseValidity 
   return solver.solve_batch({&problem}, 1, validity).front();
 }
 
-std::vector<Estimate> Solver::solve_batch(const std::vector<const Problem*>& problems, int threads,
-                                          PoseValidity validity) const {
+template <typename Solve>
+std::vector<Estimate> Solver::judged_batch(const std::vector<const Problem*>& problems, int threads,
+                                           PoseValidity validity, Solve solve_todo) const {
   const long n = static_cast<long>(problems.size());
   std::vector<Estimate> out(problems.size());
   // Degenerate problems fail here, before the solver; malformed ones go on to do_solve_batch, which says so.
@@ -86,7 +87,7 @@ std::vector<Estimate> Solver::solve_batch(const std::vector<const Problem*>& pro
     todo.push_back(problems[i]);
     where.push_back(i);
   }
-  std::vector<Estimate> solved = do_solve_batch(todo, threads, validity);
+  std::vector<Estimate> solved = solve_todo(todo, where);
   if (solved.size() != todo.size())
     throw std::logic_error("solver '" + name() + "' returned " + std::to_string(solved.size()) +
                            " estimates for " + std::to_string(todo.size()) + " problems");
@@ -95,6 +96,35 @@ std::vector<Estimate> Solver::solve_batch(const std::vector<const Problem*>& pro
     out[where[j]] = std::move(solved[j]);
   }
   return out;
+}
+
+std::vector<Estimate> Solver::solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                          PoseValidity validity) const {
+  return judged_batch(problems, threads, validity,
+                      [&](const std::vector<const Problem*>& todo, const std::vector<size_t>&) {
+                        return do_solve_batch(todo, threads, validity);
+                      });
+}
+
+std::vector<Estimate> Solver::solve_batch_from_base(const std::vector<const Problem*>& problems,
+                                                    const std::vector<Estimate>& base, int threads,
+                                                    PoseValidity validity) const {
+  if (!refines_a_base()) throw std::logic_error("solver '" + name() + "' refines no base");
+  if (base.size() != problems.size())
+    throw std::logic_error("solver '" + name() + "': " + std::to_string(base.size()) +
+                           " base estimates for " + std::to_string(problems.size()) + " problems");
+  return judged_batch(problems, threads, validity,
+                      [&](const std::vector<const Problem*>& todo, const std::vector<size_t>& where) {
+                        std::vector<Estimate> given;
+                        given.reserve(todo.size());
+                        for (size_t i : where) given.push_back(base[i]);
+                        return do_refine_batch(todo, std::move(given), threads);
+                      });
+}
+
+std::vector<Estimate> Solver::do_refine_batch(const std::vector<const Problem*>&, std::vector<Estimate>,
+                                              int) const {
+  throw std::logic_error("solver '" + name() + "' refines no base");
 }
 
 std::vector<Estimate> Solver::do_solve_batch(const std::vector<const Problem*>& problems, int threads,

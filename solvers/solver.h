@@ -61,6 +61,15 @@ class Solver {
   // that breaks the rule is a failure marked invalid; under kRaw such a pose is kept, marked invalid.
   std::vector<Estimate> solve_batch(const std::vector<const Problem*>& problems, int threads,
                                     PoseValidity validity = PoseValidity::kChecked) const;
+  // A solver built on another's poses (NAME+lm, refines_a_base()): solve_batch with the base's estimates of
+  // the same problems given, `base[i]` the base's solve_batch of problems[i] under the same validity, so that
+  // a sweep that runs the base as well does not compute them again. The same estimates as solve_batch (a base
+  // is a function of its problem), but the time: a base's time is the one given. Throws std::logic_error for
+  // a solver without a base, or base.size() != problems.size().
+  std::vector<Estimate> solve_batch_from_base(const std::vector<const Problem*>& problems,
+                                              const std::vector<Estimate>& base, int threads,
+                                              PoseValidity validity = PoseValidity::kChecked) const;
+  virtual bool refines_a_base() const { return false; }
 
  protected:
   // The batched solve itself, one estimate per problem. The default solves the problems one by one on
@@ -69,6 +78,14 @@ class Solver {
   // to its bases' solve_batch. An override must give the same guarantees; solve_batch judges the poses.
   virtual std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
                                                PoseValidity validity) const;
+  // refines_a_base(): what do_solve_batch does after its base's solve_batch, from those estimates.
+  virtual std::vector<Estimate> do_refine_batch(const std::vector<const Problem*>& problems,
+                                                std::vector<Estimate> base, int threads) const;
+
+ private:
+  template <typename Solve>
+  std::vector<Estimate> judged_batch(const std::vector<const Problem*>& problems, int threads,
+                                     PoseValidity validity, Solve solve_todo) const;
 };
 
 // One problem through solve_batch: the same estimate as its batched path.

@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <stdexcept>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "solvers/lm_refine.h"
 #include "tests/exactness.h"
@@ -70,6 +72,36 @@ TEST(LmFinalStep, BadOptionsGiveAClearError) {
       EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
     }
   }
+}
+
+// solve_batch_from_base: NAME+lm given NAME's estimates gives what it gives computing them itself (the time
+// aside), and uses what it is given: a base failure stays a failure, a base pose elsewhere is refined from.
+TEST(LmRefine, SolveBatchFromBaseRefinesTheGivenEstimates) {
+  register_all_solvers();
+  const auto base = SolverRegistry::instance().make("ransac-epnp");
+  const auto lm = SolverRegistry::instance().make("ransac-epnp+lm");
+  ASSERT_TRUE(lm->refines_a_base());
+  EXPECT_FALSE(base->refines_a_base());
+  std::vector<Problem> set;
+  for (uint64_t i = 0; i < 6; ++i) set.push_back(make_problem(4.0, 0.2, i));
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : set) ptrs.push_back(&p);
+  std::vector<Estimate> given = base->solve_batch(ptrs, 2);
+  const std::vector<Estimate> itself = lm->solve_batch(ptrs, 1),
+                              from = lm->solve_batch_from_base(ptrs, given, 2);
+  for (size_t i = 0; i < set.size(); ++i) {
+    ASSERT_EQ(itself[i].success, from[i].success) << i;
+    EXPECT_EQ(itself[i].R, from[i].R) << i;
+    EXPECT_EQ(itself[i].t, from[i].t) << i;
+  }
+  given[0] = Estimate{};
+  given[0].message = "a base failure";
+  const std::vector<Estimate> failed = lm->solve_batch_from_base(ptrs, given, 1);
+  EXPECT_FALSE(failed[0].success);
+  EXPECT_TRUE(failed[1].success);
+  EXPECT_THROW(base->solve_batch_from_base(ptrs, given, 1), std::logic_error);
+  given.pop_back();
+  EXPECT_THROW(lm->solve_batch_from_base(ptrs, given, 1), std::logic_error);
 }
 
 }  // namespace

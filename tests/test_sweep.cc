@@ -392,6 +392,49 @@ TEST_F(SweepDeterminism, EveryRefusalOfMergeIsTestedByTheInputItRefuses) {
   }
 }
 
+// NAME+lm refines the estimates of NAME when both are in one sweep with the same options (no recomputation):
+// every number equal to NAME+lm swept alone, at every thread count; with options of its own it computes its
+// base itself, equally.
+TEST_F(SweepDeterminism, NameLmRefinesTheEstimatesOfNameInTheSameSweep) {
+  const auto with_solvers = [&](const std::string& solvers, const std::string& extra = "") {
+    std::string text = kSmallSweep;
+    const std::string both = "[\"ransac-epnp\", \"epnp-all\"]";
+    text.replace(text.find(both), both.size(), solvers);
+    text.replace(text.find("samples = 30"), 12, "samples = 12");
+    return parse_sweep_config(text + extra, "small.toml");
+  };
+  const SweepConfig together =
+      with_solvers("[\"ransac-epnp\", \"epnp-all\", \"ransac-epnp+lm\", \"epnp-all+lm\"]");
+  const SweepConfig alone = with_solvers("[\"ransac-epnp+lm\", \"epnp-all+lm\"]");
+  const SweepConfig own =
+      with_solvers("[\"ransac-epnp\", \"ransac-epnp+lm\"]",
+                   "[solver_options.\"ransac-epnp+lm\"]\niterations = 100\nlm_scale_px = 3\n");
+  SweepRunOptions one = quiet(), two = quiet();
+  one.threads = 1;
+  two.threads = 2;
+  two.chunk = 5;
+  const SweepResults a = run_sweep(together, two), b = run_sweep(alone, one), c = run_sweep(own, one);
+  const SweepConfig own_alone = with_solvers(
+      "[\"ransac-epnp+lm\"]", "[solver_options.\"ransac-epnp+lm\"]\niterations = 100\nlm_scale_px = 3\n");
+  const SweepResults d = run_sweep(own_alone, two);
+  const auto expect_same = [](const std::vector<SampleResult>& x, const std::vector<SampleResult>& y) {
+    ASSERT_EQ(x.size(), y.size());
+    for (size_t i = 0; i < x.size(); ++i) {
+      EXPECT_EQ(x[i].index, y[i].index);
+      EXPECT_EQ(x[i].success, y[i].success) << i;
+      EXPECT_EQ(x[i].errors.err3d, y[i].errors.err3d) << i;
+      EXPECT_EQ(x[i].errors.rot_deg, y[i].errors.rot_deg) << i;
+      EXPECT_EQ(x[i].inliers, y[i].inliers) << i;
+      EXPECT_EQ(x[i].invalid, y[i].invalid) << i;
+    }
+  };
+  for (int l = 0; l < together.num_levels(); ++l) {
+    expect_same(a.results[2][l], b.results[0][l]);  // ransac-epnp+lm
+    expect_same(a.results[3][l], b.results[1][l]);  // epnp-all+lm
+    expect_same(c.results[1][l], d.results[0][l]);  // with options of its own
+  }
+}
+
 TEST(SweepConfig, IntegersKeepTheirRangeAndNamesArePlain) {
   const std::string ok = kSmallSweep;
   auto with = [&](const std::string& from, const std::string& to) {
