@@ -209,21 +209,17 @@ std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::
 // NAME+lm refines NAME's estimates instead of computing them again (not at a level where NAME is tuned).
 std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions& options) {
   std::vector<int> base(config.solvers.size(), -1);
-  const std::string suffix = kLmSuffix;
-  const std::vector<std::string> lm_keys = LmRefineOptions::keys();
   for (size_t s = 0; s < config.solvers.size(); ++s) {
     const std::string& name = config.solvers[s];
-    if (name.size() <= suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
-      continue;
-    const std::string of = name.substr(0, name.size() - suffix.size());
+    if (!is_lm_name(name)) continue;
+    const std::string of = lm_base_name(name);
     const auto it = std::find(config.solvers.begin(), config.solvers.begin() + s, of);
     if (it == config.solvers.begin() + s || options.extra_solvers.count(name) ||
         options.extra_solvers.count(of))
       continue;
-    SolverParams without_lm;
-    for (const auto& kv : config.solver_params(name).values)
-      if (std::find(lm_keys.begin(), lm_keys.end(), kv.first) == lm_keys.end()) without_lm.values.insert(kv);
-    if (without_lm.values == config.solver_params(of).values)
+    SolverParams base_params, lm_params;
+    split_lm_params(config.solver_params(name), &base_params, &lm_params);
+    if (base_params.values == config.solver_params(of).values)
       base[s] = static_cast<int>(it - config.solvers.begin());
   }
   return base;

@@ -95,12 +95,9 @@ KeypointFrame keypoint_frame(const std::vector<Eigen::Vector3d>& keypoints) {
     hi = hi.cwiseMax(k);
   }
   f.centre = 0.5 * (lo + hi);
-  // |a - b| and |b - a| are the same bits (the same squares summed in the same order).
-  double scale = 0;
-  for (size_t i = 0; i < keypoints.size(); ++i)
-    for (size_t j = i + 1; j < keypoints.size(); ++j)
-      scale = std::max(scale, (keypoints[i] - keypoints[j]).norm());
-  f.scale = scale;
+  // |a - b| and |b - a| are the same bits (the same squares summed in the same order): a maximum over
+  // the pairs, whatever their order.
+  f.scale = max_pairwise_distance(keypoints);
   return f;
 }
 

@@ -336,15 +336,16 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
     open_log();
     if (options.progress) std::cerr << config.name << ": resumed at step " << step << " of " << total << '\n';
   }
-  bool wrote_checkpoint = false;
+  // A fresh run's log, written whole with its first row or its first checkpoint, whichever comes first; the
+  // earlier run's checkpoint goes with it.
+  const auto start_log = [&](const std::string& rows) {
+    ensure_parent(config.log);
+    write_file_atomically(config.log, header + '\n' + rows);
+    std::filesystem::remove(config.checkpoint);
+    open_log();
+  };
   auto log_row = [&](const std::string& row) {
-    if (!log.is_open()) {
-      ensure_parent(config.log);
-      write_file_atomically(config.log, header + '\n' + row + '\n');
-      if (!wrote_checkpoint) std::filesystem::remove(config.checkpoint);  // the replaced run's
-      open_log();
-      return;
-    }
+    if (!log.is_open()) return start_log(row + '\n');
     log << row << '\n' << std::flush;
     if (!log) throw std::runtime_error(config.log + ": write failed (disk full or file too large?)");
   };
@@ -410,14 +411,9 @@ TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
     }
     const bool stopping = options.stop_after > 0 && done_here >= options.stop_after && step < total;
     if (step % config.checkpoint_every == 0 || stopping || step == total) {
-      if (!log.is_open()) {  // a fresh run's first checkpoint comes with its log (header only so far)
-        ensure_parent(config.log);
-        write_file_atomically(config.log, header + '\n');
-        open_log();
-      }
+      if (!log.is_open()) start_log("");
       trainer.save_checkpoint(step, elapsed_before + seconds_since(t0), loss_sum, loss_count,
                               config.checkpoint);
-      wrote_checkpoint = true;
     }
     if (stopping) break;
   }

@@ -191,9 +191,8 @@ std::string TrainConfig::check() const {
     const bool mask = std::find(family->cell_laws.begin(), family->cell_laws.end(), CellLaw::kMask) !=
                       family->cell_laws.end();
     for (const auto& [w, h] : family->images) {
-      const int st = family->stride;
-      const int64_t grid = static_cast<int64_t>((w - st / 2 + st - 1) / st) * ((h - st / 2 + st - 1) / st);
-      if (cluster_size > (mask ? grid : static_cast<int64_t>(w) * h))
+      const int64_t cells = mask ? grid_cell_count(w, h, family->stride) : static_cast<int64_t>(w) * h;
+      if (cluster_size > cells)
         return "cluster_size (m = " + std::to_string(cluster_size) + ") exceeds the cells of the " +
                std::to_string(w) + " x " + std::to_string(h) + " image of family.images";
     }

@@ -282,14 +282,8 @@ std::string toml_value(const py::handle& v, const std::string& key) {
   if (py::isinstance<py::int_>(v)) return std::string(py::str(v));
   if (py::isinstance<py::float_>(v)) {
     const double d = v.cast<double>();
-    if (std::isnan(d)) return "nan";
-    if (std::isinf(d)) return d > 0 ? "inf" : "-inf";
-    std::ostringstream os;
-    os.precision(17);
-    os << d;
-    std::string s = os.str();
-    if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-    return s;
+    if (std::isnan(d)) return "nan";  // toml_number keeps a NaN's sign
+    return toml_number(d);
   }
   if (py::isinstance<py::str>(v)) {
     std::string out = "\"";

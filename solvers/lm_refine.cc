@@ -257,6 +257,21 @@ Estimate refine_pose_opencv(const Problem& problem, const Estimate& initial, con
 
 }  // namespace
 
+bool is_lm_name(const std::string& name) {
+  const std::string suffix = kLmSuffix;
+  return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+std::string lm_base_name(const std::string& name) {
+  return name.substr(0, name.size() - std::string(kLmSuffix).size());
+}
+
+void split_lm_params(const SolverParams& params, SolverParams* base, SolverParams* lm) {
+  const std::vector<std::string> lm_keys = LmRefineOptions::keys();
+  for (const auto& kv : params.values)
+    (std::find(lm_keys.begin(), lm_keys.end(), kv.first) != lm_keys.end() ? *lm : *base).values.insert(kv);
+}
+
 Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const LmRefineOptions& options) {
   if (!initial.success) return initial;
   if (problem.corr_type != CorrType::kPoint) throw std::invalid_argument("+lm needs point correspondences");

@@ -36,6 +36,12 @@ struct LmRefineOptions {
 
 constexpr const char* kLmSuffix = "+lm";
 
+// NAME+lm's name and options: whether `name` ends in kLmSuffix (and has a NAME before it), NAME itself, and
+// its options split into the lm_* ones (the refinement's) and the rest (NAME's).
+bool is_lm_name(const std::string& name);
+std::string lm_base_name(const std::string& name);
+void split_lm_params(const SolverParams& params, SolverParams* base, SolverParams* lm);
+
 // The refined pose, or a failure when `initial` is one or the optimisation gives no usable solution.
 Estimate refine_pose_lm(const Problem& problem, const Estimate& initial, const LmRefineOptions& options);
 

@@ -28,26 +28,8 @@ void SolverRegistry::add(SolverInfo info) {
   infos_.push_back(std::move(info));
 }
 
-namespace {
-bool ends_with_lm(const std::string& name) {
-  const std::string suffix = kLmSuffix;
-  return name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
-std::string base_of_lm(const std::string& name) {
-  return name.substr(0, name.size() - std::string(kLmSuffix).size());
-}
-
-// NAME+lm's options: the lm_* ones configure the refinement, the rest go to NAME.
-void split_lm_params(const SolverParams& params, SolverParams* base, SolverParams* lm) {
-  const std::vector<std::string> lm_keys = LmRefineOptions::keys();
-  for (const auto& kv : params.values)
-    (std::find(lm_keys.begin(), lm_keys.end(), kv.first) != lm_keys.end() ? *lm : *base).values.insert(kv);
-}
-}  // namespace
-
 bool SolverRegistry::contains(const std::string& name) const {
-  if (ends_with_lm(name)) return contains(base_of_lm(name));
+  if (is_lm_name(name)) return contains(lm_base_name(name));
   return std::any_of(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
 }
 
@@ -64,8 +46,8 @@ std::unique_ptr<Solver> SolverRegistry::make(const std::string& name, const Solv
 
 std::unique_ptr<Solver> SolverRegistry::make_unchecked(const std::string& name,
                                                        const SolverParams& params) const {
-  if (ends_with_lm(name)) {
-    const std::string base = base_of_lm(name);
+  if (is_lm_name(name)) {
+    const std::string base = lm_base_name(name);
     SolverParams base_params, lm_params;
     split_lm_params(params, &base_params, &lm_params);
     std::unique_ptr<Solver> solver = make_unchecked(base, base_params);
@@ -87,7 +69,7 @@ std::unique_ptr<Solver> SolverRegistry::make_unchecked(const std::string& name,
 }
 
 const SolverInfo& SolverRegistry::info(const std::string& name) const {
-  if (ends_with_lm(name)) return info(base_of_lm(name));
+  if (is_lm_name(name)) return info(lm_base_name(name));
   auto it = std::find_if(infos_.begin(), infos_.end(), [&](const SolverInfo& i) { return i.name == name; });
   if (it == infos_.end()) {
     std::string known;
@@ -99,7 +81,7 @@ const SolverInfo& SolverRegistry::info(const std::string& name) const {
 
 std::string SolverRegistry::weights_digest(const std::string& name, const SolverParams& params) const {
   SolverParams base_params = params, lm_params;
-  if (ends_with_lm(name)) {
+  if (is_lm_name(name)) {
     base_params = {};
     split_lm_params(params, &base_params, &lm_params);
   }

@@ -148,6 +148,11 @@ std::vector<int> sample_without_replacement(Rng& rng, int n, int k) {
 
 }  // namespace
 
+int64_t grid_cell_count(int width, int height, int stride) {
+  return static_cast<int64_t>((width - stride / 2 + stride - 1) / stride) *
+         ((height - stride / 2 + stride - 1) / stride);
+}
+
 std::string GeneratorOptions::check() const {
   if (cluster_size < 1) return "cluster_size (m) must be at least 1";
   if (!(noise_px >= 0) || !std::isfinite(noise_px)) return "noise_px must be a finite value >= 0";
@@ -161,8 +166,7 @@ std::string GeneratorOptions::check() const {
     return "cluster_size exceeds the image";
   if (scene.cells == CellLaw::kMask) {
     const int s = scene.grid_stride;
-    const int64_t grid =
-        static_cast<int64_t>((cam.width - s / 2 + s - 1) / s) * ((cam.height - s / 2 + s - 1) / s);
+    const int64_t grid = grid_cell_count(cam.width, cam.height, s);
     if (cluster_size > grid)
       return "cluster_size (m = " + std::to_string(cluster_size) + ") exceeds the " + std::to_string(grid) +
              " cells of the scene's grid (scene.cells.stride " + std::to_string(s) + ")";

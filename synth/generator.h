@@ -23,6 +23,10 @@ struct GeneratorOptions {
   std::string check() const;
 };
 
+// The cells of a mask grid of `stride` on a width x height image (centres at stride * i + stride / 2 inside
+// it): the most distinct cells a problem with mask cells can have.
+int64_t grid_cell_count(int width, int height, int stride);
+
 // The keypoints and diameter of a preset's scene: the box corners of the unit sphere (paper) or of the cube
 // of half-size 0.5 (reference), in the fixed keypoint order.
 std::vector<Eigen::Vector3d> preset_keypoints(Preset preset);

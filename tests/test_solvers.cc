@@ -39,16 +39,12 @@ std::vector<std::string> registered_names() {
   return names;
 }
 
-bool is_lm(const std::string& name) {
-  return name.size() > 3 && name.compare(name.size() - 3, 3, "+lm") == 0;
-}
-
 // The largest err3d a solver may show on noiseless inlier data: its entry's bound, and for a classical
 // NAME+lm the refinement's own, 1e-6 (a least-squares fit to exact inliers is exact; measured ~1e-10). A
 // learned base's +lm keeps the base's bound (its start may lie outside the refinement's basin).
 double noiseless_bound(const std::string& name) {
   const SolverInfo& info = SolverRegistry::instance().info(name);
-  return is_lm(name) && !info.learned ? 1e-6 : info.noiseless_err3d_bound;
+  return is_lm_name(name) && !info.learned ? 1e-6 : info.noiseless_err3d_bound;
 }
 
 // The planar solvers (ippe, ransac-ippe, ippe-square) see the planar (square) versions of the same problems
@@ -72,7 +68,7 @@ TEST_P(SolverProperties, AcceptsSomeCorrespondenceTypeAndKnowsItsName) {
 
 // The suites' shortcut (tests/registered_solvers.h, takes_points) says what the made solver says.
 TEST_P(SolverProperties, TakesPointsAgreesWithAccepts) {
-  if (is_lm(GetParam())) GTEST_SKIP() << "NAME+lm is listed from NAME";
+  if (is_lm_name(GetParam())) GTEST_SKIP() << "NAME+lm is listed from NAME";
   EXPECT_EQ(testing::takes_points(GetParam()), solver_->accepts(CorrType::kPoint)) << GetParam();
 }
 

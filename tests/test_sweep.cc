@@ -15,6 +15,7 @@
 #include "experiments/register_all.h"
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
+#include "solvers/lm_refine.h"
 #include "solvers/registry.h"
 #include "tests/accuracy_regression.h"
 #include "tests/expect_error.h"
@@ -779,10 +780,6 @@ std::vector<std::string> every_swept_solver() {
     if (testing::takes_points(name)) names.push_back(name + "+lm");
   }
   return names;
-}
-
-bool is_lm_name(const std::string& name) {
-  return name.size() > 3 && name.compare(name.size() - 3, 3, "+lm") == 0;
 }
 
 bool same_number(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
