@@ -153,6 +153,63 @@ std::string generic_defect(const Problem& problem, double scale_min, double scal
 
 }  // namespace
 
+bool carries_evidence(const Correspondence& c, const Camera& camera, CorrType type) {
+  const double w = camera.width, h = camera.height;
+  if (!(c.x >= -w && c.x <= 2 * w && c.y >= -h && c.y <= 2 * h)) return false;
+  if (type == CorrType::kVector) return std::hypot(c.dx, c.dy) <= 1.5;
+  return std::abs(c.x + c.dx - camera.cx) <= kMaxEvidenceRay * camera.fx &&
+         std::abs(c.y + c.dy - camera.cy) <= kMaxEvidenceRay * camera.fy;
+}
+
+bool all_carry_evidence(const Problem& problem) {
+  for (const Correspondence& c : problem.corrs)
+    if (!carries_evidence(c, problem.camera, problem.corr_type)) return false;
+  return true;
+}
+
+Problem evidence_only(const Problem& problem) {
+  Problem out = problem;
+  out.corrs.clear();
+  out.is_outlier.clear();
+  out.flat_order.clear();
+  std::vector<int> new_index(problem.corrs.size(), -1);
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    out.cluster_begin[k] = static_cast<int>(out.corrs.size());
+    for (int i = problem.cluster_begin[k]; i < problem.cluster_begin[k + 1]; ++i) {
+      if (!carries_evidence(problem.corrs[i], problem.camera, problem.corr_type)) continue;
+      new_index[i] = static_cast<int>(out.corrs.size());
+      out.corrs.push_back(problem.corrs[i]);
+      if (!problem.is_outlier.empty()) out.is_outlier.push_back(problem.is_outlier[i]);
+    }
+  }
+  out.cluster_begin.back() = static_cast<int>(out.corrs.size());
+  for (const int i : problem.flat_order)
+    if (new_index[i] >= 0) out.flat_order.push_back(new_index[i]);
+  return out;
+}
+
+namespace {
+
+// Empty, or the first cluster none of whose candidates carries evidence.
+std::string evidence_defect(const Problem& problem) {
+  for (int k = 0; k < problem.num_keypoints(); ++k) {
+    bool any = false;
+    for (int i = problem.cluster_begin[k]; i < problem.cluster_begin[k + 1] && !any; ++i)
+      any = carries_evidence(problem.corrs[i], problem.camera, problem.corr_type);
+    if (!any)
+      return "cluster " + std::to_string(k) + " carries no evidence: none of its " +
+             std::to_string(problem.cluster_size(k)) +
+             (problem.corr_type == CorrType::kPoint
+                  ? " candidates has its cell within the image widened by its size and its predicted point "
+                    "within 10 focal lengths of the principal point"
+                  : " candidates has its cell within the image widened by its size and a direction of length "
+                    "<= 1.5");
+  }
+  return "";
+}
+
+}  // namespace
+
 NetContract make_contract(NetArch arch, CorrType type, const Scene& scene) {
   NetContract c{arch, type, scene};
   if (arch == NetArch::kGeneric)
@@ -169,7 +226,8 @@ std::string NetContract::check(const Problem& problem) const {
       return "the problem's cluster offsets do not match its keypoints";
     for (int k = 0; k < problem.num_keypoints(); ++k)
       if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
-    return generic_defect(problem, keypoint_scale_min, keypoint_scale_max);
+    const std::string defect = generic_defect(problem, keypoint_scale_min, keypoint_scale_max);
+    return defect.empty() ? evidence_defect(problem) : defect;
   }
   const std::string trained = "the network was trained on scene '" + scene.name + "'";
   if (!problem.scene.empty() && problem.scene != scene.name)
@@ -194,7 +252,7 @@ std::string NetContract::check(const Problem& problem) const {
     return "the problem's cluster offsets do not match its keypoints";
   for (int k = 0; k < problem.num_keypoints(); ++k)
     if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
-  return "";
+  return evidence_defect(problem);
 }
 
 void put_scene_entries(const Scene& scene, std::map<std::string, std::string>* meta) {

@@ -75,13 +75,29 @@ Pose decode_pose(NetArch arch, const float* out, const Problem& problem);
 // input normalisation and output translation box are the protocol's, kNormalisation, whatever the scene.)
 // A kGeneric network fits any scene and camera: a problem fits when its type is the network's, it has 4 to
 // 20 clusters and its keypoints' scale (KeypointFrame) lies in the range the network was trained on.
+// A candidate carries evidence when its numbers lie where a network can have been trained: its cell (x, y)
+// within the image widened by one image size on each side (x in [-width, 2 width], y in [-height, 2 height];
+// every generated cell lies in the image), and in point mode the point it predicts, (x + dx, y + dy), within
+// kMaxEvidenceRay focal lengths of the principal point in x and in y (a ray 84 degrees off the axis; the
+// protocol's poses, the reference law's outliers and the generic family's cameras stay within 3); in vector
+// mode a direction (dx, dy) of length at most 1.5 (a unit direction, or (0, 0) for a cell on its keypoint).
+// A learned solver reads only the candidates that carry evidence and refuses a problem with a cluster of none
+// (NetContract::check).
+constexpr double kMaxEvidenceRay = 10;
+bool carries_evidence(const Correspondence& c, const Camera& camera, CorrType type);
+// Whether every candidate of `problem` carries evidence; else the problem without those that do not (its
+// cluster offsets, outlier flags and flat order kept consistent).
+bool all_carry_evidence(const Problem& problem);
+Problem evidence_only(const Problem& problem);
+
 struct NetContract {
   NetArch arch = NetArch::kGrouped;
   CorrType corr_type = CorrType::kPoint;
   Scene scene = named_scene("paper");
   // kGeneric: the keypoint scales of its training (the weight file's keypoint_scale_min and _max).
   double keypoint_scale_min = 0, keypoint_scale_max = 0;
-  // Empty when `problem` can be fed to the network, else why not (naming both scenes where they differ).
+  // Empty when `problem` can be fed to the network, else why not (naming both scenes where they differ, or
+  // the first cluster with no candidate that carries evidence).
   std::string check(const Problem& problem) const;
 };
 // The contract of a network of `arch` trained on `scene`: for kGeneric, the scene's keypoint scale is the

@@ -54,7 +54,8 @@ class NetSolver : public Solver {
  protected:
   // The network's poses as decoded; solve_batch judges them (a non-finite one is a failure there). Each
   // problem goes to the first network whose contract it fits (its correspondence type and its scene); a
-  // problem that fits none fails with the reason (the two scenes, where they differ).
+  // problem that fits none fails with the reason (the two scenes, where they differ). The network reads only
+  // the candidates that carry evidence (net_format.h).
   std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
                                        PoseValidity) const override {
     set_torch_threads(threads > 0 ? threads : 1);
@@ -70,13 +71,23 @@ class NetSolver : public Solver {
     }
     std::vector<float> raw;
     std::vector<const Problem*> chunk;
+    std::vector<Problem> kept;  // the problems with candidates that carry no evidence, without those
     for (size_t which = 0; which < nets_.size(); ++which) {
       const LoadedNet& net = nets_[which];
       for (size_t b = 0; b < todo[which].size(); b += batch_) {
         const auto t0 = std::chrono::steady_clock::now();
         const size_t count = std::min<size_t>(batch_, todo[which].size() - b);
         chunk.clear();
-        for (size_t i = 0; i < count; ++i) chunk.push_back(problems[todo[which][b + i]]);
+        kept.clear();
+        kept.reserve(count);  // chunk points into it
+        for (size_t i = 0; i < count; ++i) {
+          const Problem* p = problems[todo[which][b + i]];
+          if (!all_carry_evidence(*p)) {
+            kept.push_back(evidence_only(*p));
+            p = &kept.back();
+          }
+          chunk.push_back(p);
+        }
         raw.resize(count * kNetOutputs);
         infer(net.net, net.contract, chunk.data(), static_cast<int>(count), raw.data(), mlps_[which]);
         const double ms =

@@ -28,6 +28,7 @@
 #include "nets/net_solvers.h"
 #include "nets/train.h"
 #include "solvers/registry.h"
+#include "synth/scene_family.h"
 #include "tests/expect_error.h"
 #include "tests/temp_path.h"
 #include "tests/test_problems.h"
@@ -305,6 +306,109 @@ TEST_F(Nets, ProblemsThatDoNotFitTheWeightsFailWithTheReason) {
   Problem unnamed = small_problem(1.0, 0);
   unnamed.scene.clear();
   EXPECT_TRUE(net->solve(unnamed).success);
+}
+
+// `p` without the candidates `drop` (indices into p.corrs), built by hand.
+Problem without_candidates(const Problem& p, const std::vector<int>& drop) {
+  Problem q = p;
+  q.corrs.clear();
+  q.is_outlier.clear();
+  q.cluster_begin = {0};
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    for (int i = p.cluster_begin[k]; i < p.cluster_begin[k + 1]; ++i) {
+      if (std::find(drop.begin(), drop.end(), i) != drop.end()) continue;
+      q.corrs.push_back(p.corrs[i]);
+      q.is_outlier.push_back(p.is_outlier[i]);
+    }
+    q.cluster_begin.push_back(static_cast<int>(q.corrs.size()));
+  }
+  return q;
+}
+
+// Issue 28, item 6: a learned solver reads only the candidates that carry evidence (net_format.h) and
+// refuses a problem with a cluster of none instead of returning a pose.
+void expect_evidence_rules(const Solver& net, const std::string& name) {
+  const Problem p = small_problem(4.0, 2);
+  ASSERT_TRUE(all_carry_evidence(p));
+  Problem far = p;
+  for (int i = far.cluster_begin[3]; i < far.cluster_begin[4]; ++i) far.corrs[i].dx = 1e7;
+  Estimate e = net.solve(far);
+  EXPECT_FALSE(e.success);
+  EXPECT_EQ(e.message,
+            name +
+                ": cluster 3 carries no evidence: none of its 16 candidates has its cell within "
+                "the image widened by its size and its predicted point within 10 focal lengths of the "
+                "principal point");
+  Problem off = p;
+  for (int i = off.cluster_begin[0]; i < off.cluster_begin[1]; ++i) off.corrs[i].x = -1e6;
+  EXPECT_NE(net.solve(off).message.find("cluster 0 carries no evidence"), std::string::npos);
+  // Half of cluster 5 and one candidate of cluster 1 without evidence: the pose of the problem without them,
+  // bit for bit, and not the pose of the problem as it was.
+  Problem some = p;
+  std::vector<int> drop = {p.cluster_begin[1] + 4};
+  some.corrs[drop[0]].dy = -1e9;
+  for (int i = p.cluster_begin[5]; i < p.cluster_begin[5] + 8; ++i) {
+    some.corrs[i].dx = 3e6;
+    drop.push_back(i);
+  }
+  EXPECT_FALSE(all_carry_evidence(some));
+  const Problem kept = without_candidates(some, drop);
+  ASSERT_EQ(kept.validate(), "");
+  EXPECT_EQ(kept.cluster_size(5), 8);
+  const Estimate a = net.solve(some), b = net.solve(kept), c = net.solve(p);
+  ASSERT_TRUE(a.success && b.success && c.success) << a.message << b.message;
+  EXPECT_EQ(a.R, b.R);
+  EXPECT_EQ(a.t, b.t);
+  EXPECT_NE(a.t, c.t);
+}
+
+TEST_F(Nets, AClusterWithoutEvidenceIsRefusedAndCandidatesWithoutEvidenceAreNotRead) {
+  expect_evidence_rules(*solver("net-grouped", grouped_->out), "net-grouped");
+}
+
+TEST(NetEvidence, TheBoundsOfEvidenceAndEveryGeneratedCandidateWithinThem) {
+  Camera cam;
+  cam.width = 640;
+  cam.height = 480;
+  cam.fx = 800;
+  cam.fy = 700;
+  cam.cx = 320;
+  cam.cy = 240;
+  const auto point = [&](double x, double y, double dx, double dy) {
+    return carries_evidence({x, y, dx, dy}, cam, CorrType::kPoint);
+  };
+  EXPECT_TRUE(point(-640, -480, 0, 0));
+  EXPECT_TRUE(point(1280, 960, 0, 0));
+  EXPECT_FALSE(point(-641, 0, 1, 0));
+  EXPECT_FALSE(point(0, 961, 0, -1));
+  // Predicted points within 10 focal lengths of the principal point: x in [-7680, 8320], y in [-6760, 7240].
+  EXPECT_TRUE(point(0, 0, 8320, 7240));
+  EXPECT_TRUE(point(0, 0, -7680, -6760));
+  EXPECT_FALSE(point(0, 0, 8321, 0));
+  EXPECT_FALSE(point(0, 0, 0, -6761));
+  const auto vector = [&](double x, double y, double dx, double dy) {
+    return carries_evidence({x, y, dx, dy}, cam, CorrType::kVector);
+  };
+  EXPECT_TRUE(vector(10, 10, 0, 0));  // a cell on its keypoint
+  EXPECT_TRUE(vector(10, 10, 0.6, 0.8));
+  EXPECT_TRUE(vector(10, 10, 1.5, 0));
+  EXPECT_FALSE(vector(10, 10, 1.2, 1.2));
+  EXPECT_FALSE(vector(10, 2000, 0, 1));
+  // The generator's problems (every scene, both types, outliers and noise at the protocol's highest levels)
+  // all carry evidence: the rule changes no pose of a generated problem.
+  for (const Preset preset : {Preset::kPaper, Preset::kReference})
+    for (const CorrType type : {CorrType::kPoint, CorrType::kVector})
+      for (uint64_t i = 0; i < 20; ++i)
+        EXPECT_TRUE(all_carry_evidence(make_problem(30.0, 0.5, i, type, preset, 64)))
+            << to_string(preset) << " " << to_string(type) << " " << i;
+  // So do the generic network's training family's (every shape, camera and law).
+  const SceneFamily family;
+  for (uint64_t seed = 0; seed < 200; ++seed) {
+    GeneratorOptions o = testing::problem_options(30.0, 0.5, seed % 2 ? CorrType::kVector : CorrType::kPoint);
+    o.scene = family.draw(seed, family.draw_count(seed));
+    o.cluster_size = 16;
+    EXPECT_TRUE(all_carry_evidence(generate_problem(o, 7, 0, seed))) << seed;
+  }
 }
 
 // Issue 24: a network knows its scene. net-grouped trained on the paper scene refuses a planar problem
@@ -749,6 +853,10 @@ TEST_F(GenericNet, ServesAnyCameraAndAnyObjectOfItsScaleRange) {
   cam.camera.fx = 500;
   EXPECT_TRUE(net->solve(cam).success);
   EXPECT_FALSE(net->solve(small_problem(1.0, 0, CorrType::kVector)).success);
+}
+
+TEST_F(GenericNet, AClusterWithoutEvidenceIsRefusedAndCandidatesWithoutEvidenceAreNotRead) {
+  expect_evidence_rules(*solver(config_->out), "net-generic");
 }
 
 TEST_F(GenericNet, WeightFilesRecordTheArchitectureAndWithoutWeightsItRefuses) {
