@@ -12,10 +12,6 @@
 namespace pnpbench {
 namespace {
 
-SummaryKey key_of(const SummaryRow& r) {
-  return {r.solver, r.corr_type, r.preset, r.noise_px, r.outlier_ratio};
-}
-
 std::string fmt(double v) { return format_number(v, 6); }
 
 std::string pad(const std::string& s, size_t width) {
@@ -36,12 +32,12 @@ CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable
   if (!err.empty()) throw std::invalid_argument(err);
   CompareReport report;
   report.tolerance = options.tolerance;
-  std::map<SummaryKey, size_t> now_rows;
-  for (size_t i = 0; i < now.rows.size(); ++i) now_rows[key_of(now.rows[i])] = i;
-  std::set<SummaryKey> baseline_keys;
+  std::map<SummaryKey, size_t, SummaryKeyLess> now_rows;
+  for (size_t i = 0; i < now.rows.size(); ++i) now_rows[summary_key(now.rows[i])] = i;
+  std::set<SummaryKey, SummaryKeyLess> baseline_keys;
   for (size_t b = 0; b < baseline.rows.size(); ++b) {
     const SummaryRow& base_row = baseline.rows[b];
-    const SummaryKey key = key_of(base_row);
+    const SummaryKey key = summary_key(base_row);
     baseline_keys.insert(key);
     const auto it = now_rows.find(key);
     if (it == now_rows.end()) {

@@ -19,9 +19,6 @@ struct CompareOptions {
   std::string check() const;
 };
 
-// (solver, corr_type, preset, noise_px, outlier_ratio)
-using SummaryKey = std::tuple<std::string, std::string, std::string, double, double>;
-
 struct Regression {
   SummaryKey key;
   std::string metric;  // err3d_mean, err3d_median, failure_rate, or "row" for a row missing from NEW

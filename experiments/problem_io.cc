@@ -1,7 +1,5 @@
 #include "experiments/problem_io.h"
 
-#include <Eigen/LU>
-
 #include <algorithm>
 #include <climits>
 #include <cmath>
@@ -25,10 +23,6 @@ namespace {
 // with a warning that they cannot be checked, files without the header line (made by hand) without one.
 constexpr const char* kProblemsMagicV1 = "# pnpbench problems v1";
 constexpr const char* kProblemsMagicV2 = "# pnpbench problems v2";
-
-// Where a ground-truth pose must be a rotation: |R^T R - I| and |det R - 1| within this (the file's numbers
-// are exact; a hand-made file's may be rounded).
-constexpr double kRotationTolerance = 1e-6;
 
 class LineParser {
  public:
@@ -72,24 +66,6 @@ class LineParser {
   int line_no_;
   std::vector<std::string> f_;
 };
-
-// Empty when the problem's ground-truth pose is a rotation (to kRotationTolerance) with every keypoint in
-// front of the camera, else what is wrong: a pose that is no pose of a camera seeing the object would score
-// plausible numbers against nothing.
-std::string ground_truth_error(const Problem& p) {
-  const Eigen::Matrix3d& R = p.cam_from_obj.R;
-  const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (!(off <= kRotationTolerance) || !(std::abs(R.determinant() - 1) <= kRotationTolerance))
-    return "the pose record's R is not a rotation (|R^T R - I| = " + plain_number(off) +
-           ", det R = " + plain_number(R.determinant()) + ")";
-  for (int k = 0; k < p.num_keypoints(); ++k) {
-    const double z = (R * p.keypoints_obj[k] + p.cam_from_obj.t).z();
-    if (!(z > 0))
-      return "the pose record puts keypoint " + std::to_string(k) +
-             " at or behind the camera (z = " + plain_number(z) + ")";
-  }
-  return "";
-}
 
 // The optional preset, swept and seed fields of a level record.
 void read_sweep_of_level(const LineParser& f, ProblemRecord* r) {
@@ -203,7 +179,7 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
                                ": is_outlier is given for some correspondences but not all");
     if (!have_outlier_flags) p.is_outlier.clear();
     std::string err = p.validate();
-    if (err.empty() && have_pose) err = ground_truth_error(p);
+    if (err.empty() && have_pose) err = ground_truth_error(p, "the pose record");
     if (!err.empty())
       throw std::runtime_error(path + ": problem " + std::to_string(out.back().id) + ": " + err);
     (void)where;

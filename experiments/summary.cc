@@ -35,7 +35,7 @@ Column text(const char* name, std::string SummaryRow::*field) {
 
 // What a number column may hold. pnpbench writes no negative number; NaN means "no successful solve".
 enum class Domain {
-  kLevel,     // a sweep level (noise_px, outlier_ratio): finite, >= 0; a row's key
+  kLevel,     // a sweep level (noise_px, outlier_ratio): finite, >= 0, or nan (no level record); a row's key
   kMeasure,   // an error, a time, a spread: >= 0 or NaN
   kFraction,  // a fraction: in [0, 1], or NaN when there was nothing to count (no problem, or none solved)
 };
@@ -43,8 +43,10 @@ enum class Domain {
 double read_number(const std::string& s, const std::string& label, Domain domain) {
   const double v = parse_real(s, label);
   if (domain == Domain::kLevel) {
+    if (std::isnan(v)) return v;  // `score` of problems without level records
     if (!(std::isfinite(v) && v >= 0))
-      throw std::invalid_argument(label + " " + quoted_excerpt(s) + " is not a level: a finite number >= 0");
+      throw std::invalid_argument(label + " " + quoted_excerpt(s) +
+                                  " is not a level: a finite number >= 0 (or nan: no level record)");
     // A level is a row's key at the precision pnpbench writes it, so that two rows the writer would
     // write alike are one level (a second row for it is refused) and a file reads back as written.
     return std::strtod(format_number(v).c_str(), nullptr);
@@ -131,6 +133,18 @@ const Column* find_column(const std::string& name) {
 }
 
 }  // namespace
+
+SummaryKey summary_key(const SummaryRow& row) {
+  return {row.solver, row.corr_type, row.preset, row.noise_px, row.outlier_ratio};
+}
+
+bool SummaryKeyLess::operator()(const SummaryKey& a, const SummaryKey& b) const {
+  const auto level = [](double v) { return std::isnan(v) ? std::make_pair(0, 0.0) : std::make_pair(1, v); };
+  return std::forward_as_tuple(std::get<0>(a), std::get<1>(a), std::get<2>(a), level(std::get<3>(a)),
+                               level(std::get<4>(a))) <
+         std::forward_as_tuple(std::get<0>(b), std::get<1>(b), std::get<2>(b), level(std::get<3>(b)),
+                               level(std::get<4>(b)));
+}
 
 std::string SummaryRow::cell(const std::string& column) const {
   const Column* c = find_column(column);
@@ -302,8 +316,7 @@ SummaryTable read_summary_csv(const std::string& path) {
   std::vector<const Column*> known;  // per field of a line; null for a column pnpbench does not write
   for (const std::string& c : table.columns) known.push_back(find_column(c));
 
-  using Key = std::tuple<std::string, std::string, std::string, double, double>;
-  std::set<Key> keys;
+  std::set<SummaryKey, SummaryKeyLess> keys;
   bool swept_given = seen.count("swept") > 0;
   while (std::getline(in, line)) {
     ++line_no;
@@ -327,18 +340,17 @@ SummaryTable read_summary_csv(const std::string& path) {
     if (std::isnan(row.failure_rate) && row.samples > 0)
       throw fail("column 'failure_rate' is nan at a level of " + std::to_string(row.samples) + " samples");
     if (swept_given && row.swept.empty()) swept_given = false;
-    const Key key{row.solver, row.corr_type, row.preset, row.noise_px, row.outlier_ratio};
-    if (!keys.insert(key).second)
+    if (!keys.insert(summary_key(row)).second)
       throw fail("a second row for solver " + quoted_excerpt(row.solver) + " at noise_px " +
                  format_number(row.noise_px, 6) + ", outlier_ratio " + format_number(row.outlier_ratio, 6));
     table.rows.push_back(std::move(row));
   }
   if (!swept_given) {
     // A file from before the swept column: the axis is the one that varies (noise_px when neither does).
-    std::set<double> noise, outliers;
+    std::set<std::string> noise, outliers;  // as written: nan is one value
     for (const SummaryRow& r : table.rows) {
-      noise.insert(r.noise_px);
-      outliers.insert(r.outlier_ratio);
+      noise.insert(format_number(r.noise_px));
+      outliers.insert(format_number(r.outlier_ratio));
     }
     const std::string swept = noise.size() <= 1 && outliers.size() > 1 ? "outlier_ratio" : "noise_px";
     for (SummaryRow& r : table.rows) r.swept = swept;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "experiments/sweep.h"
@@ -64,6 +65,15 @@ std::string errors_csv_text(const SweepResults& results);
 std::string join_errors_csv(const std::vector<std::string>& texts);
 void write_summary_csv(const std::vector<SummaryRow>& rows, const std::string& path);
 void write_summary_csv(const SweepResults& results, const std::string& path);
+
+// A row's key, (solver, corr_type, preset, noise_px, outlier_ratio). A level is nan in the rows that `score`
+// writes for problems without level records: SummaryKeyLess orders nan before every number and as equal to
+// itself, so that such rows key a map as any other.
+using SummaryKey = std::tuple<std::string, std::string, std::string, double, double>;
+SummaryKey summary_key(const SummaryRow& row);
+struct SummaryKeyLess {
+  bool operator()(const SummaryKey& a, const SummaryKey& b) const;
+};
 
 // One summary CSV, header-driven: columns by name in any order, unknown columns ignored, '#' and empty
 // lines skipped.

@@ -230,7 +230,8 @@ PyProblem make_problem(const py::object& keypoints, const py::object& cells, con
   if (p.has_ground_truth) p.cam_from_obj = pose_arg(pose, "pose");
   p.diameter = diameter;
   p.seed = unsigned_arg(seed, "seed");
-  const std::string defect = p.validate();
+  std::string defect = p.validate();
+  if (defect.empty() && p.has_ground_truth) defect = ground_truth_error(p, "the pose");
   if (!defect.empty()) throw py::value_error("invalid problem: " + defect);
   PyProblem out;
   out.record.problem = std::move(p);

@@ -13,6 +13,8 @@ packages=(
   # scripts/fuzz.sh: clang's libFuzzer and sanitizer runtimes (libclang_rt.fuzzer-x86_64.a), its OpenMP,
   # and llvm-symbolizer for the sanitizers' stack traces (clang only recommends them: not installed here).
   libclang-rt-dev libomp-dev llvm
+  # scripts/hostile.sh: /usr/bin/time for each case's peak memory.
+  time
 )
 
 missing=()

@@ -17,8 +17,8 @@ enum class PoseValidity { kChecked, kRaw };
 PoseValidity parse_pose_validity(const std::string& s);
 std::string to_string(PoseValidity validity);
 
-// The rule's tolerances (docs/reference.md, "Pose validity").
-constexpr double kRotationTolerance = 1e-6;  // largest |R^T R - I| entry of a rotation
+// The rule's tolerances (docs/reference.md, "Pose validity"); kRotationTolerance (synth/problem.h), the
+// largest |R^T R - I| entry of a rotation, is the ground truth's too.
 // The object's least size in the image, f * diameter / depth (f = max(fx, fy), depth that of its farthest
 // keypoint): an object less than a pixel across cannot be posed from its keypoints. (1e-3 px let through
 // the poses that shrink the object onto one cluster, 0.002 to 0.4 px across, err3d 1e3 to 3e5, which RANSAC

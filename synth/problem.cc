@@ -1,7 +1,10 @@
 #include "synth/problem.h"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <stdexcept>
+
+#include "common/parse.h"
 
 namespace pnpbench {
 
@@ -66,6 +69,21 @@ std::string Problem::validate() const {
   if (!(diameter > 0) || !std::isfinite(diameter)) return "object diameter must be positive";
   if (has_ground_truth && (!cam_from_obj.R.allFinite() || !cam_from_obj.t.allFinite()))
     return "ground-truth pose is not finite";
+  return "";
+}
+
+std::string ground_truth_error(const Problem& p, const std::string& what) {
+  const Eigen::Matrix3d& R = p.cam_from_obj.R;
+  const double off = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (!(off <= kRotationTolerance) || !(std::abs(R.determinant() - 1) <= kRotationTolerance))
+    return what + "'s R is not a rotation (|R^T R - I| = " + plain_number(off) +
+           ", det R = " + plain_number(R.determinant()) + ")";
+  for (int k = 0; k < p.num_keypoints(); ++k) {
+    const double z = (R * p.keypoints_obj[k] + p.cam_from_obj.t).z();
+    if (!(z > 0))
+      return what + " puts keypoint " + std::to_string(k) +
+             " at or behind the camera (z = " + plain_number(z) + ")";
+  }
   return "";
 }
 

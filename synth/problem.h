@@ -69,4 +69,12 @@ struct Problem {
   std::string validate() const;
 };
 
+// Where a pose is a rotation: |R^T R - I| and |det R - 1| within this, for a ground truth (a problems file's
+// numbers are exact; a hand-made file's may be rounded) as for an estimate (solvers/pose_validity.h).
+constexpr double kRotationTolerance = 1e-6;
+// Empty when the problem's ground-truth pose is a rotation (to kRotationTolerance) with every keypoint in
+// front of the camera, else what is wrong, naming the pose as `what` ("the pose record"): a pose that is no
+// pose of a camera seeing the object would score plausible numbers against nothing.
+std::string ground_truth_error(const Problem& p, const std::string& what);
+
 }  // namespace pnpbench

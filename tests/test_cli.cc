@@ -226,6 +226,31 @@ TEST_F(ProblemFiles, RoundTripThroughSolveRecoversNoiselessPoses) {
   EXPECT_EQ(rows, 6);  // 2 levels x 3 samples
 }
 
+// Issue 28: `compare` rejected pnpbench's own output of a problems file without level records (its rows'
+// levels are nan). Scored with and without them, each summary compares against itself with exit 0, and the
+// two against each other report the missing levels as rows, not as an unreadable file.
+TEST_F(ProblemFiles, CompareReadsTheScoresOfProblemsWithAndWithoutLevelRecords) {
+  std::string bare;
+  std::istringstream in(problems_);
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("level,", 0) != 0) bare += line + "\n";
+  write(tmp("bare.csv"), bare);
+  const std::string est = tmp("levels_est.csv");
+  ASSERT_EQ(run("solve --solver ransac-epnp --in " + tmp("problems.csv") + " --out " + est).rc, 0);
+  for (const std::string name : {"problems", "bare"}) {
+    const Result r = run("score --problems " + tmp(name + ".csv") + " --estimates " + est + " --out " +
+                         tmp(name + "_summary.csv"));
+    ASSERT_EQ(r.rc, 0) << r.out;
+    const Result self = run("compare " + tmp(name + "_summary.csv") + " " + tmp(name + "_summary.csv"));
+    EXPECT_EQ(self.rc, 0) << name << ": " << self.out;
+    EXPECT_NE(self.out.find("no regression"), std::string::npos) << self.out;
+  }
+  EXPECT_NE(file_contents(tmp("bare_summary.csv")).find("ransac-epnp,point,,nan,nan,6,"), std::string::npos);
+  const Result across = run("compare " + tmp("problems_summary.csv") + " " + tmp("bare_summary.csv"));
+  EXPECT_EQ(across.rc, 1) << across.out;
+  EXPECT_NE(across.out.find("missing from the new CSV"), std::string::npos) << across.out;
+}
+
 TEST_F(ProblemFiles, MalformedFileNamesTheLine) {
   write(tmp("bad.csv"), edited("corr,0,0,", "corr,0,0,12,abc,1,1,0"));
   expect_error(run("solve --solver ransac-epnp --in " + tmp("bad.csv") + " --out " + tmp("e.csv")),

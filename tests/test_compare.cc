@@ -3,6 +3,7 @@
 // match the committed baseline (tests/data/quick_baseline.csv).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -132,6 +133,32 @@ TEST(Compare, AnAcceptedFileHasNoRegressionAgainstItself) {
   EXPECT_EQ(report.rows_compared, 5);
 }
 
+// Issue 28: `score` of problems without level records writes nan levels; compare keys rows by them as by any
+// level (a nan level is one key, equal to itself and apart from every number), so that such a file compares
+// against itself and against one with levels, and a regression at a nan level is found.
+TEST(Compare, RowsOfNanLevelsAreKeysLikeAnyOther) {
+  const std::string path = tmp("nan_levels.csv");
+  const std::string text = planted(0, 3, "nan") + "ransac-epnp,point,paper,nan,nan,0,0.001,x,0.002\n" +
+                           "ransac-epnp,point,paper,0,nan,0,0.001,x,0.002\n";
+  write(path, text);
+  CompareReport report = compare_summary_files(path, path, CompareOptions{});
+  EXPECT_TRUE(report.ok()) << format_compare_report(report);
+  EXPECT_EQ(report.rows_compared, 6);
+  // A nan level matches no numbered level: the baseline's four rows are missing, the nan row is new.
+  report = compare_text(std::string(kHeader) + "ransac-epnp,point,paper,nan,nan,0,0.001,x,0.002\n");
+  EXPECT_EQ(report.rows_compared, 0);
+  EXPECT_EQ(report.regressions.size(), 4u);
+  EXPECT_EQ(report.rows_only_in_new, 1);
+  const std::string worse = tmp("nan_levels_worse.csv");
+  write(worse, planted(0, 3, "nan") + "ransac-epnp,point,paper,nan,nan,0,0.001,x,0.02\n" +
+                   "ransac-epnp,point,paper,0,nan,0,0.001,x,0.002\n");
+  report = compare_summary_files(path, worse, CompareOptions{});
+  ASSERT_EQ(report.regressions.size(), 1u) << format_compare_report(report);
+  EXPECT_TRUE(std::isnan(std::get<3>(report.regressions[0].key)));
+  EXPECT_TRUE(std::isnan(std::get<4>(report.regressions[0].key)));
+  EXPECT_EQ(report.regressions[0].metric, "err3d_mean");
+}
+
 TEST(Compare, FailuresAtALevelThatHadNoProblemsAreARegression) {
   const std::string header =
       "solver,corr_type,preset,noise_px,outlier_ratio,samples,failure_rate,err3d_mean,err3d_median\n";
@@ -187,15 +214,19 @@ TEST(Compare, MalformedFilesAreNamed) {
   EXPECT_NE(error_of(planted(1, 3, "0.1234567891") + "ransac-epnp,point,paper,0.1234567892,0.1,0,1,x,1\n")
                 .find("a second row for solver 'ransac-epnp' at noise_px 0.123457"),
             std::string::npos);
-  // Issue 28, item 9: the reader's other refusals, each by the input it refuses. Levels are keys: nan, inf
-  // or a negative level cannot key a row.
-  for (const char* level : {"nan", "inf", "-1"})
-    EXPECT_NE(
-        error_of(planted(1, 3, level))
-            .find("column 'noise_px' '" + std::string(level) + "' is not a level: a finite number >= 0"),
-        std::string::npos)
+  // Issue 28, item 9: the reader's other refusals, each by the input it refuses. Levels are keys: an infinite
+  // or a negative level cannot key a row (nan can: `score`'s level of problems without level records).
+  for (const char* level : {"inf", "-1", "-inf"})
+    EXPECT_NE(error_of(planted(1, 3, level))
+                  .find("column 'noise_px' '" + std::string(level) +
+                        "' is not a level: a finite number >= 0 (or nan: no level record)"),
+              std::string::npos)
         << level;
-  EXPECT_NE(error_of(planted(2, 4, "nan")).find("column 'outlier_ratio' 'nan' is not a level"),
+  EXPECT_NE(error_of(planted(2, 4, "inf")).find("column 'outlier_ratio' 'inf' is not a level"),
+            std::string::npos);
+  EXPECT_EQ(error_of(planted(2, 4, "nan")), "no error");
+  EXPECT_NE(error_of(planted(1, 3, "nan") + "ransac-epnp,point,paper,nan,0.1,0,1,x,1\n")
+                .find("a second row for solver 'ransac-epnp' at noise_px nan, outlier_ratio 0.1"),
             std::string::npos);
   EXPECT_NE(error_of(std::string(kHeader).replace(0, 6, "corr_type") + kRows)
                 .find("column 'corr_type' appears twice in the header"),

@@ -221,6 +221,11 @@ class ProblemTest(TempDirTest):
             (dict(pose=(R[:2], t)), "pose R must have shape (3, 3), got (2, 3)"),
             (dict(pose=R), "pose must be a pair (R, t)"),
             (dict(pose=(R, t[:2])), "pose t must have shape (3,), got (2,)"),
+            # Issue 28: a ground truth that is no camera's pose of the object would score plausible numbers.
+            (dict(pose=(2 * R, t)), "invalid problem: the pose's R is not a rotation (|R^T R - I| = 3"),
+            (dict(pose=(R @ np.diag([1.0, 1.0, -1.0]), t)),
+             ", det R = -1)"),
+            (dict(pose=(R, -t)), "invalid problem: the pose puts keypoint 0 at or behind the camera (z = -"),
             (dict(keypoints=kp[:3], cells=cells[:3], offsets=offsets[:3]),
              "invalid problem: a problem needs at least 4 keypoints, this one has 3"),
             (dict(diameter=0.0), "invalid problem: object diameter must be positive"),
