@@ -7,6 +7,9 @@
 # budget see the constant rate, and such a row at B samples is the network a constant-rate run with budget B
 # ends with (same data stream, same steps); from half the budget on each row is the decayed run itself, so the
 # gain there is the schedule's, not a doubling's.
+# net-generic's validation sets are held-out scenes of its training family instead (a fresh object, keypoint
+# set and camera per problem, from the validation stream: docs/training.md, "Training on a family of
+# scenes"), at the same levels.
 # The models: results/models/NAME.log.csv (shipped) and results/models/recipe/NAME.log.csv (recipe runs,
 # named recipe/NAME). A log of a run still in progress gives the rows it has so far.
 # Usage: scripts/learning_curve.sh > results/learning_curve.csv
@@ -16,7 +19,7 @@ echo "model,samples,lr,val_err3d_sigma5,val_err3d_sigma15,gain_sigma5_pct,gain_s
 for log in results/models/recipe/*.log.csv results/models/net-grouped-point.log.csv \
   results/models/net-grouped-vector.log.csv results/models/net-ungrouped-point.log.csv \
   results/models/net-ungrouped-wide-point.log.csv results/models/net-grouped-reference-point.log.csv \
-  results/models/net-grouped-planar-point.log.csv; do
+  results/models/net-grouped-planar-point.log.csv results/models/net-generic-point.log.csv; do
   [ -f "$log" ] || continue
   m=${log#results/models/}
   m=${m%.log.csv}
