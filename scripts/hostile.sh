@@ -152,6 +152,8 @@ fi
 sed -e "s/^samples = .*/samples = 100000/" tiny.toml > big.toml
 interrupted "SIGINT during generate" INT 1.5 "$P" generate --config big.toml --out big.csv
 interrupted "SIGTERM during generate" TERM 1.5 "$P" generate --config big.toml --out big.csv
+interrupted "SIGINT during sweep --errors" INT 1.5 "$P" sweep --config big.toml --quiet --out s.csv --errors e.csv
+interrupted "SIGTERM during a sharded sweep" TERM 1.5 "$P" sweep --config big.toml --quiet --shard 1/2 --out s.part.csv
 
 echo "== memory without bound"
 refused "pnpbench.generate with 10^15 samples" "samples" "$py" "pnpbench.generate('$W/tiny.toml', samples=10**15)"
