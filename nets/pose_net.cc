@@ -407,7 +407,14 @@ LoadedNet load_weights(const std::string& path) {
         throw std::runtime_error("keypoint_scale_min and keypoint_scale_max must satisfy 0 < min <= max");
     }
     const int n = static_cast<int>(parse_integer(file.get("num_keypoints"), "num_keypoints", 1, 1000));
-    if (n != static_cast<int>(loaded.contract.scene.keypoints.size()))
+    // A generic network serves any cluster count: its num_keypoints is the largest of its training (a
+    // family's count_max, else its scene's), within the counts it can serve; the others, their scene's.
+    if (loaded.contract.arch == NetArch::kGeneric) {
+      if (n < kGenericMinClusters || n > kGenericMaxClusters)
+        throw std::runtime_error("num_keypoints " + std::to_string(n) + " is outside the " +
+                                 std::to_string(kGenericMinClusters) + " to " +
+                                 std::to_string(kGenericMaxClusters) + " clusters a generic network serves");
+    } else if (n != static_cast<int>(loaded.contract.scene.keypoints.size()))
       throw std::runtime_error("num_keypoints " + std::to_string(n) + " differs from the " +
                                std::to_string(loaded.contract.scene.keypoints.size()) +
                                " keypoints of scene '" + loaded.contract.scene.name + "'");

@@ -855,6 +855,36 @@ TEST_F(GenericNet, ServesAnyCameraAndAnyObjectOfItsScaleRange) {
   EXPECT_FALSE(net->solve(small_problem(1.0, 0, CorrType::kVector)).success);
 }
 
+// A network trained on a [family] (4 to 6 keypoints here) is saved with the family's largest count, loads,
+// and serves a problem of a scene and a count of its own (the shipped net-generic's file, from a family of 4
+// to 20, once failed to load: its num_keypoints was checked against the paper scene's 8).
+TEST(GenericNetFamily, ANetworkTrainedOnAFamilyLoadsAndServesAnyCountOfIt) {
+  register_all_solvers();
+  TrainConfig c = tiny_config("generic_family", NetArch::kGeneric, 4);
+  c.family = SceneFamily{};
+  c.family->count_min = 4;
+  c.family->count_max = 6;
+  c.val_samples = 4;
+  ASSERT_EQ(c.check(), "");
+  train(c, {false, 0, false});
+  const NetFile f = read_net_file(c.out);
+  EXPECT_EQ(f.get("num_keypoints"), "6");
+  SolverParams p;
+  p.values["weights"] = c.out;
+  const auto net = SolverRegistry::instance().make("net-generic", p);
+  GeneratorOptions o = testing::problem_options(3.0, 0.1);
+  o.cluster_size = kM;
+  o.scene = c.family->draw(3, 5);
+  const Estimate e = net->solve(generate_problem(o, 7, 0, 0));
+  EXPECT_TRUE(e.success) << e.message;
+  NetFile bad = f;
+  bad.meta["num_keypoints"] = "21";
+  write_net_file(bad, tmp("generic_family_21.pnw"));
+  p.values["weights"] = tmp("generic_family_21.pnw");
+  expect_error([&] { SolverRegistry::instance().make("net-generic", p); },
+               "num_keypoints 21 is outside the 4 to 20 clusters a generic network serves");
+}
+
 TEST_F(GenericNet, AClusterWithoutEvidenceIsRefusedAndCandidatesWithoutEvidenceAreNotRead) {
   expect_evidence_rules(*solver(config_->out), "net-generic");
 }

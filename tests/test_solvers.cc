@@ -575,34 +575,42 @@ INSTANTIATE_TEST_SUITE_P(
 // problem 1074: 1.33 diameters, refined 38.4; the networks it replaced did the same on other problems), so
 // those bounds are far above the refined median (net-grouped+lm's ~100x); hybrid-lm, which weighs refined
 // RANSAC's pose against it, is not.
-INSTANTIATE_TEST_SUITE_P(ShippedNetworks, AccuracyRegression,
-                         ::testing::Values(Regression{"net-grouped", 5, 0.1, 0.081, 0.064842},
-                                           Regression{"net-grouped", 20, 0.1, 0.0974, 0.077931},
-                                           Regression{"net-grouped", 5, 0.1, 0.0959, 0.076728,
-                                                      CorrType::kVector},
-                                           Regression{"net-ungrouped", 5, 0.1, 0.171, 0.13751},
-                                           Regression{"net-ungrouped-wide", 5, 0.1, 0.136, 0.10886},
-                                           Regression{"net-grouped+lm", 5, 0.1, 0.242, 0.19414},
-                                           Regression{"hybrid-lm", 0, 0.1, 3.19e-07, 2.5599e-07},
-                                           Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.0020825},
-                                           Regression{"hybrid-lm", 15, 0.3, 0.00968, 0.0077484},
-                                           Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.01049},
-                                           Regression{"hybrid-lm", 5, 0.5, 0.00396, 0.0031751},
-                                           // Issue 15: every learned solver and its +lm at a second level.
-                                           Regression{"net-grouped", 0, 0, 0.0599, 0.047943},
-                                           Regression{"net-grouped", 15, 0.3, 0.105, 0.084255},
-                                           Regression{"net-ungrouped", 15, 0.3, 0.221, 0.17741},
-                                           Regression{"net-ungrouped-wide", 15, 0.3, 0.187, 0.15028},
-                                           Regression{"net-grouped+lm", 15, 0.3, 0.00967, 0.0077426},
-                                           Regression{"net-ungrouped+lm", 5, 0.1, 0.0105, 0.0084517},
-                                           Regression{"net-ungrouped-wide+lm", 5, 0.1, 0.0026, 0.0020808},
-                                           Regression{"hybrid-lm+lm", 5, 0.1, 0.00259, 0.0020785},
-                                           // Issue 23: the reference preset's network.
-                                           Regression{"net-grouped", 5, 0.1, 0.0371, 0.029702,
-                                                      CorrType::kPoint, 200, Preset::kReference},
-                                           Regression{"net-grouped", 20, 0.1, 0.0751, 0.060109,
-                                                      CorrType::kPoint, 200, Preset::kReference}),
-                         testing::regression_test_name);
+INSTANTIATE_TEST_SUITE_P(
+    ShippedNetworks, AccuracyRegression,
+    ::testing::Values(
+        Regression{"net-grouped", 5, 0.1, 0.081, 0.064842},
+        Regression{"net-grouped", 20, 0.1, 0.0974, 0.077931},
+        Regression{"net-grouped", 5, 0.1, 0.0959, 0.076728, CorrType::kVector},
+        Regression{"net-ungrouped", 5, 0.1, 0.171, 0.13751},
+        Regression{"net-ungrouped-wide", 5, 0.1, 0.136, 0.10886},
+        Regression{"net-grouped+lm", 5, 0.1, 0.242, 0.19414},
+        Regression{"hybrid-lm", 0, 0.1, 3.19e-07, 2.5599e-07},
+        Regression{"hybrid-lm", 5, 0.1, 0.0026, 0.0020825},
+        Regression{"hybrid-lm", 15, 0.3, 0.00968, 0.0077484},
+        Regression{"hybrid-lm", 25, 0.1, 0.0131, 0.01049},
+        Regression{"hybrid-lm", 5, 0.5, 0.00396, 0.0031751},
+        // Issue 15: every learned solver and its +lm at a second level.
+        Regression{"net-grouped", 0, 0, 0.0599, 0.047943},
+        Regression{"net-grouped", 15, 0.3, 0.105, 0.084255},
+        Regression{"net-ungrouped", 15, 0.3, 0.221, 0.17741},
+        Regression{"net-ungrouped-wide", 15, 0.3, 0.187, 0.15028},
+        Regression{"net-grouped+lm", 15, 0.3, 0.00967, 0.0077426},
+        Regression{"net-ungrouped+lm", 5, 0.1, 0.0105, 0.0084517},
+        Regression{"net-ungrouped-wide+lm", 5, 0.1, 0.0026, 0.0020808},
+        Regression{"hybrid-lm+lm", 5, 0.1, 0.00259, 0.0020785},
+        // Issue 23: the reference preset's network.
+        Regression{"net-grouped", 5, 0.1, 0.0371, 0.029702, CorrType::kPoint, 200, Preset::kReference},
+        Regression{"net-grouped", 20, 0.1, 0.0751, 0.060109, CorrType::kPoint, 200, Preset::kReference},
+        // Issue 27: the generic network (results/models/net-generic-point.pnw,
+        // 6 000 000 samples of random scenes), on two scenes it never saw.
+        Regression{"net-generic", 0, 0, 0.216, 0.17291}, Regression{"net-generic", 5, 0.1, 0.452, 0.36169},
+        Regression{"net-generic", 20, 0.1, 0.435, 0.34868},
+        Regression{"net-generic", 15, 0.3, 0.725, 0.58021},
+        Regression{"net-generic+lm", 5, 0.1, 0.0186, 0.014897},
+        Regression{"net-generic+lm", 15, 0.3, 0.0178, 0.014304},
+        Regression{"net-generic", 5, 0.1, 0.134, 0.1076, CorrType::kPoint, 200, Preset::kReference},
+        Regression{"net-generic", 20, 0.1, 0.169, 0.13546, CorrType::kPoint, 200, Preset::kReference}),
+    testing::regression_test_name);
 
 }  // namespace
 }  // namespace pnpbench
