@@ -156,7 +156,7 @@ std::string generic_defect(const Problem& problem, double scale_min, double scal
 bool carries_evidence(const Correspondence& c, const Camera& camera, CorrType type) {
   const double w = camera.width, h = camera.height;
   if (!(c.x >= -w && c.x <= 2 * w && c.y >= -h && c.y <= 2 * h)) return false;
-  if (type == CorrType::kVector) return std::hypot(c.dx, c.dy) <= 1.5;
+  if (type == CorrType::kVector) return std::hypot(c.dx, c.dy) <= kMaxEvidenceDirection;
   return std::abs(c.x + c.dx - camera.cx) <= kMaxEvidenceRay * camera.fx &&
          std::abs(c.y + c.dy - camera.cy) <= kMaxEvidenceRay * camera.fy;
 }
@@ -190,6 +190,16 @@ Problem evidence_only(const Problem& problem) {
 
 namespace {
 
+// Empty, or what is wrong with the problem's clusters as such: offsets that do not match its keypoints, or an
+// empty cluster (the first).
+std::string cluster_defect(const Problem& problem) {
+  if (static_cast<int>(problem.cluster_begin.size()) != problem.num_keypoints() + 1)
+    return "the problem's cluster offsets do not match its keypoints";
+  for (int k = 0; k < problem.num_keypoints(); ++k)
+    if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
+  return "";
+}
+
 // Empty, or the first cluster none of whose candidates carries evidence.
 std::string evidence_defect(const Problem& problem) {
   for (int k = 0; k < problem.num_keypoints(); ++k) {
@@ -199,11 +209,11 @@ std::string evidence_defect(const Problem& problem) {
     if (!any)
       return "cluster " + std::to_string(k) + " carries no evidence: none of its " +
              std::to_string(problem.cluster_size(k)) +
+             " candidates has its cell within the image widened by its size and " +
              (problem.corr_type == CorrType::kPoint
-                  ? " candidates has its cell within the image widened by its size and its predicted point "
-                    "within 10 focal lengths of the principal point"
-                  : " candidates has its cell within the image widened by its size and a direction of length "
-                    "<= 1.5");
+                  ? "its predicted point within " + format_double(kMaxEvidenceRay) +
+                        " focal lengths of the principal point"
+                  : "a direction of length <= " + format_double(kMaxEvidenceDirection));
   }
   return "";
 }
@@ -222,11 +232,8 @@ std::string NetContract::check(const Problem& problem) const {
     return "the network was trained on " + to_string(corr_type) + " correspondences, the problem has " +
            to_string(problem.corr_type);
   if (arch == NetArch::kGeneric) {
-    if (static_cast<int>(problem.cluster_begin.size()) != problem.num_keypoints() + 1)
-      return "the problem's cluster offsets do not match its keypoints";
-    for (int k = 0; k < problem.num_keypoints(); ++k)
-      if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
-    const std::string defect = generic_defect(problem, keypoint_scale_min, keypoint_scale_max);
+    std::string defect = cluster_defect(problem);
+    if (defect.empty()) defect = generic_defect(problem, keypoint_scale_min, keypoint_scale_max);
     return defect.empty() ? evidence_defect(problem) : defect;
   }
   const std::string trained = "the network was trained on scene '" + scene.name + "'";
@@ -248,11 +255,8 @@ std::string NetContract::check(const Problem& problem) const {
   for (size_t k = 0; k < kps.size(); ++k)
     if ((problem.keypoints_obj[k] - kps[k]).norm() > 1e-9)
       return trained + ": the keypoints of " + of + " are not those of scene '" + scene.name + "'";
-  if (static_cast<int>(problem.cluster_begin.size()) != problem.num_keypoints() + 1)
-    return "the problem's cluster offsets do not match its keypoints";
-  for (int k = 0; k < problem.num_keypoints(); ++k)
-    if (problem.cluster_size(k) < 1) return "cluster " + std::to_string(k) + " is empty";
-  return evidence_defect(problem);
+  const std::string defect = cluster_defect(problem);
+  return defect.empty() ? evidence_defect(problem) : defect;
 }
 
 void put_scene_entries(const Scene& scene, std::map<std::string, std::string>* meta) {

@@ -80,10 +80,10 @@ Pose decode_pose(NetArch arch, const float* out, const Problem& problem);
 // every generated cell lies in the image), and in point mode the point it predicts, (x + dx, y + dy), within
 // kMaxEvidenceRay focal lengths of the principal point in x and in y (a ray 84 degrees off the axis; the
 // protocol's poses, the reference law's outliers and the generic family's cameras stay within 3); in vector
-// mode a direction (dx, dy) of length at most 1.5 (a unit direction, or (0, 0) for a cell on its keypoint).
-// A learned solver reads only the candidates that carry evidence and refuses a problem with a cluster of none
-// (NetContract::check).
-constexpr double kMaxEvidenceRay = 10;
+// mode a direction (dx, dy) of length at most kMaxEvidenceDirection (a unit direction, or (0, 0) for a cell
+// on its keypoint). A learned solver reads only the candidates that carry evidence and refuses a problem with
+// a cluster of none (NetContract::check).
+constexpr double kMaxEvidenceRay = 10, kMaxEvidenceDirection = 1.5;
 bool carries_evidence(const Correspondence& c, const Camera& camera, CorrType type);
 // Whether every candidate of `problem` carries evidence; else the problem without those that do not (its
 // cluster offsets, outlier flags and flat order kept consistent).
