@@ -2,11 +2,16 @@
 """Check the paper's claims (docs/protocol.md, "What the paper claims") on pnpbench's figure CSVs.
 
     python3 plots/claims.py results/paper
+    python3 plots/claims.py results/family --prefix family --net net-grouped --against epnp-all,sqpnp,magsac,...
 
 Prints a Markdown table, one row per claim (claim 2: one per preset, paper and reference): the claim, what the
 CSVs of `pnpbench reproduce` measured (ratios, crossover levels, paired comparisons), and a verdict. A solver
 missing from a CSV (say, a network whose weights are not shipped) makes its claims "not measured"; nothing is
 assumed in its place. Needs only the standard library, and numpy where a per-problem errors file is there.
+With --prefix, claim 2 alone on other sweeps: PREFIX_noise.csv and PREFIX_outliers.csv of the directory (with their
+errors files where they are beside them), --net in the network's place against the best of the --against solvers
+at each level, on the mean and on the median (say, the network against the envelope of a whole family of classical
+solvers; claim 2's "much more accurate" asks the same factor MUCH at the noise sweep's end).
 Columns are looked up by name.
 
 Definitions. The error is err3d over the object diameter; "mean" and "median" are over the problems of a level
@@ -29,6 +34,7 @@ it is an error. Without the file the measured text says "intervals not measured"
 intervals do not change the verdicts.
 """
 
+import argparse
 import functools
 import math
 import os
@@ -306,9 +312,9 @@ def net_verdict(r, column, rival, much):
     return "does not hold", f"**does not hold**: the network does not overtake {rival} by {r['end']}"
 
 
-def network_claim(d, prefix, others, rival, much):
-    t1, r1 = net_vs(d, prefix + "_noise", "net-grouped", others, [0, 1])
-    t2, r2 = net_vs(d, prefix + "_outliers", "net-grouped", others, [0])
+def network_claim(d, prefix, others, rival, much, net="net-grouped"):
+    t1, r1 = net_vs(d, prefix + "_noise", net, others, [0, 1])
+    t2, r2 = net_vs(d, prefix + "_outliers", net, others, [0])
     if r1 is None:
         return t1, "not measured"
     mean, median = (net_verdict(r1, c, rival, much) for c in COLUMNS)
@@ -406,14 +412,51 @@ CLAIMS = [
 ]
 
 
-def main():
-    d = sys.argv[1] if len(sys.argv) > 1 else "results/paper"
+def parse(argv):
+    parser = argparse.ArgumentParser(prog="claims", description=__doc__.split("\n\n")[0])
+
+    def error(message):
+        print(f"claims: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+    parser.error = error
+    parser.add_argument("directory", nargs="?", default="results/paper", help="default: results/paper")
+    parser.add_argument("--prefix", help="claim 2 alone, on PREFIX_noise.csv and PREFIX_outliers.csv of the "
+                        "directory, against the best of --against at each level")
+    parser.add_argument("--net", default="net-grouped", help="with --prefix: the solver in the network's place")
+    parser.add_argument("--against", help="with --prefix: comma-separated solvers whose best at each level is "
+                        "the rival")
+    parser.add_argument("--rival", default="the best of the others", help="with --prefix: the rival's name")
+    args = parser.parse_args(argv)
+    if (args.prefix is None) != (args.against is None):
+        error("--prefix and --against go together")
+    if args.prefix is None and (args.net != "net-grouped" or args.rival != "the best of the others"):
+        error("--net and --rival need --prefix")
+    if args.against is not None:
+        args.against = [s for s in args.against.split(",") if s]
+        if not args.against or args.net in args.against:
+            error(f"--against must name solvers other than {args.net}")
+    return args
+
+
+def main(argv=None):
+    args = parse(sys.argv[1:] if argv is None else argv)
+    d = args.directory
     if not os.path.isdir(d):
         print(f"claims: error: {d}: no such directory", file=sys.stderr)
         return 2
+    claims = CLAIMS
+    if args.prefix is not None:
+        others = args.against
+
+        def against(directory):
+            return network_claim(directory, args.prefix, others, args.rival, much=True, net=args.net)
+
+        claims = [("2", f"{CLAIM2} ({args.prefix}: {args.net} against the best of {len(others)} solvers at each "
+                        "level)", against)]
     # Every claim is checked before anything is printed: an error leaves no half table on stdout.
     lines = ["| # | The paper's claim | What pnpbench measured | Verdict |", "|---|---|---|---|"]
-    for number_, claim, check in CLAIMS:
+    for number_, claim, check in claims:
         try:
             measured, verdict = check(d)
         except (OSError, ValueError, KeyError) as e:

@@ -481,6 +481,39 @@ class ClaimsTest(unittest.TestCase):
         self.assertTrue(outliers.endswith("; intervals not measured: ransac_outliers.errors.csv missing"), outliers)
 
     @unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
+    def test_claim_2_alone_against_the_best_of_any_solvers(self):
+        # --prefix: the same claim on other files (a family sweep's), the rival the best of --against at each
+        # level. On claims_paired's files renamed fam_*, against both RANSACs it is the default's claim 2 row.
+        with tempfile.TemporaryDirectory() as tmp:
+            for f in ("ransac_noise.csv", "ransac_noise.errors.csv", "ransac_outliers.csv"):
+                shutil.copy(data("claims_paired", f), os.path.join(tmp, f.replace("ransac_", "fam_")))
+            r = run("claims.py", tmp, "--prefix", "fam", "--against", "ransac-epnp,ransac-p3p", "--rival", "RANSAC")
+            self.assertEqual((r.returncode, r.stderr), (0, ""))
+            (row,) = claims_table(r.stdout)
+            default = self.claims(data("claims_paired"))[1]
+            self.assertEqual(row[:2], ("2", default[1].replace("(paper preset)", "(fam: net-grouped against the best "
+                                                                                 "of 2 solvers at each level)")))
+            self.assertEqual(row[2:], (default[2].replace("ransac_", "fam_"), self.PAIRED_CLAIM2))
+            # Another solver in the network's place: P3P (1.25x EPnP on every problem) never overtakes EPnP.
+            r = run("claims.py", tmp, "--prefix", "fam", "--net", "ransac-p3p", "--against", "ransac-epnp")
+            self.assertEqual((r.returncode, r.stderr), (0, ""))
+            (row,) = claims_table(r.stdout)
+            self.assertTrue(row[3].startswith("**does not hold**: the network does not overtake the best of the "
+                                              "others by σ = 30 px<br>"), row[3])
+            self.assertIn("paired, ransac-p3p over the best other (mean ratio): higher at σ = 0 px", row[3])
+            for args, message in ((["--prefix", "fam"], "--prefix and --against go together"),
+                                  (["--against", "ransac-epnp"], "--prefix and --against go together"),
+                                  (["--net", "ransac-p3p"], "--net and --rival need --prefix"),
+                                  (["--prefix", "fam", "--against", "net-grouped"],
+                                   "--against must name solvers other than net-grouped")):
+                r = run("claims.py", tmp, *args)
+                self.assertEqual((r.returncode, r.stdout, r.stderr), (2, "", f"claims: error: {message}\n"), args)
+            r = run("claims.py", tmp, "--prefix", "nothing", "--against", "ransac-epnp")
+            self.assertEqual(r.returncode, 0)
+            self.assertEqual(claims_table(r.stdout)[0][2:], ("not measured: nothing_noise.csv missing",
+                                                             "not measured"))
+
+    @unittest.skipUnless(HAVE_NUMPY, f"numpy is not importable by {sys.executable}")
     def test_claim_2_has_a_row_per_preset_and_claim_1_reads_the_xz_errors_file(self):
         rows = self.claims(data("claims_paired"))
         self.assertEqual(rows[2][2:], ("not measured: net-grouped not in ransac_reference_noise.csv (could not be "
