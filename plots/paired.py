@@ -2,11 +2,14 @@
 """Paired comparisons of two solvers on pnpbench's per-problem errors (NAME.errors.csv, or NAME.errors.csv.xz).
 
     python3 plots/paired.py compare results/paper/ransac_noise.errors.csv net-grouped ransac-epnp [--level 30]
+    python3 plots/paired.py compare FILE_A ransac-epnp+lm ransac-epnp+lm --b-file FILE_B [--level 30]
     python3 plots/paired.py unpaired FILE_A FILE_B net-grouped [--level 5]
 
 `compare` prints one line per level (or the one level asked) on the problems where both solvers have an error:
 how many (and how many were dropped because one cell is empty), on what fraction A's error is lower than B's,
-and the ratios mean(A)/mean(B) and median(A)/median(B), each with a 95 % bootstrap interval and its word.
+and the ratios mean(A)/mean(B) and median(A)/median(B), each with a 95 % bootstrap interval and its word. With
+`--b-file`, B's errors come from a second file of the same problems (two sweeps of one seed and levels, one of
+them perhaps on fewer problems per level), paired by problem index on the problems both hold.
 `unpaired` compares one solver's errors in two files of independent problems (say, problems the network was
 trained on against problems of the same distribution it never saw): the ratios FILE_A/FILE_B, one line per level
 the two files share. Bad arguments or files: one line on stderr, exit 2. Needs numpy.
@@ -50,8 +53,8 @@ def error_value(cell):
 
 
 def read_errors(path):
-    """{"path", "meta": {key: value}, "solvers": [...], "levels": {level: {solver: array}}}: levels and rows in
-    file order, NaN where a cell is empty. ValueError naming the file and line for a malformed file."""
+    """{"path", "meta": {key: value}, "solvers": [...], "levels": {level: {solver: array}}, "indices": {level:
+    array}}: levels and rows in file order, NaN where a cell is empty, each row's problem index beside it. ValueError naming the file and line for a malformed file."""
     opener = lzma.open if path.endswith(".xz") else open
     try:
         with opener(path, "rt", newline="") as f:
@@ -78,7 +81,7 @@ def read_errors(path):
     for s in solvers:
         if not SOLVER_NAME.fullmatch(s) or solvers.count(s) > 1:
             raise fail(i, f"bad or repeated solver name '{s}' in the header")
-    rows, seen = {}, set()
+    rows, indices, seen = {}, {}, set()
     for i in range(i + 1, len(lines)):
         fields = lines[i].split(",")
         if len(fields) != len(header):
@@ -99,10 +102,12 @@ def read_errors(path):
                 raise fail(i, f"{s}: '{cell}' is not an error (a number >= 0, or empty)")
             cells.append(v)
         rows.setdefault(level, []).append(cells)
+        indices.setdefault(level, []).append(index)
     if not rows:
         raise fail(len(lines) - 1, "no rows after the header")
     levels = {x: dict(zip(solvers, np.array(r, dtype=float).T)) for x, r in rows.items()}
-    return {"path": path, "meta": meta, "solvers": solvers, "levels": levels}
+    return {"path": path, "meta": meta, "solvers": solvers, "levels": levels,
+            "indices": {x: np.array(i, dtype=np.int64) for x, i in indices.items()}}
 
 
 def cells(errors, solver, level):
@@ -150,12 +155,21 @@ def nan_result():
             "median_interval": (math.nan, math.nan)}
 
 
-def compare(errors, a, b, level, seed=SEED, resamples=RESAMPLES, medians=True):
+def compare(errors, a, b, level, seed=SEED, resamples=RESAMPLES, medians=True, errors_b=None):
     """Solver a against solver b on the problems of `level` where both have an error: n, dropped (problems
     left out because a cell is empty), better (the fraction where a's error is lower than b's), mean_ratio and
     median_ratio (a over b) and their 95 % paired bootstrap intervals (mean_interval, median_interval; the
-    latter NaN unless `medians`: the medians of the resamples take most of the time)."""
-    va, vb = cells(errors, a, level), cells(errors, b, level)
+    latter NaN unless `medians`: the medians of the resamples take most of the time). With `errors_b`, b's
+    errors are that file's, paired by problem index: the problems of the level that both files hold, in the
+    order of `errors` (two runs on the same problems, say one of them on the first 500 of each level)."""
+    va, vb = cells(errors, a, level), cells(errors if errors_b is None else errors_b, b, level)
+    if errors_b is not None:
+        position = {int(k): j for j, k in enumerate(errors_b["indices"][level])}
+        ia = errors["indices"][level]
+        common = [j for j, k in enumerate(ia) if int(k) in position]
+        if not common:
+            raise ValueError(f"{errors['path']} and {errors_b['path']} have no problem of level {level:g} in common")
+        va, vb = va[common], vb[[position[int(ia[j])] for j in common]]
     both = ~np.isnan(va) & ~np.isnan(vb)
     va, vb = va[both], vb[both]
     r = {"level": level, "n": len(va), "dropped": int(np.count_nonzero(~both))}
@@ -216,6 +230,8 @@ def main(argv=None):
     c.add_argument("file")
     c.add_argument("a")
     c.add_argument("b")
+    c.add_argument("--b-file", help="B's errors from this file, paired with A's by problem index (the problems "
+                   "both files hold)")
     u = sub.add_parser("unpaired", help="one solver in two files of independent problems")
     u.add_argument("file_a")
     u.add_argument("file_b")
@@ -227,9 +243,17 @@ def main(argv=None):
     try:
         if args.command == "compare":
             errors = read_errors(args.file)
+            errors_b = None if args.b_file is None else read_errors(args.b_file)
+            if errors_b is not None and errors_b["meta"].get("swept") != errors["meta"].get("swept"):
+                raise ValueError(f"{args.file} sweeps {errors['meta'].get('swept')}, {args.b_file} "
+                                 f"{errors_b['meta'].get('swept')}")
             levels = list(errors["levels"]) if args.level is None else [args.level]
+            if errors_b is not None:
+                levels = [x for x in levels if x in errors_b["levels"]] if args.level is None else levels
+                if not levels:
+                    raise ValueError(f"{args.file} and {args.b_file} have no level in common")
             lines = [f"{errors['meta'].get('swept', 'level')} = {x:g}: "
-                     f"{describe(compare(errors, args.a, args.b, x), args.a)}" for x in levels]
+                     f"{describe(compare(errors, args.a, args.b, x, errors_b=errors_b), args.a)}" for x in levels]
         else:
             ea, eb = read_errors(args.file_a), read_errors(args.file_b)
             levels = [x for x in ea["levels"] if x in eb["levels"]] if args.level is None else [args.level]

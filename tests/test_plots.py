@@ -856,6 +856,30 @@ class PairedTest(unittest.TestCase):
             self.assertEqual((r["better"], r["mean_ratio"], r["mean_interval"]), (0.0, 2.0, (2.0, 2.0)))
             self.assertEqual(paired.verdict(r["median_interval"]), "higher")
 
+    def test_b_from_a_second_file_is_paired_by_problem_index(self):
+        # The second file holds b (twice a) on problems 0..4 of each level only, in reverse order, plus a
+        # problem 40 that the first lacks: the pairs are the five common problems, matched by index.
+        e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"], halves()))
+        rows = [(x, i, 0.0, 2 * a) for x, i, a, _ in reversed(halves()) if i < 5] + [(5, 40, 0.0, 1e9)]
+        f = paired.read_errors(write_errors(self.path("f.errors.csv"), ["c", "b"], rows))
+        for x in (0.0, 5.0):
+            r = paired.compare(e, "a", "b", x, errors_b=f)
+            self.assertEqual((r["n"], r["dropped"], r["mean_ratio"], r["mean_interval"], r["median_interval"]),
+                             (5, 0, 0.5, (0.5, 0.5), (0.5, 0.5)))
+        with self.assertRaisesRegex(ValueError, "no solver 'a'"):
+            paired.compare(e, "a", "a", 0.0, errors_b=f)
+        g = paired.read_errors(write_errors(self.path("g.errors.csv"), ["b"], [(0, 20, 1.0)]))
+        with self.assertRaisesRegex(ValueError, "no problem of level 0 in common"):
+            paired.compare(e, "a", "b", 0.0, errors_b=g)
+        r = run("paired.py", "compare", e["path"], "a", "b", "--b-file", f["path"], "--level", "5")
+        self.assertEqual((r.returncode, r.stdout), (0, "noise_px = 5: n = 5, a better on 100 %, mean ratio 0.5 "
+                                                       "[0.5, 0.5] (lower), median ratio 0.5 [0.5, 0.5] (lower)\n"))
+        other = write_errors(self.path("o.errors.csv"), ["b"], [(0.1, 0, 1.0)],
+                             head=["# pnpbench errors v1", "# swept outlier_ratio"])
+        r = run("paired.py", "compare", e["path"], "a", "b", "--b-file", other)
+        self.assertEqual((r.returncode, r.stdout, r.stderr),
+                         (2, "", f"paired: error: {e['path']} sweeps noise_px, {other} outlier_ratio\n"))
+
     def test_identical_columns_are_level(self):
         e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"],
                                             [(x, i, a, a) for x, i, a, _ in halves()]))
