@@ -201,7 +201,10 @@ def check_quote(m, root, cache):
 
 
 def run_generator(root, cmd):
-    args = shlex.split(cmd)
+    try:
+        args = shlex.split(cmd)
+    except ValueError as e:  # an unclosed quote
+        raise MarkError(f"generated block: '{cmd}' cannot be split into arguments ({e})") from None
     if not args or not args[0].startswith("plots/") or not args[0].endswith(".py"):
         raise MarkError(f"generated block: '{cmd}' is not a plots/*.py script")
     done = subprocess.run([sys.executable] + args, cwd=root, capture_output=True, text=True)
