@@ -4,12 +4,16 @@
     python3 plots/paired.py compare results/paper/ransac_noise.errors.csv net-grouped ransac-epnp [--level 30]
     python3 plots/paired.py compare FILE_A ransac-epnp+lm ransac-epnp+lm --b-file FILE_B [--level 30]
     python3 plots/paired.py unpaired FILE_A FILE_B net-grouped [--level 5]
+    python3 plots/paired.py ratios FILE_A FILE_B [--solvers a,b]
 
 `compare` prints one line per level (or the one level asked) on the problems where both solvers have an error:
 how many (and how many were dropped because one cell is empty), on what fraction A's error is lower than B's,
 and the ratios mean(A)/mean(B) and median(A)/median(B), each with a 95 % bootstrap interval and its word. With
 `--b-file`, B's errors come from a second file of the same problems (two sweeps of one seed and levels, one of
-them perhaps on fewer problems per level), paired by problem index on the problems both hold.
+them perhaps on fewer problems per level), paired by problem index on the problems both hold. `ratios` does that
+for every solver the two files share (or those of --solvers) at every level they share, as a Markdown table: a
+row per level, a column per solver, each cell mean(FILE_A)/mean(FILE_B) on the paired problems with the word of
+its interval (say, one sweep's solvers with another refinement backend against the same solvers' first run).
 `unpaired` compares one solver's errors in two files of independent problems (say, problems the network was
 trained on against problems of the same distribution it never saw): the ratios FILE_A/FILE_B, one line per level
 the two files share. Bad arguments or files: one line on stderr, exit 2. Needs numpy.
@@ -217,6 +221,37 @@ def describe(r, a):
             f"{ratio_text(r, 'median')}")
 
 
+def same_axis(errors_a, errors_b):
+    """ValueError unless the two files sweep the same axis (pairing needs the same problems)."""
+    a, b = errors_a["meta"].get("swept"), errors_b["meta"].get("swept")
+    if a != b:
+        raise ValueError(f"{errors_a['path']} sweeps {a}, {errors_b['path']} {b}")
+
+
+def ratios_table(errors_a, errors_b, only=None):
+    """The Markdown table of `ratios`: mean ratios of each shared solver, file a over file b, paired by index."""
+    solvers = [s for s in errors_a["solvers"] if s in errors_b["solvers"]]
+    if only is not None:
+        unknown = [s for s in only if s not in solvers]
+        if unknown:
+            raise ValueError(f"{', '.join(unknown)} not in both {errors_a['path']} and {errors_b['path']}")
+        solvers = only
+    if not solvers:
+        raise ValueError(f"{errors_a['path']} and {errors_b['path']} have no solver in common")
+    levels = [x for x in errors_a["levels"] if x in errors_b["levels"]]
+    if not levels:
+        raise ValueError(f"{errors_a['path']} and {errors_b['path']} have no level in common")
+    swept = errors_a["meta"].get("swept", "level")
+    lines = [f"| {swept} | " + " | ".join(solvers) + " |", "| --- |" + " --- |" * len(solvers)]
+    for x in levels:
+        cells = []
+        for s in solvers:
+            r = compare(errors_a, s, s, x, medians=False, errors_b=errors_b)
+            cells.append(f"{r['mean_ratio']:.3g} ({verdict(r['mean_interval'])})")
+        lines.append(f"| {x:g} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="paired", description="Paired comparisons on pnpbench errors files.")
 
@@ -236,6 +271,11 @@ def main(argv=None):
     u.add_argument("file_a")
     u.add_argument("file_b")
     u.add_argument("solver")
+    t = sub.add_parser("ratios", help="every shared solver in two files of the same problems, level by level")
+    t.add_argument("file_a")
+    t.add_argument("file_b")
+    t.add_argument("--solvers", help="comma-separated solvers, in this order (default: every shared one)")
+    t.error = error
     for p in (c, u):
         p.error = error
         p.add_argument("--level", type=float, help="only this level of the swept variable")
@@ -244,9 +284,8 @@ def main(argv=None):
         if args.command == "compare":
             errors = read_errors(args.file)
             errors_b = None if args.b_file is None else read_errors(args.b_file)
-            if errors_b is not None and errors_b["meta"].get("swept") != errors["meta"].get("swept"):
-                raise ValueError(f"{args.file} sweeps {errors['meta'].get('swept')}, {args.b_file} "
-                                 f"{errors_b['meta'].get('swept')}")
+            if errors_b is not None:
+                same_axis(errors, errors_b)
             levels = list(errors["levels"]) if args.level is None else [args.level]
             if errors_b is not None:
                 levels = [x for x in levels if x in errors_b["levels"]] if args.level is None else levels
@@ -254,6 +293,10 @@ def main(argv=None):
                     raise ValueError(f"{args.file} and {args.b_file} have no level in common")
             lines = [f"{errors['meta'].get('swept', 'level')} = {x:g}: "
                      f"{describe(compare(errors, args.a, args.b, x, errors_b=errors_b), args.a)}" for x in levels]
+        elif args.command == "ratios":
+            ea, eb = read_errors(args.file_a), read_errors(args.file_b)
+            same_axis(ea, eb)
+            lines = ratios_table(ea, eb, None if args.solvers is None else [s for s in args.solvers.split(",") if s])
         else:
             ea, eb = read_errors(args.file_a), read_errors(args.file_b)
             levels = [x for x in ea["levels"] if x in eb["levels"]] if args.level is None else [args.level]

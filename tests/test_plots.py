@@ -880,6 +880,24 @@ class PairedTest(unittest.TestCase):
         self.assertEqual((r.returncode, r.stdout, r.stderr),
                          (2, "", f"paired: error: {e['path']} sweeps noise_px, {other} outlier_ratio\n"))
 
+    def test_ratios_tables_every_shared_solver_paired_by_index(self):
+        # File a: a and b on two levels of ten problems; file b: b at twice a's errors and c, on problems 0..4.
+        e = write_errors(self.path("e.errors.csv"), ["a", "b"], halves())
+        rows = [(x, i, 2 * a, 1.0) for x, i, a, _ in halves() if i < 5]
+        f = write_errors(self.path("f.errors.csv"), ["a", "c"], rows)
+        r = run("paired.py", "ratios", e, f)
+        self.assertEqual((r.returncode, r.stderr), (0, ""))
+        self.assertEqual(r.stdout, "| noise_px | a |\n| --- | --- |\n| 0 | 0.5 (lower) |\n| 5 | 0.5 (lower) |\n")
+        g = write_errors(self.path("g.errors.csv"), ["a", "b"], [(x, i, a, b) for x, i, a, b in halves() if i < 5])
+        r = run("paired.py", "ratios", e, g, "--solvers", "b,a")
+        self.assertEqual(r.stdout.splitlines()[:3], ["| noise_px | b | a |", "| --- | --- | --- |",
+                                                     "| 0 | 1 (level) | 1 (level) |"])
+        for args, message in (((e, f, "--solvers", "b"), f"b not in both {e} and {f}"),
+                              ((f, write_errors(self.path("h.errors.csv"), ["z"], [(0, 0, 1.0)])),
+                               f"{f} and {self.path('h.errors.csv')} have no solver in common")):
+            r = run("paired.py", "ratios", *args)
+            self.assertEqual((r.returncode, r.stdout, r.stderr), (2, "", f"paired: error: {message}\n"))
+
     def test_identical_columns_are_level(self):
         e = paired.read_errors(write_errors(self.path("e.errors.csv"), ["a", "b"],
                                             [(x, i, a, a) for x, i, a, _ in halves()]))
