@@ -447,13 +447,12 @@ def main(argv=None):
         return 2
     claims = CLAIMS
     if args.prefix is not None:
-        others = args.against
 
         def against(directory):
-            return network_claim(directory, args.prefix, others, args.rival, much=True, net=args.net)
+            return network_claim(directory, args.prefix, args.against, args.rival, much=True, net=args.net)
 
-        claims = [("2", f"{CLAIM2} ({args.prefix}: {args.net} against the best of {len(others)} solvers at each "
-                        "level)", against)]
+        claims = [("2", f"{CLAIM2} ({args.prefix}: {args.net} against the best of {len(args.against)} solvers at "
+                        "each level)", against)]
     # Every claim is checked before anything is printed: an error leaves no half table on stdout.
     lines = ["| # | The paper's claim | What pnpbench measured | Verdict |", "|---|---|---|---|"]
     for number_, claim, check in claims:

@@ -58,7 +58,8 @@ def error_value(cell):
 
 def read_errors(path):
     """{"path", "meta": {key: value}, "solvers": [...], "levels": {level: {solver: array}}, "indices": {level:
-    array}}: levels and rows in file order, NaN where a cell is empty, each row's problem index beside it. ValueError naming the file and line for a malformed file."""
+    array}}: levels and rows in file order, NaN where a cell is empty, each row's problem index beside it.
+    ValueError naming the file and line for a malformed file."""
     opener = lzma.open if path.endswith(".xz") else open
     try:
         with opener(path, "rt", newline="") as f:
@@ -228,6 +229,14 @@ def same_axis(errors_a, errors_b):
         raise ValueError(f"{errors_a['path']} sweeps {a}, {errors_b['path']} {b}")
 
 
+def common_levels(errors_a, errors_b):
+    """The levels of a that b has too, in a's order; ValueError when there is none."""
+    levels = [x for x in errors_a["levels"] if x in errors_b["levels"]]
+    if not levels:
+        raise ValueError(f"{errors_a['path']} and {errors_b['path']} have no level in common")
+    return levels
+
+
 def ratios_table(errors_a, errors_b, only=None):
     """The Markdown table of `ratios`: mean ratios of each shared solver, file a over file b, paired by index."""
     solvers = [s for s in errors_a["solvers"] if s in errors_b["solvers"]]
@@ -238,9 +247,7 @@ def ratios_table(errors_a, errors_b, only=None):
         solvers = only
     if not solvers:
         raise ValueError(f"{errors_a['path']} and {errors_b['path']} have no solver in common")
-    levels = [x for x in errors_a["levels"] if x in errors_b["levels"]]
-    if not levels:
-        raise ValueError(f"{errors_a['path']} and {errors_b['path']} have no level in common")
+    levels = common_levels(errors_a, errors_b)
     swept = errors_a["meta"].get("swept", "level")
     lines = [f"| {swept} | " + " | ".join(solvers) + " |", "| --- |" + " --- |" * len(solvers)]
     for x in levels:
@@ -286,11 +293,8 @@ def main(argv=None):
             errors_b = None if args.b_file is None else read_errors(args.b_file)
             if errors_b is not None:
                 same_axis(errors, errors_b)
-            levels = list(errors["levels"]) if args.level is None else [args.level]
-            if errors_b is not None:
-                levels = [x for x in levels if x in errors_b["levels"]] if args.level is None else levels
-                if not levels:
-                    raise ValueError(f"{args.file} and {args.b_file} have no level in common")
+            levels = ([args.level] if args.level is not None else
+                      list(errors["levels"]) if errors_b is None else common_levels(errors, errors_b))
             lines = [f"{errors['meta'].get('swept', 'level')} = {x:g}: "
                      f"{describe(compare(errors, args.a, args.b, x, errors_b=errors_b), args.a)}" for x in levels]
         elif args.command == "ratios":
@@ -299,9 +303,7 @@ def main(argv=None):
             lines = ratios_table(ea, eb, None if args.solvers is None else [s for s in args.solvers.split(",") if s])
         else:
             ea, eb = read_errors(args.file_a), read_errors(args.file_b)
-            levels = [x for x in ea["levels"] if x in eb["levels"]] if args.level is None else [args.level]
-            if not levels:
-                raise ValueError(f"{args.file_a} and {args.file_b} have no level in common")
+            levels = common_levels(ea, eb) if args.level is None else [args.level]
             lines = []
             for x in levels:
                 r = unpaired(ea, eb, args.solver, x)
