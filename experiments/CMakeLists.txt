@@ -35,7 +35,18 @@ set(PNPBENCH_CLI_SOURCES cli/main.cc cli/solve_commands.cc cli/sweep_commands.cc
 if(PNPBENCH_WITH_TORCH)
   list(APPEND PNPBENCH_CLI_SOURCES cli/train_commands.cc)
 endif()
-add_executable(pnpbench_cli ${PNPBENCH_CLI_SOURCES})
+# `pnpbench --version`: the commit, regenerated at every build (rewritten only when it changes).
+find_package(Git QUIET)
+set(PNPBENCH_BUILD_ID_CC ${CMAKE_CURRENT_BINARY_DIR}/generated/build_id.cc)
+add_custom_target(pnpbench_build_id
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${PNPBENCH_BUILD_ID_CC}
+          -DGIT_EXECUTABLE=${GIT_EXECUTABLE}
+          -P ${PROJECT_SOURCE_DIR}/cmake/PnpbenchBuildId.cmake
+  BYPRODUCTS ${PNPBENCH_BUILD_ID_CC}
+  COMMENT "pnpbench build id"
+  VERBATIM)
+add_executable(pnpbench_cli ${PNPBENCH_CLI_SOURCES} ${PNPBENCH_BUILD_ID_CC})
+add_dependencies(pnpbench_cli pnpbench_build_id)
 set_target_properties(pnpbench_cli PROPERTIES OUTPUT_NAME pnpbench)
 target_link_libraries(pnpbench_cli PRIVATE pnpbench::pnpbench CLI11::CLI11 ${OpenCV_LIBS})
 # `pnpbench --plugin P`: the plugin's pnpbench symbols resolve to the binary's (solvers/plugin.h), so the binary

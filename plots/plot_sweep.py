@@ -143,7 +143,7 @@ def title_of(path, rows, variable):
             break
     sweep = "against noise" if variable == "noise_px" else "against outliers"
     r = rows[0]
-    return f"{title}, {sweep}\n{stem}.csv: {r['preset']} preset, {r['corr_type']} correspondences"
+    return f"{title}, {sweep}\n{stem}.csv: scene {r['preset']}, {r['corr_type']} correspondences"
 
 
 def x_label(rows, variable):

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -141,6 +142,17 @@ TEST(Cli, UsageErrorsAreOneLineAndExit2) {
   EXPECT_EQ(bad.out, "pnpbench: error: " + ok +
                          ":1: unknown record 'seed = 5' (expected camera, pose, keypoint, "
                          "corr, level or end)\n");
+}
+
+// `pnpbench --version`: one line with the version and the commit of the build, exit 0, before any subcommand
+// or beside one (a result's provenance can then name the binary that wrote it).
+TEST(Cli, VersionNamesTheCommit) {
+  const std::regex line(R"(pnpbench [0-9]+\.[0-9]+ \(commit ([0-9a-f]{7,}(-dirty)?|unknown)\)\n)");
+  for (const char* args : {"--version", "--version sweep"}) {
+    const Result r = run(args);
+    EXPECT_EQ(r.rc, 0) << args << ": " << r.out;
+    EXPECT_TRUE(std::regex_match(r.out, line)) << args << ": " << r.out;
+  }
 }
 
 // Issue 12: --threads 100000 crashed `sweep` and `solve` (20000 hung once); above 256 it is an error that

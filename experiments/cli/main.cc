@@ -11,9 +11,11 @@
 #include <vector>
 
 #include "common/file_io.h"
+#include "experiments/cli/build_id.h"
 #include "experiments/cli/commands.h"
 #include "experiments/register_all.h"
 #include "solvers/plugin.h"
+#include "solvers/version.h"
 
 namespace pnpbench {
 namespace {
@@ -56,6 +58,8 @@ int main_impl(int argc, char** argv) {
   CLI::App app{
       "pnpbench: classical and learned PnP solvers on the synthetic protocol of Hu et al. (CVPR 2020)"};
   app.require_subcommand(1);
+  app.set_version_flag("--version", std::string("pnpbench ") + kVersion + " (commit " + build_commit() + ")",
+                       "Print the version and the commit this binary was built from, and exit");
   // Options of the app are accepted after the subcommand too: `pnpbench sweep --plugin P ...`.
   app.fallthrough();
   // Loaded as the option is parsed, before any subcommand runs (or, for a bad plugin, in place of it).
