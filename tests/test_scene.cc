@@ -113,7 +113,10 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/generic/ellipsoid20_outliers.toml", "e1584f83564d8f30"},
     {"experiments/generic/paper_noise.toml", "b2c010d438712f4f"},
     {"experiments/generic/paper_outliers.toml", "e3c0c44c57f647aa"},
+    // hybrid-lm on a MAGSAC++ base, alone: the problems of the sweep each is paired with.
+    {"experiments/generic/paper_outliers_hybrid_magsac.toml", "e3c0c44c57f647aa"},
     {"experiments/generic/planar_noise.toml", "e43a1964f1b40173"},
+    {"experiments/generic/planar_noise_hybrid_magsac.toml", "e43a1964f1b40173"},
     {"experiments/generic/planar_outliers.toml", "aeca9fe55a579cd3"},
     {"experiments/generic/reference_noise.toml", "e2866717a9be2c4a"},
     {"experiments/generic/reference_outliers.toml", "ae9bd567632cb5c4"},
