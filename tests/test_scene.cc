@@ -109,8 +109,10 @@ const std::map<std::string, std::string> kExpected = {
     // Issue 27's test scenes, recorded when added (the paper scene's on the family sweeps' problems).
     {"experiments/generic/box4_noise.toml", "356ffaaed26d9239"},
     {"experiments/generic/box4_outliers.toml", "0ccad26560f43fbe"},
+    {"experiments/generic/box4_outliers_hybrid_magsac.toml", "0ccad26560f43fbe"},
     {"experiments/generic/ellipsoid20_noise.toml", "1a883b273bc5a404"},
     {"experiments/generic/ellipsoid20_outliers.toml", "e1584f83564d8f30"},
+    {"experiments/generic/ellipsoid20_outliers_hybrid_magsac.toml", "e1584f83564d8f30"},
     {"experiments/generic/paper_noise.toml", "b2c010d438712f4f"},
     {"experiments/generic/paper_outliers.toml", "e3c0c44c57f647aa"},
     // hybrid-lm on a MAGSAC++ base, alone: the problems of the sweep each is paired with.
@@ -118,8 +120,10 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/generic/planar_noise.toml", "e43a1964f1b40173"},
     {"experiments/generic/planar_noise_hybrid_magsac.toml", "e43a1964f1b40173"},
     {"experiments/generic/planar_outliers.toml", "aeca9fe55a579cd3"},
+    {"experiments/generic/planar_outliers_hybrid_magsac.toml", "aeca9fe55a579cd3"},
     {"experiments/generic/reference_noise.toml", "e2866717a9be2c4a"},
     {"experiments/generic/reference_outliers.toml", "ae9bd567632cb5c4"},
+    {"experiments/generic/reference_outliers_hybrid_magsac.toml", "ae9bd567632cb5c4"},
     {"experiments/noise_sweep.toml", "f2268857a2751ed1"},
     {"experiments/noise_sweep.toml@200", "5cdd0d3b8ef2084f"},
     {"experiments/noise_sweep_nets.toml", "f2268857a2751ed1"},
