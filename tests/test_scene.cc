@@ -108,12 +108,15 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/family/outliers.toml", "e3c0c44c57f647aa"},
     // Issue 27's test scenes, recorded when added (the paper scene's on the family sweeps' problems).
     {"experiments/generic/box4_noise.toml", "356ffaaed26d9239"},
+    {"experiments/generic/box4_noise_hybrid_magsac.toml", "356ffaaed26d9239"},
     {"experiments/generic/box4_outliers.toml", "0ccad26560f43fbe"},
     {"experiments/generic/box4_outliers_hybrid_magsac.toml", "0ccad26560f43fbe"},
     {"experiments/generic/ellipsoid20_noise.toml", "1a883b273bc5a404"},
+    {"experiments/generic/ellipsoid20_noise_hybrid_magsac.toml", "1a883b273bc5a404"},
     {"experiments/generic/ellipsoid20_outliers.toml", "e1584f83564d8f30"},
     {"experiments/generic/ellipsoid20_outliers_hybrid_magsac.toml", "e1584f83564d8f30"},
     {"experiments/generic/paper_noise.toml", "b2c010d438712f4f"},
+    {"experiments/generic/paper_noise_hybrid_magsac.toml", "b2c010d438712f4f"},
     {"experiments/generic/paper_outliers.toml", "e3c0c44c57f647aa"},
     // hybrid-lm on a MAGSAC++ base, alone: the problems of the sweep each is paired with.
     {"experiments/generic/paper_outliers_hybrid_magsac.toml", "e3c0c44c57f647aa"},
@@ -122,6 +125,7 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/generic/planar_outliers.toml", "aeca9fe55a579cd3"},
     {"experiments/generic/planar_outliers_hybrid_magsac.toml", "aeca9fe55a579cd3"},
     {"experiments/generic/reference_noise.toml", "e2866717a9be2c4a"},
+    {"experiments/generic/reference_noise_hybrid_magsac.toml", "e2866717a9be2c4a"},
     {"experiments/generic/reference_outliers.toml", "ae9bd567632cb5c4"},
     {"experiments/generic/reference_outliers_hybrid_magsac.toml", "ae9bd567632cb5c4"},
     {"experiments/noise_sweep.toml", "f2268857a2751ed1"},
