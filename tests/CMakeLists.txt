@@ -99,6 +99,9 @@ endforeach()
 # Claims runs claims.py on the committed results/paper/, whose paired intervals (every level of eight figures,
 # from their per-problem errors) take about a minute on an idle core: more room on a loaded machine.
 set_tests_properties(Plots.Claims PROPERTIES TIMEOUT 600)
+# CheckProse checks the project's documents twice (as they are, and with a quoted CSV edited), each time running
+# the commands of their generated blocks (claims.py on results/paper the slowest): 300 s ran out beside two sweeps.
+set_tests_properties(Plots.CheckProse PROPERTIES TIMEOUT 600)
 
 # A sharded sweep on a real single-node Slurm (slurm-wlm and munge from Debian; skipped with a message
 # where they are not installed). It starts its own daemons on free loopback ports, so it runs alone.
