@@ -106,7 +106,8 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/family/opencv_vvs_noise.toml", "b2c010d438712f4f"},
     {"experiments/family/opencv_vvs_outliers.toml", "e3c0c44c57f647aa"},
     {"experiments/family/outliers.toml", "e3c0c44c57f647aa"},
-    // Issue 27's test scenes, recorded when added (the paper scene's on the family sweeps' problems).
+    // Issue 27's test scenes, recorded when added (the paper scene's on the family sweeps' problems); each
+    // NAME_hybrid_magsac (hybrid-lm on a MAGSAC++ base, alone) has the problems of NAME, which it pairs with.
     {"experiments/generic/box4_noise.toml", "356ffaaed26d9239"},
     {"experiments/generic/box4_noise_hybrid_magsac.toml", "356ffaaed26d9239"},
     {"experiments/generic/box4_outliers.toml", "0ccad26560f43fbe"},
@@ -118,7 +119,6 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/generic/paper_noise.toml", "b2c010d438712f4f"},
     {"experiments/generic/paper_noise_hybrid_magsac.toml", "b2c010d438712f4f"},
     {"experiments/generic/paper_outliers.toml", "e3c0c44c57f647aa"},
-    // hybrid-lm on a MAGSAC++ base, alone: the problems of the sweep each is paired with.
     {"experiments/generic/paper_outliers_hybrid_magsac.toml", "e3c0c44c57f647aa"},
     {"experiments/generic/planar_noise.toml", "e43a1964f1b40173"},
     {"experiments/generic/planar_noise_hybrid_magsac.toml", "e43a1964f1b40173"},
