@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -35,6 +36,8 @@ std::string node_to_param(const toml::node& node, const std::string& name, const
 
 SweepConfig parse_sweep_config(const std::string& text, const std::string& source) {
   const toml::table root = toml_config::parse(text, source);
+  if (root.contains("extends"))
+    fail(source, "'extends' names other files: it is resolved only for a config read from a file");
   reject_unknown_keys(root,
                       {"name", "preset", "corr_type", "cluster_size", "samples", "seed", "failure_policy",
                        "pose_validity", "solvers", "solver_options", "sweep", "repeats", "scene"},
@@ -68,18 +71,44 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
 
   const toml::node* solvers = root.get("solvers");
   if (!solvers) fail(source, "missing key 'solvers'");
-  if (!solvers->is_array()) fail(source, "key 'solvers' must be an array of solver names");
+  if (!solvers->is_array()) fail(source, "key 'solvers' must be an array of solver names or entries");
+  std::set<std::string> entry_options;  // labels whose options the entry gives
   for (const toml::node& s : *solvers->as_array()) {
-    auto name = s.value_exact<std::string>();
-    if (!name) fail(source, "key 'solvers' must be an array of strings");
-    // A solver name is a cell of every summary row: a line break there would split the row.
-    const std::string control = control_character_error(*name, "a solver name");
-    if (!control.empty()) fail(source, "solver name " + quoted_excerpt(*name) + " " + control);
+    std::string label;
+    if (auto name = s.value_exact<std::string>()) {
+      label = *name;
+    } else if (const toml::table* entry = s.as_table()) {
+      // {label = "...", solver = "...", OPTION = VALUE, ...}: the options belong to the entry.
+      const toml::node* solver = entry->get("solver");
+      if (!solver || !solver->value_exact<std::string>())
+        fail(source, "a solver entry must name its solver: {label = \"...\", solver = \"NAME\", ...}");
+      const std::string name = *solver->value_exact<std::string>();
+      const toml::node* label_node = entry->get("label");
+      if (label_node && !label_node->value_exact<std::string>())
+        fail(source, "the label of solver entry '" + name + "' must be a string");
+      label = label_node ? *label_node->value_exact<std::string>() : name;
+      SolverParams params;
+      for (const auto& o : *entry) {
+        const std::string key(o.first.str());
+        if (key == "solver" || key == "label") continue;
+        params.values[key] = node_to_param(o.second, key, source);
+      }
+      if (label != name) c.solver_of[label] = name;
+      if (!params.values.empty()) {
+        c.solver_options[label] = params;
+        entry_options.insert(label);
+      }
+    } else {
+      fail(source, "key 'solvers' must be an array of solver names (strings) or entries (inline tables)");
+    }
+    // A solver label is a cell of every summary row: a line break there would split the row.
+    const std::string control = control_character_error(label, "a solver name");
+    if (!control.empty()) fail(source, "solver name " + quoted_excerpt(label) + " " + control);
     // ... and the first cell: a row that starts with '#' reads as a comment line of the CSV.
-    if (!name->empty() && name->front() == '#')
-      fail(source, "solver name " + quoted_excerpt(*name) +
+    if (!label.empty() && label.front() == '#')
+      fail(source, "solver name " + quoted_excerpt(label) +
                        " starts with '#', which makes its summary rows comment lines of the CSV");
-    c.solvers.push_back(*name);
+    c.solvers.push_back(label);
   }
 
   if (const toml::node* opts = root.get("solver_options")) {
@@ -87,6 +116,9 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
     for (const auto& kv : *opts->as_table()) {
       const std::string solver(kv.first.str());
       if (!kv.second.is_table()) fail(source, "'solver_options." + solver + "' must be a table");
+      if (entry_options.count(solver))
+        fail(source, "solver '" + solver + "' has options in its entry and in [solver_options.\"" + solver +
+                         "\"]: give them in one place");
       SolverParams params;
       for (const auto& o : *kv.second.as_table())
         params.values[std::string(o.first.str())] =
@@ -165,6 +197,10 @@ SweepConfig with_added_solvers(const SweepConfig& config,
   if (solvers == nullptr || options == nullptr)
     throw std::logic_error("with_added_solvers: the config's text has no solvers array or options table");
   for (const auto& [name, params] : added) {
+    if (config.solver_of.count(name))
+      throw std::invalid_argument("solver " + quoted_excerpt(name) +
+                                  " labels an entry of the sweep config (" + config.solver_of.at(name) +
+                                  "): give the added solver another name");
     if (config.solver_options.count(name))
       throw std::invalid_argument("solver " + quoted_excerpt(name) +
                                   " has options in the sweep config ([solver_options.\"" + name +
@@ -197,11 +233,17 @@ SweepConfig with_only_solvers(const SweepConfig& config, const std::vector<std::
   expected.solvers.clear();
   for (const std::string& s : config.solvers)  // the config's order, whatever the order of `names`
     if (std::find(names.begin(), names.end(), s) != names.end()) expected.solvers.push_back(s);
+  for (const auto& [label, solver] : config.solver_of)
+    if (std::find(names.begin(), names.end(), label) == names.end()) expected.solver_of.erase(label);
   toml::table root = toml_config::parse(config.toml_text, "the sweep config");
   toml::array* solvers = root["solvers"].as_array();
   if (solvers == nullptr) throw std::logic_error("with_only_solvers: the config's text has no solvers array");
-  solvers->clear();
-  for (const std::string& s : expected.solvers) solvers->push_back(s);
+  // The kept entries as they are written (a labelled entry keeps its table), in the config's order.
+  if (solvers->size() != config.solvers.size())
+    throw std::logic_error("with_only_solvers: the config's text lists other solvers than the config");
+  for (size_t i = config.solvers.size(); i-- > 0;)
+    if (std::find(names.begin(), names.end(), config.solvers[i]) == names.end())
+      solvers->erase(solvers->begin() + static_cast<std::ptrdiff_t>(i));
   if (toml::table* options = root["solver_options"].as_table()) {
     for (const auto& [name, params] : config.solver_options) {
       if (std::find(expected.solvers.begin(), expected.solvers.end(), name) == expected.solvers.end()) {
@@ -213,8 +255,103 @@ SweepConfig with_only_solvers(const SweepConfig& config, const std::vector<std::
   return reparsed(root, config, expected, "with_only_solvers", "the sweep config with some of its solvers");
 }
 
+namespace {
+
+// `src` merged into `dst`: a table of both merged key by key, anything else (a value, an array) replaced.
+void merge_into(toml::table& dst, const toml::table& src) {
+  for (const auto& [key, node] : src) {
+    toml::node* mine = dst.get(key);
+    if (mine && mine->is_table() && node.is_table()) {
+      merge_into(*mine->as_table(), *node.as_table());
+      continue;
+    }
+    node.visit([&, k = std::string(key.str())](const auto& value) { dst.insert_or_assign(k, value); });
+  }
+}
+
+// The labels an array of solver entries gives (a name, or an entry's label or else its solver).
+std::set<std::string> entry_labels(const toml::node& solvers) {
+  std::set<std::string> out;
+  if (const toml::array* a = solvers.as_array())
+    for (const toml::node& e : *a) {
+      if (auto name = e.value_exact<std::string>()) out.insert(*name);
+      if (const toml::table* t = e.as_table()) {
+        const toml::node* label = t->get("label") ? t->get("label") : t->get("solver");
+        if (label && label->value_exact<std::string>()) out.insert(*label->value_exact<std::string>());
+      }
+    }
+  return out;
+}
+
+// The config of `path` with its `extends` resolved: each file it names (a path, or a list of them, relative
+// to `path`'s folder) resolved in turn and merged in order, then `path`'s own keys over them. `chain` holds
+// the files being resolved, to refuse a cycle.
+toml::table resolved_config(const std::string& path, std::vector<std::string>* chain) {
+  namespace fs = std::filesystem;
+  toml::table root = toml_config::parse(read_file_text(path, "config file"), path);
+  const toml::node* extends = root.get("extends");
+  if (!extends) return root;
+  std::vector<std::string> parents;
+  if (auto one = extends->value_exact<std::string>()) {
+    parents.push_back(*one);
+  } else if (const toml::array* list = extends->as_array()) {
+    for (const toml::node& e : *list) {
+      if (!e.value_exact<std::string>()) fail(path, "'extends' must be a file name or a list of them");
+      parents.push_back(*e.value_exact<std::string>());
+    }
+  } else {
+    fail(path, "'extends' must be a file name or a list of them");
+  }
+  if (parents.empty()) fail(path, "'extends' names no file");
+  toml::table merged;
+  for (const std::string& parent : parents) {
+    if (parent.empty()) fail(path, "'extends' names an empty path");
+    const fs::path file =
+        fs::path(parent).is_absolute() ? fs::path(parent) : fs::path(path).parent_path() / parent;
+    std::error_code ec;
+    const std::string key = fs::weakly_canonical(file, ec).string();
+    if (std::find(chain->begin(), chain->end(), key) != chain->end()) {
+      std::string cycle;
+      for (const std::string& c : *chain) cycle += c + " -> ";
+      fail(path, "'extends' makes a cycle: " + cycle + key);
+    }
+    chain->push_back(key);
+    merge_into(merged, resolved_config(file.string(), chain));
+    chain->pop_back();
+  }
+  root.erase("extends");
+  // A config that lists its own solvers inherits the options of those only: the parents' options of solvers
+  // it leaves out would name solvers that are not in the sweep.
+  if (const toml::node* solvers = root.get("solvers"))
+    if (toml::table* options = merged["solver_options"].as_table()) {
+      const std::set<std::string> kept = entry_labels(*solvers);
+      for (auto it = options->begin(); it != options->end();)
+        it = kept.count(std::string(it->first.str())) ? std::next(it) : options->erase(it);
+    }
+  // A name is a config's own (it names the output files): never inherited.
+  merged.erase("name");
+  // A [sweep] over a variable of its own shares nothing with the parent's.
+  if (const toml::table* sweep = root["sweep"].as_table())
+    if (sweep->contains("variable")) merged.erase("sweep");
+  merge_into(merged, root);
+  return merged;
+}
+
+}  // namespace
+
 SweepConfig load_sweep_config(const std::string& path) {
-  SweepConfig c = parse_sweep_config(read_file_text(path, "config file"), path);
+  std::vector<std::string> chain;
+  std::error_code ec;
+  chain.push_back(std::filesystem::weakly_canonical(path, ec).string());
+  std::string text = read_file_text(path, "config file");
+  // A config that extends others is kept as the one table it resolves to, so that a part file carries the
+  // whole sweep to `merge` whatever files the config named.
+  if (toml_config::parse(text, path).contains("extends")) {
+    std::ostringstream os;
+    os << resolved_config(path, &chain) << '\n';
+    text = os.str();
+  }
+  SweepConfig c = parse_sweep_config(text, path);
   if (c.name.empty()) {
     std::string stem = path.substr(path.find_last_of('/') + 1);
     c.name = stem.substr(0, stem.find_last_of('.'));

@@ -140,10 +140,10 @@ int64_t ReproduceOptions::resolved_samples(int64_t config_samples) const {
 
 std::string solver_unavailable_reason(const SweepConfig& config, const std::string& name) {
   const SolverRegistry& registry = SolverRegistry::instance();
-  if (!registry.contains(name)) return "not registered in this build";
+  if (!registry.contains(config.solver_name(name))) return "not registered in this build";
   std::unique_ptr<Solver> solver;
   try {
-    solver = registry.make(name, config.solver_params(name));
+    solver = registry.make(config.solver_name(name), config.solver_params(name));
   } catch (const std::exception& e) {
     return one_line(e.what());
   }
@@ -172,7 +172,9 @@ SweepConfig one_solver(const SweepConfig& config, const std::string& name) {
   SweepConfig one = config;
   one.solvers = {name};
   one.solver_options.clear();
+  one.solver_of.clear();
   if (config.solver_options.count(name)) one.solver_options[name] = config.solver_options.at(name);
+  if (config.solver_of.count(name)) one.solver_of[name] = config.solver_of.at(name);
   return one;
 }
 
@@ -184,8 +186,8 @@ std::string cache_file(const ReproduceOptions& options, const SweepConfig& one, 
   if (options.cache_dir.empty()) return "";
   const SolverRegistry& registry = SolverRegistry::instance();
   std::string key = one.fingerprint();
-  const std::string digest = registry.weights_digest(name, one.solver_params(name));
-  if (registry.info(name).learned && digest.empty()) return "";
+  const std::string digest = registry.weights_digest(one.solver_name(name), one.solver_params(name));
+  if (registry.info(one.solver_name(name)).learned && digest.empty()) return "";
   if (!digest.empty()) key += "." + digest;
   return (fs::path(options.cache_dir) / (one.name + "." + name + "." + key + ".csv")).string();
 }
@@ -199,7 +201,7 @@ void check_outputs(const ReproduceOptions& options, const std::string& out_dir,
   for (const SweepConfig& config : configs) {
     check_output_path((fs::path(out_dir) / (config.name + ".errors.csv")).string(), "reproduce's output");
     for (const std::string& name : config.solvers) {
-      if (!SolverRegistry::instance().contains(name)) continue;
+      if (!SolverRegistry::instance().contains(config.solver_name(name))) continue;
       std::string cached;
       try {
         cached = cache_file(options, one_solver(config, name), name);

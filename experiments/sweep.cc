@@ -146,6 +146,13 @@ std::string SweepConfig::check() const {
     if (!seen.insert(s).second) return "solver '" + s + "' is listed twice";
   for (const auto& kv : solver_options)
     if (!seen.count(kv.first)) return "solver_options names '" + kv.first + "', which is not in solvers";
+  for (const auto& [label, solver] : solver_of) {
+    if (!seen.count(label)) return "solver label '" + label + "' is not in solvers";
+    if (solver == label) return "solver label '" + label + "' is its own solver: a plain entry";
+    // NAME+lm names a refinement: a label that reads as one must be one.
+    if (is_lm_name(label) && !is_lm_name(solver))
+      return "solver label '" + label + "' ends in +lm but runs '" + solver + "', which is no refinement";
+  }
   return "";
 }
 
@@ -164,6 +171,11 @@ SolverParams SweepConfig::solver_params(const std::string& solver) const {
   return it == solver_options.end() ? SolverParams{} : it->second;
 }
 
+const std::string& SweepConfig::solver_name(const std::string& label) const {
+  const auto it = solver_of.find(label);
+  return it == solver_of.end() ? label : it->second;
+}
+
 std::string SweepConfig::fingerprint() const {
   std::ostringstream os;
   os.precision(17);
@@ -175,6 +187,8 @@ std::string SweepConfig::fingerprint() const {
   for (double v : axis.values) os << '|' << v;
   for (const std::string& s : solvers) {
     os << '|' << s;
+    // Plain entries print as before labels existed, so that older parts keep their fingerprints.
+    if (solver_of.count(s)) os << "@=" << solver_of.at(s);
     for (const auto& kv : solver_params(s).values) os << ';' << kv.first << '=' << kv.second;
   }
   uint64_t h = 0x243f6a8885a308d3ULL;
@@ -197,30 +211,30 @@ bool in_shard(int64_t index, int shard_index, int shard_count) {
 }
 
 std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name) {
-  std::unique_ptr<Solver> solver = SolverRegistry::instance().make(name, config.solver_params(name));
+  std::unique_ptr<Solver> solver =
+      SolverRegistry::instance().make(config.solver_name(name), config.solver_params(name));
   if (!solver->accepts(config.base.corr_type))
     throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.base.corr_type) +
                                 " correspondences");
   return solver;
 }
 
-// For each solver, the index of the solver whose estimates it refines in the same sweep, or -1: NAME+lm
-// with NAME before it, both the registry's, and NAME's options those of NAME+lm but its lm_* ones. Such a
-// NAME+lm refines NAME's estimates instead of computing them again (not at a level where NAME is tuned).
 std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions& options) {
   std::vector<int> base(config.solvers.size(), -1);
   for (size_t s = 0; s < config.solvers.size(); ++s) {
-    const std::string& name = config.solvers[s];
-    if (!is_lm_name(name)) continue;
+    const std::string& label = config.solvers[s];
+    const std::string& name = config.solver_name(label);
+    if (!is_lm_name(name) || options.extra_solvers.count(label)) continue;
     const std::string of = lm_base_name(name);
-    const auto it = std::find(config.solvers.begin(), config.solvers.begin() + s, of);
-    if (it == config.solvers.begin() + s || options.extra_solvers.count(name) ||
-        options.extra_solvers.count(of))
-      continue;
     SolverParams base_params, lm_params;
-    split_lm_params(config.solver_params(name), &base_params, &lm_params);
-    if (base_params.values == config.solver_params(of).values)
-      base[s] = static_cast<int>(it - config.solvers.begin());
+    split_lm_params(config.solver_params(label), &base_params, &lm_params);
+    for (size_t b = 0; b < s; ++b) {
+      const std::string& other = config.solvers[b];
+      if (config.solver_name(other) != of || options.extra_solvers.count(other)) continue;
+      if (base_params.values != config.solver_params(other).values) continue;
+      base[s] = static_cast<int>(b);
+      break;
+    }
   }
   return base;
 }
@@ -255,9 +269,10 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   // A run's extra solvers (Python ones) are not in the registry: their version is their `python` option,
   // which the config and so the fingerprint carry already.
   for (const std::string& name : config.solvers)
-    out.digests.push_back(options.extra_solvers.count(name)
-                              ? std::string()
-                              : registry.weights_digest(name, config.solver_params(name)));
+    out.digests.push_back(
+        options.extra_solvers.count(name)
+            ? std::string()
+            : registry.weights_digest(config.solver_name(name), config.solver_params(name)));
   for (int level = 0; level < config.num_levels(); ++level) out.levels.push_back(config.level(level));
 
   std::vector<int64_t> indices;
@@ -279,8 +294,8 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
     std::vector<std::unique_ptr<Solver>> tuned(solvers.size());
     for (size_t s = 0; s < solvers.size(); ++s) {
       if (options.extra_solvers.count(config.solvers[s])) continue;
-      const SolverInfo& info = registry.info(config.solvers[s]);
-      if (!info.tune || info.name != config.solvers[s]) continue;  // NAME+lm is not tuned
+      const SolverInfo& info = registry.info(config.solver_name(config.solvers[s]));
+      if (!info.tune || info.name != config.solver_name(config.solvers[s])) continue;  // NAME+lm is not tuned
       const LevelTuning tuning = info.tune(config.solver_params(config.solvers[s]), gen,
                                            derive_seed(config.seed ^ kTuningSalt, level), threads);
       tuned[s] = registry.make(tuning.solver, tuning.params);

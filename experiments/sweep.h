@@ -49,8 +49,13 @@ struct SweepConfig {
   // What a pose that breaks the validity rule counts as (solvers/pose_validity.h): a failure, or under kRaw
   // a success as the reference implementation has it; the `invalid` column counts them either way.
   PoseValidity pose_validity = PoseValidity::kChecked;
+  // The solvers' entries, in config order: each is the solver's `solver` value in the CSVs, its label. A
+  // plain entry's label is its registered name; a labelled one ({label = "hybrid-lm@magsac", solver =
+  // "hybrid-lm", ...}) runs the registered `solver_of[label]`, so that one sweep may hold a solver twice with
+  // other options.
   std::vector<std::string> solvers;
-  std::map<std::string, SolverParams> solver_options;  // [solver_options."name"] tables
+  std::map<std::string, SolverParams> solver_options;  // by label: [solver_options."name"] or the entry's
+  std::map<std::string, std::string> solver_of;        // label -> registered solver, where they differ
   int repeats = 1;        // solves per problem, shuffled (repeatability: the repeat_spread column)
   std::string toml_text;  // the file as read, so that part files can carry it to `merge`
   std::string check() const;
@@ -61,8 +66,10 @@ struct SweepConfig {
   double fixed_value() const;
   // A stable digest of everything that determines the numbers (not samples-per-shard, threads or timing).
   std::string fingerprint() const;
-  // The [solver_options."name"] table of `solver`, or no options.
+  // The options of the entry labelled `solver`, or no options.
   SolverParams solver_params(const std::string& solver) const;
+  // The registered solver that the entry labelled `label` runs (the label itself for a plain entry).
+  const std::string& solver_name(const std::string& label) const;
 };
 
 struct SweepRunOptions {
@@ -102,6 +109,11 @@ struct SweepResults {
 // Solver `name` of the config, with its options. Throws std::invalid_argument for an unknown solver or
 // option, or a solver that does not accept the config's correspondence type.
 std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name);
+
+// For each solver of the config, the index of the entry whose estimates it refines in the sweep, or -1: an
+// entry that runs NAME+lm refines the first entry before it that runs NAME with NAME+lm's options but its
+// lm_* ones, whatever either's label (a run's extra solvers excepted).
+std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions& options);
 
 // Throws what make_sweep_solver throws, for any solver of the config.
 SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options);

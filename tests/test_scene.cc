@@ -100,6 +100,7 @@ std::vector<std::string> committed_configs() {
 const std::map<std::string, std::string> kExpected = {
     {"experiments/beyond/noise.toml", "b2c010d438712f4f"},
     {"experiments/beyond/outliers.toml", "e3c0c44c57f647aa"},
+    {"experiments/extreme/train_grouped_r90_point.toml", "8299236d2162a693"},
     {"experiments/family/noise.toml", "b2c010d438712f4f"},
     {"experiments/family/opencv_lm_noise.toml", "b2c010d438712f4f"},
     {"experiments/family/opencv_lm_outliers.toml", "e3c0c44c57f647aa"},
@@ -128,6 +129,9 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/generic/reference_noise_hybrid_magsac.toml", "e2866717a9be2c4a"},
     {"experiments/generic/reference_outliers.toml", "ae9bd567632cb5c4"},
     {"experiments/generic/reference_outliers_hybrid_magsac.toml", "ae9bd567632cb5c4"},
+    {"experiments/generic/study/train_generic_lr-early.toml", "c73ecaf9f22edc98"},
+    {"experiments/generic/study/train_generic_lr-late.toml", "c73ecaf9f22edc98"},
+    {"experiments/generic/study/train_generic_lr-shipped.toml", "c73ecaf9f22edc98"},
     {"experiments/noise_sweep.toml", "f2268857a2751ed1"},
     {"experiments/noise_sweep.toml@200", "5cdd0d3b8ef2084f"},
     {"experiments/noise_sweep_nets.toml", "f2268857a2751ed1"},

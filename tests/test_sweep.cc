@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -106,12 +107,32 @@ TEST(SweepConfig, EveryShippedSweepConfigLoadsAndItsSolversCanBeMade) {
     EXPECT_EQ(c.check(), "");
     for (const std::string& name : c.solvers) {
       // A build without LibTorch has no learned solvers; every other solver must be there.
-      if (!learned_solvers_built() && !SolverRegistry::instance().contains(name)) continue;
+      if (!learned_solvers_built() && !SolverRegistry::instance().contains(c.solver_name(name))) continue;
       EXPECT_NO_THROW(make_sweep_solver(c, name)) << name;
     }
     ++checked;
   }
   EXPECT_GE(checked, 17);  // experiments/*.toml, experiments/paper/ and experiments/beyond/
+}
+
+// Part files and reproduce's cache are keyed by the config's fingerprint, and the committed results by the
+// configs that made them: every shipped sweep config must keep the fingerprint it has
+// (tests/data/sweep_fingerprints.txt; PNPBENCH_WRITE_SWEEP_FINGERPRINTS=1 rewrites it, for a deliberate
+// change only), however the config is written (`extends`, entries, aliases) and whatever the code reads.
+TEST(SweepConfig, ShippedConfigsKeepTheirFingerprints) {
+  namespace fs = std::filesystem;
+  const fs::path root = PNPBENCH_SOURCE_DIR, record = root / "tests/data/sweep_fingerprints.txt";
+  std::map<std::string, std::string> got;
+  for (const auto& entry : fs::recursive_directory_iterator(root / "experiments")) {
+    const fs::path& path = entry.path();
+    if (path.extension() != ".toml" || path.filename().string().rfind("train_", 0) == 0) continue;
+    got[fs::relative(path, root).string()] = load_sweep_config(path.string()).fingerprint();
+  }
+  std::string text;
+  for (const auto& [path, fingerprint] : got) text += path + " " + fingerprint + "\n";
+  if (std::getenv("PNPBENCH_WRITE_SWEEP_FINGERPRINTS")) std::ofstream(record.string()) << text;
+  EXPECT_EQ(text, file_contents(record.string()));
+  EXPECT_GE(got.size(), 40u);
 }
 
 TEST(SweepConfig, RejectsMissingUnknownAndBadKeys) {
@@ -396,13 +417,18 @@ TEST_F(SweepDeterminism, EveryRefusalOfMergeIsTestedByTheInputItRefuses) {
 // NAME+lm refines the estimates of NAME when both are in one sweep with the same options (no recomputation):
 // every number equal to NAME+lm swept alone, at every thread count; with options of its own it computes its
 // base itself, equally.
+// kSmallSweep's text with `solvers` for its solvers array and `extra` after it, at 12 samples a level.
+std::string small_sweep_text(const std::string& solvers, const std::string& extra = "") {
+  std::string text = kSmallSweep;
+  const std::string both = "[\"ransac-epnp\", \"epnp-all\"]";
+  text.replace(text.find(both), both.size(), solvers);
+  text.replace(text.find("samples = 30"), 12, "samples = 12");
+  return text + extra;
+}
+
 TEST_F(SweepDeterminism, NameLmRefinesTheEstimatesOfNameInTheSameSweep) {
   const auto with_solvers = [&](const std::string& solvers, const std::string& extra = "") {
-    std::string text = kSmallSweep;
-    const std::string both = "[\"ransac-epnp\", \"epnp-all\"]";
-    text.replace(text.find(both), both.size(), solvers);
-    text.replace(text.find("samples = 30"), 12, "samples = 12");
-    return parse_sweep_config(text + extra, "small.toml");
+    return parse_sweep_config(small_sweep_text(solvers, extra), "small.toml");
   };
   const SweepConfig together =
       with_solvers("[\"ransac-epnp\", \"epnp-all\", \"ransac-epnp+lm\", \"epnp-all+lm\"]");
@@ -434,6 +460,130 @@ TEST_F(SweepDeterminism, NameLmRefinesTheEstimatesOfNameInTheSameSweep) {
     expect_same(a.results[3][l], b.results[1][l]);  // epnp-all+lm
     expect_same(c.results[1][l], d.results[0][l]);  // with options of its own
   }
+}
+
+// A labelled entry runs its solver with the entry's options under its label: one sweep holds a solver twice,
+// each row as that solver with those options alone, and NAME+lm reuses the estimates of the entry of NAME
+// whose options are its own, whatever the labels.
+TEST_F(SweepDeterminism, LabelledEntriesRunTheirSolverWithTheirOptions) {
+  const auto sweep = [&](const std::string& solvers, const std::string& extra = "") {
+    return parse_sweep_config(small_sweep_text(solvers, extra), "small.toml");
+  };
+  const SweepConfig labelled = sweep(
+      "[\"ransac-epnp\", {label = \"ransac-epnp@500\", solver = \"ransac-epnp\", iterations = 500}, "
+      "{label = \"lm@500\", solver = \"ransac-epnp+lm\", iterations = 500}]");
+  EXPECT_EQ(labelled.solvers, (std::vector<std::string>{"ransac-epnp", "ransac-epnp@500", "lm@500"}));
+  EXPECT_EQ(labelled.solver_name("ransac-epnp@500"), "ransac-epnp");
+  EXPECT_EQ(labelled.solver_name("ransac-epnp"), "ransac-epnp");
+  EXPECT_EQ(labelled.solver_params("ransac-epnp@500").values.at("iterations"), "500");
+  EXPECT_EQ(refined_bases(labelled, quiet()), (std::vector<int>{-1, -1, 1}));
+  const SweepConfig plain =
+      sweep("[\"ransac-epnp\"]", "[solver_options.\"ransac-epnp\"]\niterations = 500\n");
+  const SweepConfig plain_lm =
+      sweep("[\"ransac-epnp+lm\"]", "[solver_options.\"ransac-epnp+lm\"]\niterations = 500\n");
+  SweepRunOptions two = quiet();
+  two.threads = 2;
+  const SweepResults all = run_sweep(labelled, two), one = run_sweep(plain, two),
+                     lm = run_sweep(plain_lm, two);
+  for (int l = 0; l < labelled.num_levels(); ++l) {
+    ASSERT_EQ(all.results[1][l].size(), one.results[0][l].size());
+    for (size_t i = 0; i < one.results[0][l].size(); ++i) {
+      EXPECT_EQ(all.results[1][l][i].errors.err3d, one.results[0][l][i].errors.err3d) << i;
+      EXPECT_EQ(all.results[2][l][i].errors.err3d, lm.results[0][l][i].errors.err3d) << i;
+    }
+  }
+  const std::string csv = summary_csv_text(summary_rows(all));
+  EXPECT_NE(csv.find("\nransac-epnp@500,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\nlm@500,"), std::string::npos) << csv;
+  // A plain entry with its options in the entry is the [solver_options] form: the same sweep.
+  EXPECT_EQ(sweep("[{solver = \"ransac-epnp\", iterations = 500}]").fingerprint(), plain.fingerprint());
+  // The label is part of what the sweep is; plain configs keep the fingerprints they had.
+  EXPECT_NE(sweep("[{label = \"x@500\", solver = \"ransac-epnp\", iterations = 500}]").fingerprint(),
+            plain.fingerprint());
+  // --solver keeps a labelled entry with its solver and options.
+  const SweepConfig only = with_only_solvers(labelled, {"ransac-epnp@500"});
+  EXPECT_EQ(only.solvers, (std::vector<std::string>{"ransac-epnp@500"}));
+  EXPECT_EQ(only.solver_name("ransac-epnp@500"), "ransac-epnp");
+  EXPECT_EQ(only.fingerprint(), with_only_solvers(labelled, {"ransac-epnp@500"}).fingerprint());
+  EXPECT_EQ(parse_sweep_config(only.toml_text, "only.toml").fingerprint(), only.fingerprint());
+
+  const auto with = [](const std::string& solvers, const std::string& extra = "") {
+    return small_sweep_text(solvers, extra);
+  };
+  expect_config_error(with("[{label = \"a\"}]"), "must name its solver");
+  expect_config_error(with("[{label = 3, solver = \"ransac-epnp\"}]"), "must be a string");
+  expect_config_error(with("[\"ransac-epnp\", {label = \"ransac-epnp\", solver = \"magsac\"}]"),
+                      "listed twice");
+  expect_config_error(with("[{label = \"x+lm\", solver = \"ransac-epnp\"}]"), "no refinement");
+  expect_config_error(with("[{label = \"a\", solver = \"ransac-epnp\", iterations = 5}]",
+                           "[solver_options.a]\niterations = 6\n"),
+                      "give them in one place");
+  expect_config_error(with("[3]"), "solver names (strings) or entries");
+}
+
+// `extends`: a config is its parents' keys (merged in order, tables key by key) with its own over them; the
+// sweep it gives is the one its resolved text gives, which is what a part file carries.
+TEST(SweepConfig, ExtendsMergesParentsAndRefusesCycles) {
+  namespace fs = std::filesystem;
+  const fs::path dir = temp_path("extends");
+  fs::create_directories(dir / "sub");
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream((dir / name).string()) << text;
+    return (dir / name).string();
+  };
+  write("base.toml", small_sweep_text("[\"ransac-epnp\", \"epnp-all\"]",
+                                      "[solver_options.ransac-epnp]\niterations = 50\n"));
+  write("scene.toml",
+        "[scene]\nname = \"box12\"\n[scene.object]\nshape = \"box\"\nhalf_extents = [1.0, 0.5, "
+        "0.25]\n[scene.keypoints]\nlaw = \"farthest_point\"\ncount = 12\n");
+  // An override of one key: the same sweep as the full copy with that key changed.
+  const std::string child = write("sub/child.toml", "extends = \"../base.toml\"\nseed = 7\n");
+  std::string copy =
+      small_sweep_text("[\"ransac-epnp\", \"epnp-all\"]", "[solver_options.ransac-epnp]\niterations = 50\n");
+  copy.replace(copy.find("seed = 99"), 9, "seed = 7");
+  const SweepConfig c = load_sweep_config(child);
+  EXPECT_EQ(c.fingerprint(), parse_sweep_config(copy, "copy.toml").fingerprint());
+  EXPECT_EQ(c.name, "child") << "a name is never inherited";
+  EXPECT_EQ(parse_sweep_config(c.toml_text, "part").fingerprint(), c.fingerprint()) << c.toml_text;
+  // Tables merged key by key; a solver list of its own keeps only its solvers' inherited options.
+  const SweepConfig t = load_sweep_config(
+      write("table.toml", "extends = \"base.toml\"\nsolvers = [\"epnp-all\"]\n[sweep]\nvalues = [5]\n"));
+  EXPECT_EQ(t.axis.values, std::vector<double>{5});
+  EXPECT_EQ(t.base.outlier_ratio, 0.2);
+  EXPECT_EQ(t.solvers, std::vector<std::string>{"epnp-all"});
+  EXPECT_TRUE(t.solver_options.empty());
+  // A chain, and a list of parents (a scene file among them), merged in order.
+  const SweepConfig chain =
+      load_sweep_config(write("chain.toml", "extends = \"sub/child.toml\"\nsamples = 3\n"));
+  EXPECT_EQ(chain.seed, 7u);
+  EXPECT_EQ(chain.samples, 3);
+  const SweepConfig scene =
+      load_sweep_config(write("scene_child.toml", "extends = [\"base.toml\", \"scene.toml\"]\n"));
+  EXPECT_EQ(scene.base.scene.name, "box12");
+  EXPECT_EQ(scene.base.scene.keypoints.size(), 12u);
+  // A sweep over another variable replaces the parent's [sweep] whole.
+  const SweepConfig other = load_sweep_config(write(
+      "other.toml",
+      "extends = \"base.toml\"\n[sweep]\nvariable = \"outlier_ratio\"\nvalues = [0.1]\nnoise_px = 2\n"));
+  EXPECT_EQ(other.axis.variable, SweepVariable::kOutliers);
+  EXPECT_EQ(other.base.noise_px, 2);
+  // Cycles, missing parents and bad values are refused, naming the file.
+  write("a.toml", "extends = \"b.toml\"\n");
+  write("b.toml", "extends = \"a.toml\"\n");
+  const auto refused = [&](const std::string& path, const std::string& needle) {
+    try {
+      load_sweep_config(path);
+      ADD_FAILURE() << path << " was accepted";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+    }
+  };
+  refused((dir / "a.toml").string(), "makes a cycle");
+  refused(write("self.toml", "extends = \"self.toml\"\n"), "makes a cycle");
+  refused(write("missing.toml", "extends = \"nope.toml\"\n"), "nope.toml");
+  refused(write("number.toml", "extends = 3\n"), "must be a file name or a list of them");
+  refused(write("empty.toml", "extends = []\n"), "names no file");
+  expect_config_error("extends = \"base.toml\"\n", "resolved only for a config read from a file");
 }
 
 TEST(SweepConfig, IntegersKeepTheirRangeAndNamesArePlain) {
