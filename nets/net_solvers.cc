@@ -264,8 +264,17 @@ void register_net_solvers(SolverRegistry& registry) {
   register_hybrid_lm(registry);
 }
 
-std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,
-                                    Precision precision) {
+namespace {
+
+// A freshly initialised network of `arch` as its solver, and `problems` problems of the paper's scene at
+// 5 px and 10 % outliers: what bench_inference and bench_latency time.
+struct BenchSetup {
+  std::unique_ptr<NetSolver> solver;
+  std::vector<Problem> set;
+  std::vector<const Problem*> ptrs;
+};
+
+BenchSetup bench_setup(NetArch arch, CorrType type, int problems, int threads, Precision precision) {
   set_torch_threads(threads);
   torch::manual_seed(0);
   LoadedNet net;
@@ -274,27 +283,53 @@ std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, i
   net.net->eval();
   std::vector<LoadedNet> nets;
   nets.push_back(std::move(net));
-  const NetSolver solver(solver_name(arch), std::move(nets), kInferenceBatch, precision);
+  BenchSetup b;
+  b.solver = std::make_unique<NetSolver>(solver_name(arch), std::move(nets), kInferenceBatch, precision);
   GeneratorOptions opts;
   opts.corr_type = type;
   opts.noise_px = 5.0;
   opts.outlier_ratio = 0.1;
-  std::vector<Problem> set;
-  for (int i = 0; i < problems; ++i) set.push_back(generate_problem(opts, 2020, 0, i));
-  std::vector<const Problem*> ptrs;
-  for (const Problem& p : set) ptrs.push_back(&p);
-  solver.solve_batch(std::vector<const Problem*>(ptrs.begin(), ptrs.begin() + std::min(problems, 256)),
-                     threads);
+  for (int i = 0; i < problems; ++i) b.set.push_back(generate_problem(opts, 2020, 0, i));
+  for (const Problem& p : b.set) b.ptrs.push_back(&p);
+  // One batch first, so that no timing includes the first call's allocations.
+  b.solver->solve_batch(
+      std::vector<const Problem*>(b.ptrs.begin(), b.ptrs.begin() + std::min(problems, kInferenceBatch)),
+      threads);
+  return b;
+}
+
+void expect_solved(const std::vector<Estimate>& estimates, const char* what) {
+  for (const Estimate& e : estimates)
+    if (!e.success) throw std::runtime_error(std::string(what) + ": a solve failed: " + e.message);
+}
+
+}  // namespace
+
+std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,
+                                    Precision precision) {
+  const BenchSetup b = bench_setup(arch, type, problems, threads, precision);
   std::vector<double> rates;
   for (int r = 0; r < repeats; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
-    const std::vector<Estimate> est = solver.solve_batch(ptrs, threads);
+    const std::vector<Estimate> est = b.solver->solve_batch(b.ptrs, threads);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    for (const Estimate& e : est)
-      if (!e.success) throw std::runtime_error("bench_inference: a solve failed: " + e.message);
+    expect_solved(est, "bench_inference");
     rates.push_back(problems / s);
   }
   return rates;
+}
+
+std::vector<double> bench_latency(NetArch arch, CorrType type, int problems, int threads,
+                                  Precision precision) {
+  const BenchSetup b = bench_setup(arch, type, problems, threads, precision);
+  std::vector<double> ms;
+  for (const Problem* p : b.ptrs) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::vector<Estimate> est = b.solver->solve_batch({p}, threads);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    expect_solved(est, "bench_latency");
+  }
+  return ms;
 }
 
 }  // namespace pnpbench

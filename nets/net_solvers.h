@@ -32,5 +32,9 @@ std::string default_weights_command(NetArch arch, CorrType type, const std::stri
 // option `precision`.
 std::vector<double> bench_inference(NetArch arch, CorrType type, int problems, int threads, int repeats,
                                     Precision precision);
+// Latency at batch 1 of the same network on the same problems: the milliseconds of each of `problems`
+// solve_batch calls of one problem each, in order (what a caller that has one image at a time waits).
+std::vector<double> bench_latency(NetArch arch, CorrType type, int problems, int threads,
+                                  Precision precision);
 
 }  // namespace pnpbench

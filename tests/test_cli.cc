@@ -746,6 +746,26 @@ std::string without_timing(const std::string& csv) {
   return out;
 }
 
+// bench-nets reports what a caller with one image at a time waits beside the batched throughput, so that a
+// network's share of a batch is never compared with a single classical solve.
+TEST(Cli, BenchNetsReportsTheLatencyAtBatchOne) {
+  if (!built_with_torch()) GTEST_SKIP() << "bench-nets needs LibTorch";
+  const Result r = run("bench-nets --threads 1 --train-steps 1 --repeats 1 --problems 12");
+  ASSERT_EQ(r.rc, 0) << r.err;
+  int lines = 0;  // one per precision, as the throughput lines
+  for (size_t p = r.out.find("latency at batch 1 (precision "); p != std::string::npos;
+       p = r.out.find("latency at batch 1 (precision ", p + 1))
+    ++lines;
+  EXPECT_EQ(lines, 2) << r.out;
+  const size_t at = r.out.find("latency at batch 1");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const std::string line = r.out.substr(at, r.out.find('\n', at) - at);
+  EXPECT_NE(line.find("(12 problems one at a time"), std::string::npos) << line;
+  double median_ms = -1;
+  ASSERT_EQ(std::sscanf(line.c_str() + line.find("median ") + 7, "%lf", &median_ms), 1) << line;
+  EXPECT_GT(median_ms, 0) << line;
+}
+
 TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   write(tmp("det.toml"), kConfig);
   const std::string cfg = "sweep --quiet --config " + tmp("det.toml");

@@ -63,6 +63,8 @@ int run_train(const TrainCli& cli) {
 
 // bench-nets' sizes are bounded so that a typo cannot ask for hours or gigabytes.
 constexpr int kMaxBenchSteps = 100000, kMaxBenchRepeats = 1000, kMaxBenchProblems = 1000000;
+// The batch-1 latency is timed on the first problems of the set, one call each: enough for its quantiles.
+constexpr int kLatencyProblems = 500;
 
 struct BenchCli {
   int threads = 2, train_steps = 10, repeats = 5, problems = 2048;
@@ -116,6 +118,14 @@ int run_bench(const BenchCli& cli) {
         "problems per repeat, %d repeats; min %.0f, max %.0f)\n",
         kernel, median(inf), cli.problems, cli.repeats, *std::min_element(inf.begin(), inf.end()),
         *std::max_element(inf.begin(), inf.end()));
+    // What one image at a time waits: a batch of one, against the share of a batch above.
+    std::vector<double> ms = bench_latency(arch, CorrType::kPoint, std::min(cli.problems, kLatencyProblems),
+                                           cli.threads, precision);
+    std::sort(ms.begin(), ms.end());
+    std::printf(
+        "latency at batch 1 (precision %s): median %.3f ms a problem (%zu problems one at a time; p10 %.3f, "
+        "p90 %.3f ms), against %.3f ms a problem's share of the batched run above\n",
+        kernel, median(ms), ms.size(), ms[ms.size() / 10], ms[(ms.size() * 9) / 10], 1000.0 / median(inf));
   }
 
   return 0;
@@ -147,7 +157,8 @@ void add_train_commands(CLI::App& app, int* exit_code) {
   train->callback([train_cli, exit_code] { *exit_code = run_train(*train_cli); });
 
   auto bench_cli = std::make_shared<BenchCli>();
-  CLI::App* bench = app.add_subcommand("bench-nets", "Training samples/s and batched inference problems/s");
+  CLI::App* bench = app.add_subcommand(
+      "bench-nets", "Training samples/s, batched inference problems/s and the latency at batch 1");
   bench->add_option("--threads", bench_cli->threads, "LibTorch threads")->check(threads_range(1));
   bench->add_option("--train-steps", bench_cli->train_steps, "Training steps per repeat")
       ->check(integer_flag(1, kMaxBenchSteps));
