@@ -139,6 +139,28 @@ TEST(SameFile, SeesThroughSpellingsAndLinks) {
   EXPECT_NO_THROW(refuse_output_over_input(dir + "/new.csv", "--out", dir + "/a.csv", "--in"));
 }
 
+TEST(TwoOutputs, OneFileByAnySpellingOrLinkIsRefusedWhetherOrNotItExists) {
+  const std::string dir = fresh_dir("two_outputs");
+  write_file_atomically(dir + "/a.csv", "a");
+  fs::create_symlink("a.csv", dir + "/l.csv");
+  fs::create_symlink("new.csv", dir + "/dangling.csv");
+  fs::create_directory(dir + "/sub");
+  const auto refused = [](const std::string& a, const std::string& b) {
+    return error_of([&] { refuse_two_outputs_one_file(a, "part", b, "errors"); });
+  };
+  EXPECT_EQ(refused(dir + "/a.csv", dir + "/./a.csv"),
+            "part '" + dir + "/a.csv' and errors '" + dir +
+                "/./a.csv' are one file: one output would replace " + "the other");
+  EXPECT_NE(refused(dir + "/l.csv", dir + "/a.csv"), "");
+  EXPECT_NE(refused(dir + "/new.csv", dir + "/sub/../new.csv"), "") << "neither exists yet";
+  EXPECT_NE(refused(dir + "/dangling.csv", dir + "/new.csv"), "") << "a dangling link's target";
+  EXPECT_NE(refused(dir + "/no/such/x.csv", dir + "/no/such/./x.csv"), "");
+  EXPECT_EQ(refused(dir + "/a.csv", dir + "/b.csv"), "");
+  EXPECT_EQ(refused(dir + "/new.csv", dir + "/sub/new.csv"), "");
+  EXPECT_EQ(refused("/dev/null", "/dev/null"), "") << "a device is written in place";
+  EXPECT_EQ(refused("/dev/stdout", "/dev/stdout"), "") << "a descriptor is written at its offset";
+}
+
 TEST(FileName, PlainNamesOnly) {
   EXPECT_EQ(file_name_error("noise_sweep"), "");
   EXPECT_EQ(file_name_error("fig-3a.v2"), "");
