@@ -225,4 +225,16 @@ SweepConfig load_sweep_config(const std::string& path) {
   return c;
 }
 
+void refuse_output_over_option_files(const std::string& out, const std::string& out_what,
+                                     const std::string& solver, const SolverParams& params) {
+  for (const auto& [key, value] : params.values)
+    refuse_output_over_input(out, out_what, value, "that option " + key + " of " + solver + " names,");
+}
+
+void refuse_output_over_config_files(const std::string& out, const std::string& out_what,
+                                     const SweepConfig& config) {
+  for (const auto& [solver, params] : config.solver_options)
+    refuse_output_over_option_files(out, out_what, solver, params);
+}
+
 }  // namespace pnpbench

@@ -30,4 +30,14 @@ SweepConfig with_added_solvers(const SweepConfig& config,
 // one the config does not list.
 SweepConfig with_only_solvers(const SweepConfig& config, const std::vector<std::string>& names);
 
+// Refuses `out` (OUT_WHAT in the message) when it is a file that an option of `solver` names (a `weights`
+// file, say): every file an option's value names is an input of the run, whatever the option. Throws
+// refuse_output_over_input's std::invalid_argument.
+void refuse_output_over_option_files(const std::string& out, const std::string& out_what,
+                                     const std::string& solver, const SolverParams& params);
+// The same for every solver's options in the config: what the CLI's sweep and generate, and the Python
+// module's sweep, check each output against before any work.
+void refuse_output_over_config_files(const std::string& out, const std::string& out_what,
+                                     const SweepConfig& config);
+
 }  // namespace pnpbench

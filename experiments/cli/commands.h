@@ -10,6 +10,7 @@
 
 #include "common/file_io.h"
 #include "common/parse.h"
+#include "experiments/config.h"
 #include "experiments/solve.h"
 
 namespace pnpbench {
@@ -54,14 +55,6 @@ inline void add_pose_validity_flag(CLI::App* cmd, std::string* value, const std:
                   "implementation has it, and counted as invalid (default: " +
                       default_text + ")")
       ->check(CLI::IsMember({"checked", "raw"}));
-}
-
-// Refuses `out` when it is a file that an option of `solver` names (a `weights` file, say): every file an
-// option's value names is an input of the run, whatever the option.
-inline void refuse_output_over_option_files(const std::string& out, const std::string& out_what,
-                                            const std::string& solver, const SolverParams& params) {
-  for (const auto& [key, value] : params.values)
-    refuse_output_over_input(out, out_what, value, "that option " + key + " of " + solver + " names,");
 }
 
 void add_solve_commands(CLI::App& app, int* exit_code);   // list, solve, score

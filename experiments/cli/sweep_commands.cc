@@ -61,13 +61,6 @@ SweepConfig load_config_from_cli(const SweepCli& cli) {
   return config;
 }
 
-// Refuses `out` over a file that one of the config's solver options names.
-void refuse_output_over_config_files(const std::string& out, const std::string& out_what,
-                                     const SweepConfig& config) {
-  for (const auto& [solver, params] : config.solver_options)
-    refuse_output_over_option_files(out, out_what, solver, params);
-}
-
 // A problems file is about this many bytes per correspondence (a corr line at full precision), and
 // generate refuses to write more than kMaxProblemsFileBytes.
 constexpr double kBytesPerCorrespondence = 60;
