@@ -132,6 +132,12 @@ const Column* find_column(const std::string& name) {
   return nullptr;
 }
 
+const Column& column_named(const std::string& name) {
+  const Column* c = find_column(name);
+  if (!c) throw std::invalid_argument("the summary CSV has no column '" + name + "'");
+  return *c;
+}
+
 }  // namespace
 
 SummaryKey summary_key(const SummaryRow& row) {
@@ -146,17 +152,13 @@ bool SummaryKeyLess::operator()(const SummaryKey& a, const SummaryKey& b) const 
                                level(std::get<4>(b)));
 }
 
-std::string SummaryRow::cell(const std::string& column) const {
-  const Column* c = find_column(column);
-  if (!c) throw std::invalid_argument("the summary CSV has no column '" + column + "'");
-  return c->write(*this);
+std::string SummaryRow::cell(const std::string& column) const { return column_named(column).write(*this); }
+
+void set_summary_cell(SummaryRow* row, const std::string& column, const std::string& cell) {
+  column_named(column).read(cell, row);
 }
 
-SummaryColumnKind summary_column_kind(const std::string& column) {
-  const Column* c = find_column(column);
-  if (!c) throw std::invalid_argument("the summary CSV has no column '" + column + "'");
-  return c->kind;
-}
+SummaryColumnKind summary_column_kind(const std::string& column) { return column_named(column).kind; }
 
 const std::vector<std::string>& summary_columns() {
   static const std::vector<std::string> kNames = [] {

@@ -40,6 +40,10 @@ struct SummaryRow {
 
 // The columns, in the order they are written.
 const std::vector<std::string>& summary_columns();
+// Sets the field of `column` (one of summary_columns()) from its cell as the reader reads it, checked as the
+// reader checks it (for the Python module's write_csv, from its dicts). Throws std::invalid_argument naming
+// the column for an unknown column or a cell not of its kind or range.
+void set_summary_cell(SummaryRow* row, const std::string& column, const std::string& cell);
 // What a column's cells hold (text, a number as format_number writes it, or an unsigned integer), for
 // readers that type them (the Python module's dicts). Throws std::invalid_argument for an unknown column.
 enum class SummaryColumnKind { kText, kNumber, kInteger };
