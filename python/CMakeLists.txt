@@ -12,8 +12,7 @@ set_target_properties(pnpbench_python PROPERTIES OUTPUT_NAME pnpbench
                                                  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(pnpbench_python PRIVATE pnpbench::pnpbench ${OpenCV_LIBS})
 # The source tree: where the module finds the shipped sweep configs by name when it is not installed.
-target_compile_definitions(pnpbench_python PRIVATE PNPBENCH_VERSION="${PROJECT_VERSION}"
-                                                   PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(pnpbench_python PRIVATE PNPBENCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 pnpbench_target_defaults(pnpbench_python)
 
 # Installed beside the library, in the prefix's site directory of that interpreter

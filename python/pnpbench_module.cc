@@ -2,9 +2,10 @@
 // solver, the metrics and the sweep engine, through the library calls the CLI makes (experiments/solve.h,
 // score.h, sweep.h, summary.h), so that both give the same poses and the same rows. Errors raise ValueError
 // (bad arguments, unknown solvers or options, with the CLI's messages) or RuntimeError (unreadable or
-// malformed files: "PATH:LINE: ..."). The GIL is released while problems are generated, solved or swept,
-// and taken back by solvers written in Python (PythonSolver, docs/adding_a_solver.md, "From Python") while
-// they run.
+// malformed files: "PATH:LINE: ...") or TypeError (an argument of the wrong type). The GIL is released
+// while problems are generated, solved or swept, and taken back by solvers written in Python (PythonSolver,
+// docs/adding_a_solver.md, "From Python") while they run, on the calling thread, where Ctrl-C reaches them.
+// Every file a call writes is checked first under the CLI's rule (check_outputs).
 #include <pybind11/eval.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -19,9 +20,11 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <mutex>
@@ -30,8 +33,10 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
+#include "common/file_io.h"
 #include "common/parse.h"
 #include "experiments/config.h"
 #include "experiments/csv.h"
@@ -42,7 +47,9 @@
 #include "experiments/solve.h"
 #include "experiments/summary.h"
 #include "experiments/sweep.h"
+#include "solvers/plugin.h"
 #include "solvers/registry.h"
+#include "solvers/version.h"
 
 namespace py = pybind11;
 
@@ -57,6 +64,25 @@ struct PyProblem {
   ProblemRecord record;
   bool has_id = false;  // false: made from arrays
 };
+
+// What a solver written in Python receives (pnpbench.SolverInput): a problem without its ground truth (no
+// pose, no outlier flags, no level record), so that a solver reads only what a real one would have
+// (docs/adding_a_solver.md, "The contract"); the scoring side keeps the truth in the sweep's own copy.
+struct PySolverInput {
+  Problem problem;
+
+  static PySolverInput of(const Problem& p) {
+    PySolverInput in{p};
+    in.problem.cam_from_obj = Pose{};
+    in.problem.has_ground_truth = false;
+    in.problem.is_outlier.clear();
+    in.problem.mask_redraws = 0;
+    return in;
+  }
+};
+
+const Problem& problem_of(const PyProblem& p) { return p.record.problem; }
+const Problem& problem_of(const PySolverInput& p) { return p.problem; }
 
 struct PyEstimate {
   std::string solver;
@@ -105,6 +131,13 @@ uint64_t unsigned_arg(const py::handle& obj, const std::string& name) {
                           " is out of range (allowed: 0 to 18446744073709551615)");
   }
   return x;
+}
+
+// A flag: True or False only (pybind11's bool would take None, or 2, for one of them).
+bool bool_arg(const py::handle& obj, const std::string& name) {
+  if (!PyBool_Check(obj.ptr()))
+    throw py::type_error(name + " must be True or False, got " + std::string(py::str(py::repr(obj))));
+  return obj.ptr() == Py_True;
 }
 
 double number_arg(const py::handle& obj, const std::string& name) {
@@ -238,17 +271,34 @@ PyProblem make_problem(const py::object& keypoints, const py::object& cells, con
   return out;
 }
 
-// The items of a list (or any iterable) of problems, kept alive by `items`.
-std::vector<const PyProblem*> problems_arg(const py::handle& obj, py::list* items) {
+// The items of a list (or any iterable) of problems, kept alive by `items`: Problem objects, and with
+// `inputs_too` SolverInput objects as well.
+std::vector<py::handle> problem_items(const py::handle& obj, py::list* items, bool inputs_too) {
   *items = py::list(py::reinterpret_borrow<py::object>(obj));
-  std::vector<const PyProblem*> out;
+  std::vector<py::handle> out;
   for (size_t i = 0; i < items->size(); ++i) {
     const py::handle h = (*items)[i];
-    if (!py::isinstance<PyProblem>(h))
-      throw py::type_error("problems[" + std::to_string(i) + "] is not a pnpbench.Problem but " +
+    if (!py::isinstance<PyProblem>(h) && !(inputs_too && py::isinstance<PySolverInput>(h)))
+      throw py::type_error("problems[" + std::to_string(i) + "] is not a pnpbench.Problem" +
+                           (inputs_too ? " or SolverInput" : "") + " but " +
                            std::string(Py_TYPE(h.ptr())->tp_name));
-    out.push_back(&h.cast<const PyProblem&>());
+    out.push_back(h);
   }
+  return out;
+}
+
+std::vector<const PyProblem*> problems_arg(const py::handle& obj, py::list* items) {
+  std::vector<const PyProblem*> out;
+  for (const py::handle h : problem_items(obj, items, false)) out.push_back(&h.cast<const PyProblem&>());
+  return out;
+}
+
+// The problems of solve(): a solver of one's own may hand the SolverInput it got on to a built-in solver.
+std::vector<const Problem*> solvable_problems_arg(const py::handle& obj, py::list* items) {
+  std::vector<const Problem*> out;
+  for (const py::handle h : problem_items(obj, items, true))
+    out.push_back(py::isinstance<PyProblem>(h) ? &problem_of(h.cast<const PyProblem&>())
+                                               : &problem_of(h.cast<const PySolverInput&>()));
   return out;
 }
 
@@ -342,7 +392,9 @@ std::string config_dict_toml(const py::dict& config) {
 
 // A config argument: a dict (the TOML file as a dict: {"seed": 1, "solvers": [...], "sweep": {...},
 // "scene": {...}}), or a path or shipped config's name (config_path).
-SweepConfig config_arg(const py::handle& given, const py::handle& samples, const py::handle& seed) {
+// `file`, where given, gets the config file's path (empty for a dict): an input that no output may replace.
+SweepConfig config_arg(const py::handle& given, const py::handle& samples, const py::handle& seed,
+                       std::string* file = nullptr) {
   // The CLI's limit (--samples, a config's `samples`) and its message.
   const auto n = integer_arg(samples, "samples", 1, kMaxSweepSamples);
   const auto s = integer_arg(seed, "seed", 0, std::numeric_limits<int64_t>::max());
@@ -356,6 +408,7 @@ SweepConfig config_arg(const py::handle& given, const py::handle& samples, const
     if (!py::isinstance<py::str>(given))
       throw py::type_error("config must be a dict or a path (str), got " + short_repr(given));
     const std::string path = config_path(given.cast<std::string>());
+    if (file) *file = path;
     py::gil_scoped_release release;
     config = load_sweep_config(path);
   }
@@ -462,6 +515,37 @@ py::list problem_list(std::vector<ProblemRecord> records) {
   return out;
 }
 
+// The attributes of a problem that a solver may read (Problem's and SolverInput's): what a real solver has.
+template <typename T>
+void add_solver_view(py::class_<T>& cls) {
+  cls.def_property_readonly("keypoints",
+                            [](const T& p) {
+                              const Problem& q = problem_of(p);
+                              py::array_t<double> a({q.num_keypoints(), 3});
+                              auto v = a.mutable_unchecked<2>();
+                              for (int k = 0; k < q.num_keypoints(); ++k)
+                                for (int c = 0; c < 3; ++c) v(k, c) = q.keypoints_obj[k][c];
+                              return a;
+                            })
+      .def_property_readonly("cells", [](const T& p) { return clusters_object(problem_of(p), 0); })
+      .def_property_readonly("offsets", [](const T& p) { return clusters_object(problem_of(p), 1); })
+      .def_property_readonly("corr_type", [](const T& p) { return to_string(problem_of(p).corr_type); })
+      .def_property_readonly("camera",
+                             [](const T& p) {
+                               const Camera& c = problem_of(p).camera;
+                               py::dict d;
+                               d["fx"] = c.fx;
+                               d["fy"] = c.fy;
+                               d["cx"] = c.cx;
+                               d["cy"] = c.cy;
+                               d["width"] = c.width;
+                               d["height"] = c.height;
+                               return d;
+                             })
+      .def_property_readonly("diameter", [](const T& p) { return problem_of(p).diameter; })
+      .def_property_readonly("seed", [](const T& p) { return problem_of(p).seed; });
+}
+
 // pnpbench.Estimate(...) from Python: a success when R and t are given (unless success says otherwise,
 // which is an error), a failure without them.
 PyEstimate make_estimate(const std::string& solver, const py::object& success, const py::object& R,
@@ -523,6 +607,87 @@ PySolverSpec make_solver_spec(const py::object& fn, bool batch, const py::object
   return spec;
 }
 
+// Thrown through the C++ call (sweep or solve) when PyCallState::abort is set; it holds no Python object, so
+// that it may unwind where the GIL is released.
+struct PythonAbort : std::runtime_error {
+  PythonAbort() : std::runtime_error("a Python solver ended the call") {}
+};
+
+// The thread that called sweep() (Python's main thread, where signals are handled), lent to the sweep's
+// worker thread to run Python solvers on: a Ctrl-C then raises KeyboardInterrupt inside the solver, even one
+// that never returns, and between two calls the caller checks for signals every 50 ms.
+class CallerThread {
+ public:
+  // On the worker: runs `job` on the caller's thread, waits for it and throws what it threw; after a signal
+  // ended the call, throws PythonAbort without running it.
+  void run(const std::function<void()>& job) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [&] { return job_ == nullptr; });
+    job_ = &job;
+    finished_ = false;
+    changed_.notify_all();
+    changed_.wait(lock, [&] { return finished_; });
+    job_ = nullptr;
+    std::exception_ptr error = std::exchange(error_, nullptr);
+    changed_.notify_all();
+    if (error) std::rethrow_exception(error);
+  }
+  // On the worker, as its last act.
+  void worker_done() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    worker_done_ = true;
+    changed_.notify_all();
+  }
+  // On the caller's thread, the GIL released: runs the worker's jobs until worker_done, checking for signals
+  // between them. Returns false when a signal handler raised (its exception is set, for the caller to throw
+  // once the worker has ended), having set *stop for the worker.
+  bool serve(std::atomic<bool>* stop) {
+    bool interrupted = false;
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!worker_done_) {
+      if (job_ != nullptr && !finished_) {
+        const std::function<void()>* job = job_;
+        lock.unlock();
+        std::exception_ptr error;
+        if (interrupted) {
+          error = std::make_exception_ptr(PythonAbort());
+        } else {
+          try {
+            (*job)();
+          } catch (...) {
+            error = std::current_exception();
+          }
+        }
+        lock.lock();
+        error_ = error;
+        finished_ = true;
+        changed_.notify_all();
+      }
+      if (!interrupted) {
+        lock.unlock();
+        {
+          py::gil_scoped_acquire gil;
+          if (PyErr_CheckSignals() != 0) {  // the handler raised (KeyboardInterrupt): kept for the caller
+            interrupted = true;
+            stop->store(true);
+          }
+        }
+        lock.lock();
+      }
+      changed_.wait_for(lock, std::chrono::milliseconds(50),
+                        [&] { return worker_done_ || (job_ != nullptr && !finished_); });
+    }
+    return !interrupted;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  const std::function<void()>* job_ = nullptr;
+  bool finished_ = false, worker_done_ = false;
+  std::exception_ptr error_;
+};
+
 // What Python solvers left for the caller of the C++ call they ran in: an exception that must end the call
 // rather than fail one problem (KeyboardInterrupt, SystemExit, a return value that breaks the contract), and
 // the count and first message of the exceptions that failed problems. Read and written with the GIL held.
@@ -530,12 +695,9 @@ struct PyCallState {
   py::object abort;  // the exception to raise once the call returns
   int64_t raised = 0;
   std::string first_raise;  // "SOLVER: TYPE: MESSAGE"
-};
-
-// Thrown through the C++ call (sweep or solve) when PyCallState::abort is set; it holds no Python object, so
-// that it may unwind where the GIL is released.
-struct PythonAbort : std::runtime_error {
-  PythonAbort() : std::runtime_error("a Python solver ended the call") {}
+  // Where the solvers run: the caller's thread, lent by a sweep; null in solve(), which runs them on the
+  // caller's thread itself.
+  CallerThread* caller = nullptr;
 };
 
 std::string exception_text(const py::error_already_set& e) {
@@ -553,9 +715,10 @@ std::string short_repr(const py::handle& obj) {
   return r.size() > 80 ? r.substr(0, 77) + "..." : r;
 }
 
-// A Python function behind the Solver interface. It runs on the thread that calls solve_batch (the caller of
-// the sweep, which released the GIL), one problem after another with the GIL held: Python code cannot run
-// in parallel anyway, and this way neither its poses nor its timing depend on the sweep's thread count.
+// A Python function behind the Solver interface. It runs on the thread that called sweep() or solve() (a
+// sweep's worker hands it there), one problem after another with the GIL held: Python code cannot run in
+// parallel anyway, this way neither its poses nor its timing depend on the sweep's thread count, and Python's
+// signal handlers (Ctrl-C) reach it.
 class PythonSolver : public Solver {
  public:
   PythonSolver(std::string name, const PySolverSpec* spec, PyCallState* state)
@@ -570,15 +733,23 @@ class PythonSolver : public Solver {
   std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int,
                                        PoseValidity) const override {
     if (problems.empty()) return {};
-    py::gil_scoped_acquire gil;
-    try {
-      return solve_all(problems);
-    } catch (py::error_already_set& e) {
-      // Python failed around the function's call (a result whose len() or repr() raises): no Python error
-      // may unwind where the GIL is released, so it ends the call as the caller's.
-      state_->abort = e.value();
-      throw PythonAbort();
-    }
+    std::vector<Estimate> out;
+    const std::function<void()> job = [&] {
+      py::gil_scoped_acquire gil;
+      try {
+        out = solve_all(problems);
+      } catch (py::error_already_set& e) {
+        // Python failed around the function's call (a result whose len() or repr() raises): no Python error
+        // may unwind where the GIL is released, so it ends the call as the caller's.
+        state_->abort = e.value();
+        throw PythonAbort();
+      }
+    };
+    if (state_->caller)
+      state_->caller->run(job);
+    else
+      job();
+    return out;
   }
 
  private:
@@ -612,6 +783,12 @@ class PythonSolver : public Solver {
       return out;
     }
     for (size_t i = 0; i < problems.size(); ++i) {
+      // A Ctrl-C that came between two calls ends the call now, not at the next line of Python the solver
+      // runs.
+      if (PyErr_CheckSignals() != 0) {
+        state_->abort = py::error_already_set().value();
+        throw PythonAbort();
+      }
       py::object problem = as_python(*problems[i]);
       const auto start = std::chrono::steady_clock::now();
       py::object returned;
@@ -635,11 +812,7 @@ class PythonSolver : public Solver {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   }
 
-  static py::object as_python(const Problem& p) {
-    PyProblem wrapped;
-    wrapped.record.problem = p;
-    return py::cast(std::move(wrapped));
-  }
+  static py::object as_python(const Problem& p) { return py::cast(PySolverInput::of(p)); }
 
   // The failure message of an exception the function raised; one that is no Exception (KeyboardInterrupt,
   // SystemExit) ends the call instead.
@@ -788,6 +961,36 @@ std::string config_path(const std::string& given) {
 // ----- the functions
 // -----------------------------------------------------------------------------------------
 
+// A path argument: a str or an os.PathLike (pathlib.Path), or nullopt for None.
+std::optional<std::string> path_arg(const py::handle& obj, const std::string& name) {
+  if (obj.is_none()) return std::nullopt;
+  if (!PyUnicode_Check(obj.ptr()) &&
+      !PyObject_HasAttrString(reinterpret_cast<PyObject*>(Py_TYPE(obj.ptr())), "__fspath__"))
+    throw py::type_error(name + " must be a path (str or os.PathLike), got " + short_repr(obj));
+  const py::object path = py::module_::import("os").attr("fsdecode")(obj);
+  return path.cast<std::string>();
+}
+
+// An output of a call: its path and the argument that names it.
+struct Output {
+  std::string path, what;
+};
+
+// What the CLI refuses before a run writes (experiments/cli/sweep_commands.cc), with the same messages: an
+// output that cannot be written, one that is an input (the config file, a file a solver option names) by any
+// spelling or link, and two outputs that are one file.
+void check_outputs(const std::vector<Output>& outputs, const SweepConfig& config,
+                   const std::string& config_file) {
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const Output& o = outputs[i];
+    check_output_path(o.path, o.what);
+    if (!config_file.empty()) refuse_output_over_input(o.path, o.what, config_file, "config");
+    refuse_output_over_config_files(o.path, o.what, config);
+    for (size_t j = 0; j < i; ++j)
+      refuse_two_outputs_one_file(outputs[j].path, outputs[j].what, o.path, o.what);
+  }
+}
+
 SolverParams solver_options_arg(const py::kwargs& options) {
   SolverParams params;
   for (const auto& kv : options) {
@@ -807,9 +1010,7 @@ py::list py_solve(const std::string& name, const py::object& problems, const py:
                           params.values.begin()->first + "')");
   const int n_threads = threads_arg(threads);
   py::list items;
-  const std::vector<const PyProblem*> wrapped = problems_arg(problems, &items);
-  std::vector<const Problem*> ptrs;
-  for (const PyProblem* p : wrapped) ptrs.push_back(&p->record.problem);
+  const std::vector<const Problem*> ptrs = solvable_problems_arg(problems, &items);
   std::vector<Estimate> estimates;
   try {
     py::gil_scoped_release release;
@@ -931,11 +1132,12 @@ py::list py_score_rows(const py::object& problems, const py::object& estimates,
 
 py::list py_sweep(const py::object& config_name, const py::object& samples, const py::object& threads,
                   const py::object& seed, const py::object& solvers, const py::object& shard,
-                  const py::object& part) {
-  SweepConfig config = config_arg(config_name, samples, seed);
+                  const py::object& part, const py::object& errors, const py::object& progress) {
+  std::string config_file;
+  SweepConfig config = config_arg(config_name, samples, seed, &config_file);
   SweepRunOptions options;
   options.threads = threads_arg(threads);
-  options.progress = false;
+  options.progress = bool_arg(progress, "progress");
   if (!shard.is_none()) {
     if (!py::isinstance<py::tuple>(shard) || py::len(shard) != 2)
       throw py::value_error("shard must be a pair (K, N), 1 <= K <= N, got " + short_repr(shard));
@@ -943,10 +1145,16 @@ py::list py_sweep(const py::object& config_name, const py::object& samples, cons
     options.shard_count = static_cast<int>(*integer_arg(kn[1], "shard N", 1, INT_MAX));
     options.shard_index = static_cast<int>(*integer_arg(kn[0], "shard K", 1, options.shard_count));
   }
-  std::optional<std::string> part_path;
-  if (!part.is_none()) part_path = py::str(part).cast<std::string>();
+  const std::optional<std::string> part_path = path_arg(part, "part");
   if (!shard.is_none() && !part_path)
     throw py::value_error("shard needs part=PATH: a shard's results are a part file for pnpbench.merge");
+  const std::optional<std::string> errors_path = path_arg(errors, "errors");
+  if (errors_path && !shard.is_none())
+    throw py::value_error("errors needs every problem: with shard, give it to pnpbench.merge instead");
+  std::vector<Output> outputs;
+  if (part_path) outputs.push_back({*part_path, "part"});
+  if (errors_path) outputs.push_back({*errors_path, "errors"});
+  check_outputs(outputs, config, config_file);
   PySolvers python = python_solvers_arg(solvers);
   if (!python.names.empty()) {
     std::vector<std::pair<std::string, SolverParams>> added;
@@ -960,9 +1168,11 @@ py::list py_sweep(const py::object& config_name, const py::object& samples, cons
   }
   std::vector<SummaryRow> rows;
   // The sweep runs on a worker thread while this one (Python's main thread, where its signal handlers run)
-  // checks for signals every 50 ms: Ctrl-C stops the sweep at its next chunk or solver batch and raises
-  // KeyboardInterrupt, with no part file written.
-  std::atomic<bool> stop{false}, done{false};
+  // runs its Python solvers and checks for signals every 50 ms between them: Ctrl-C raises KeyboardInterrupt
+  // inside a Python solver, or else stops the sweep at its next chunk or solver batch, with no file written.
+  std::atomic<bool> stop{false};
+  CallerThread caller;
+  python.state.caller = &caller;
   options.stop = &stop;
   // Chunks of 32 problems (the CLI's are 256): a chunk of a slow solver's batch is what Ctrl-C waits for at
   // most, and the numbers do not depend on the chunk (tests/test_sweep.cc).
@@ -976,21 +1186,14 @@ py::list py_sweep(const py::object& config_name, const py::object& samples, cons
         SerialOpenCv serial;
         const SweepResults results = run_sweep(config, options);
         if (part_path) write_part_csv(results, *part_path);
+        if (errors_path) write_file_atomically(*errors_path, errors_csv_text(results));
         rows = summary_rows(results);
       } catch (...) {
         failure = std::current_exception();
       }
-      done = true;
+      caller.worker_done();
     });
-    while (!done) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      if (done || interrupted) continue;
-      py::gil_scoped_acquire acquire;
-      if (PyErr_CheckSignals() != 0) {  // the handler raised (KeyboardInterrupt): stop, keep the error
-        interrupted = true;
-        stop = true;
-      }
-    }
+    interrupted = !caller.serve(&stop);
     worker.join();
   }
   if (interrupted) throw py::error_already_set();
@@ -1003,6 +1206,109 @@ py::list py_sweep(const py::object& config_name, const py::object& samples, cons
   py::list out;
   for (const SummaryRow& r : rows) out.append(row_dict(r));
   return out;
+}
+
+// The text of a summary row's cell from a dict's value, for set_summary_cell: text as given, a number at
+// full precision (the writer rounds it to the column's), an integer as written, None for an unknown count.
+std::string cell_arg(const py::handle& v, const std::string& column, const std::string& name) {
+  switch (summary_column_kind(column)) {
+    case SummaryColumnKind::kText:
+      if (!PyUnicode_Check(v.ptr())) throw py::type_error(name + " must be a str, got " + short_repr(v));
+      return v.cast<std::string>();
+    case SummaryColumnKind::kNumber: {
+      if (PyBool_Check(v.ptr()) || !(PyFloat_Check(v.ptr()) || PyLong_Check(v.ptr())))
+        throw py::type_error(name + " must be a number, got " + short_repr(v));
+      const double d = py::float_(py::reinterpret_borrow<py::object>(v)).cast<double>();
+      if (std::isnan(d)) return "nan";
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.17g", d);
+      return buf;
+    }
+    case SummaryColumnKind::kInteger:
+      if (column == "invalid" && v.is_none()) return "";
+      if (PyBool_Check(v.ptr()) || !PyLong_Check(v.ptr()))
+        throw py::type_error(name + " must be an int, got " + short_repr(v));
+      return py::str(v).cast<std::string>();
+  }
+  return "";
+}
+
+// pnpbench.write_csv: summary rows (the dicts of sweep, merge, score_rows) as the summary CSV the CLI writes.
+void py_write_csv(const py::object& rows, const py::object& path) {
+  const std::optional<std::string> out = path_arg(path, "path");
+  if (!out) throw py::type_error("path must be a path (str or os.PathLike), got None");
+  if (py::isinstance<py::dict>(rows))
+    throw py::type_error("rows must be a list of rows (dicts), got one dict: give [row]");
+  const py::list items(rows);
+  std::vector<SummaryRow> table;
+  for (size_t i = 0; i < items.size(); ++i) {
+    const std::string name = "rows[" + std::to_string(i) + "]";
+    if (!py::isinstance<py::dict>(items[i]))
+      throw py::type_error(name + " is not a summary row (a dict) but " + short_repr(items[i]));
+    const py::dict d = py::reinterpret_borrow<py::dict>(items[i]);
+    const std::vector<std::string>& columns = summary_columns();
+    for (const auto& kv : d)
+      if (!py::isinstance<py::str>(kv.first) ||
+          std::find(columns.begin(), columns.end(), kv.first.cast<std::string>()) == columns.end())
+        throw py::value_error(name + " has a key " + short_repr(kv.first) +
+                              " that is no column of the summary CSV (README, \"The summary CSV\")");
+    SummaryRow row;
+    for (const std::string& column : columns) {
+      if (!d.contains(column)) throw py::value_error(name + " has no '" + column + "'");
+      const std::string cell = cell_arg(d[column.c_str()], column, name + "['" + column + "']");
+      try {
+        set_summary_cell(&row, column, cell);
+      } catch (const std::invalid_argument& e) {
+        throw py::value_error(name + ": " + e.what());
+      }
+    }
+    table.push_back(std::move(row));
+  }
+  check_output_path(*out, "path");
+  py::gil_scoped_release release;
+  write_summary_csv(table, *out);
+}
+
+py::list py_merge(const std::vector<std::string>& parts, const py::object& errors) {
+  const std::optional<std::string> errors_path = path_arg(errors, "errors");
+  if (errors_path) {
+    check_output_path(*errors_path, "errors");
+    for (const std::string& part : parts) refuse_output_over_input(*errors_path, "errors", part, "part");
+  }
+  std::vector<SummaryRow> rows;
+  {
+    py::gil_scoped_release release;
+    const SweepResults results = merge_parts(parts);
+    if (errors_path) write_file_atomically(*errors_path, errors_csv_text(results));
+    rows = summary_rows(results);
+  }
+  py::list out;
+  for (const SummaryRow& r : rows) out.append(row_dict(r));
+  return out;
+}
+
+// pnpbench.load_plugin: a solver plugin's solvers added to the registry, as `pnpbench --plugin PATH`. The
+// plugin finds the host's pnpbench symbols at load time (solvers/plugin.h), and Python loaded this module
+// with RTLD_LOCAL: it is made global first, so that the plugin binds to this module's registry.
+py::dict py_load_plugin(const py::object& path) {
+  const std::optional<std::string> file = path_arg(path, "path");
+  if (!file) throw py::type_error("path must be a path (str or os.PathLike), got None");
+  Dl_info self;
+  if (dladdr(reinterpret_cast<void*>(&py_load_plugin), &self) == 0 || self.dli_fname == nullptr ||
+      dlopen(self.dli_fname, RTLD_NOW | RTLD_NOLOAD | RTLD_GLOBAL) == nullptr)
+    throw std::runtime_error("plugin " + quoted_excerpt(*file) +
+                             ": cannot make the pnpbench module's symbols visible to plugins");
+  PluginInfo info;
+  {
+    py::gil_scoped_release release;
+    info = load_solver_plugin(*file);
+  }
+  py::dict d;
+  d["path"] = info.path;
+  d["version"] = info.version;
+  d["digest"] = info.digest;
+  d["solvers"] = info.solvers;
+  return d;
 }
 
 // The digest of a function's code for PythonSolver's default version: its bytecode, names and constants,
@@ -1086,53 +1392,29 @@ PYBIND11_MODULE(pnpbench, m) {
   m.doc() =
       "pnpbench: classical and learned PnP solvers on the synthetic protocol of Hu et al. (CVPR 2020), the "
       "library of the pnpbench command line (README, \"Python\").";
-  m.attr("__version__") = PNPBENCH_VERSION;
+  m.attr("__version__") = kVersion;
 
-  py::class_<PyProblem>(m, "Problem",
-                        "A PnP problem: n keypoints (object frame) and one cluster of cell-to-keypoint "
-                        "correspondences per keypoint, in keypoint order.")
-      .def(py::init(&make_problem), py::arg("keypoints"), py::arg("cells"), py::arg("offsets"),
-           py::arg("corr_type") = "point", py::arg("camera") = py::none(), py::arg("pose") = py::none(),
-           py::arg("diameter") = 2.0, py::arg("seed") = 0,
-           "keypoints (n, 3); cells and offsets (n, m, 2), or lists of n arrays (m_k, 2): point mode, cell "
-           "(x, y) predicts the keypoint at (x + dx, y + dy); vector mode, (dx, dy) is the unit direction "
-           "towards it. camera: dict or tuple (fx, fy, cx, cy, width, height), default the protocol's "
-           "(800, 800, 320, 240, 640, 480). pose: ground truth (R, t), x_cam = R x_obj + t, needed by score. "
-           "diameter: the object's, err3d's unit (default 2, the paper's unit sphere). seed: for solvers "
-           "that draw random numbers.")
-      .def_property_readonly("keypoints",
-                             [](const PyProblem& p) {
-                               const Problem& q = p.record.problem;
-                               py::array_t<double> a({q.num_keypoints(), 3});
-                               auto v = a.mutable_unchecked<2>();
-                               for (int k = 0; k < q.num_keypoints(); ++k)
-                                 for (int c = 0; c < 3; ++c) v(k, c) = q.keypoints_obj[k][c];
-                               return a;
-                             })
-      .def_property_readonly("cells", [](const PyProblem& p) { return clusters_object(p.record.problem, 0); })
-      .def_property_readonly("offsets",
-                             [](const PyProblem& p) { return clusters_object(p.record.problem, 1); })
-      .def_property_readonly("corr_type",
-                             [](const PyProblem& p) { return to_string(p.record.problem.corr_type); })
-      .def_property_readonly("camera",
-                             [](const PyProblem& p) {
-                               const Camera& c = p.record.problem.camera;
-                               py::dict d;
-                               d["fx"] = c.fx;
-                               d["fy"] = c.fy;
-                               d["cx"] = c.cx;
-                               d["cy"] = c.cy;
-                               d["width"] = c.width;
-                               d["height"] = c.height;
-                               return d;
-                             })
+  py::class_<PyProblem> problem(
+      m, "Problem",
+      "A PnP problem: n keypoints (object frame) and one cluster of cell-to-keypoint "
+      "correspondences per keypoint, in keypoint order.");
+  problem.def(
+      py::init(&make_problem), py::arg("keypoints"), py::arg("cells"), py::arg("offsets"),
+      py::arg("corr_type") = "point", py::arg("camera") = py::none(), py::arg("pose") = py::none(),
+      py::arg("diameter") = 2.0, py::arg("seed") = 0,
+      "keypoints (n, 3); cells and offsets (n, m, 2), or lists of n arrays (m_k, 2): point mode, cell "
+      "(x, y) predicts the keypoint at (x + dx, y + dy); vector mode, (dx, dy) is the unit direction "
+      "towards it. camera: dict or tuple (fx, fy, cx, cy, width, height), default the protocol's "
+      "(800, 800, 320, 240, 640, 480). pose: ground truth (R, t), x_cam = R x_obj + t, needed by score. "
+      "diameter: the object's, err3d's unit (default 2, the paper's unit sphere). seed: for solvers "
+      "that draw random numbers.");
+  add_solver_view(problem);
+  problem
       .def_property_readonly("pose",
                              [](const PyProblem& p) -> py::object {
                                const Problem& q = p.record.problem;
                                return q.has_ground_truth ? pose_object(q.cam_from_obj) : py::none();
                              })
-      .def_property_readonly("diameter", [](const PyProblem& p) { return p.record.problem.diameter; })
-      .def_property_readonly("seed", [](const PyProblem& p) { return p.record.problem.seed; })
       .def_property_readonly("id",
                              [](const PyProblem& p) -> py::object {
                                return p.has_id ? py::object(py::int_(p.record.id)) : py::none();
@@ -1162,6 +1444,19 @@ PYBIND11_MODULE(pnpbench, m) {
                " correspondences=" + std::to_string(q.corrs.size()) + " " + to_string(q.corr_type) +
                (q.has_ground_truth ? " with ground truth>" : ">");
       });
+
+  py::class_<PySolverInput> input(
+      m, "SolverInput",
+      "What a Python solver receives: a problem without its ground truth (no pose, no outlier flags, no id "
+      "or "
+      "level record), with the attributes a real solver has: keypoints, cells, offsets, corr_type, camera, "
+      "diameter, seed. pnpbench.solve takes it too.");
+  add_solver_view(input);
+  input.def("__repr__", [](const PySolverInput& p) {
+    return "<pnpbench.SolverInput n=" + std::to_string(p.problem.num_keypoints()) +
+           " correspondences=" + std::to_string(p.problem.corrs.size()) + " " +
+           to_string(p.problem.corr_type) + ">";
+  });
 
   py::class_<PyEstimate>(m, "Estimate",
                          "One solve: success, R and t (None on a failure), inliers (-1: none), ms, invalid "
@@ -1215,7 +1510,8 @@ PYBIND11_MODULE(pnpbench, m) {
                " " + s.tag + ">";
       });
 
-  for (const char* name : {"Problem", "Estimate", "PythonSolver"}) guard_creation(m.attr(name));
+  for (const char* name : {"Problem", "SolverInput", "Estimate", "PythonSolver"})
+    guard_creation(m.attr(name));
   m.def(
       "solvers",
       [] {
@@ -1280,23 +1576,22 @@ PYBIND11_MODULE(pnpbench, m) {
         "without one last), for one solver's estimates or a dict {solver: estimates}.");
   m.def("sweep", &py_sweep, py::arg("config_path"), py::arg("samples") = py::none(),
         py::arg("threads") = py::none(), py::arg("seed") = py::none(), py::arg("solvers") = py::none(),
-        py::arg("shard") = py::none(), py::arg("part") = py::none(),
+        py::arg("shard") = py::none(), py::arg("part") = py::none(), py::arg("errors") = py::none(),
+        py::arg("progress") = false,
         "Run a sweep config (a TOML file or a shipped config's name): its summary rows as dicts, equal to "
         "the CSV `pnpbench sweep` writes. solvers: {name: function or PythonSolver} run beside the "
         "config's. shard=(K, N) with part=PATH: shard K of N, written as a part file for merge (the rows "
-        "returned are the shard's).");
-  m.def(
-      "merge",
-      [](const std::vector<std::string>& parts) {
-        std::vector<SummaryRow> rows;
-        {
-          py::gil_scoped_release release;
-          rows = summary_rows(merge_parts(parts));
-        }
-        py::list out;
-        for (const SummaryRow& r : rows) out.append(row_dict(r));
-        return out;
-      },
-      py::arg("parts"), "The summary rows of a sharded sweep's part files, as `pnpbench merge` writes them.");
+        "returned are the shard's). errors=PATH: the per-problem errors CSV of `pnpbench sweep --errors` "
+        "(not with shard). progress=True: the CLI's progress line on stderr.");
+  m.def("merge", &py_merge, py::arg("parts"), py::arg("errors") = py::none(),
+        "The summary rows of a sharded sweep's part files, as `pnpbench merge` writes them; errors=PATH: "
+        "the per-problem errors CSV of `pnpbench merge --errors`.");
+  m.def("write_csv", &py_write_csv, py::arg("rows"), py::arg("path"),
+        "Summary rows (the dicts of sweep, merge, score and score_rows) as the summary CSV `pnpbench sweep` "
+        "writes, byte for byte.");
+  m.def("load_plugin", &py_load_plugin, py::arg("path"),
+        "Load a solver plugin (a shared library, solvers/plugin.h) as `pnpbench --plugin PATH` does: its "
+        "solvers join pnpbench.solvers() for the rest of the process. Returns {path, version, digest, "
+        "solvers}.");
   py::exec(kCodeDigest, m.attr("__dict__"));
 }

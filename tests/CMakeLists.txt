@@ -113,12 +113,13 @@ set_tests_properties(Slurm.ShardedSweepEqualsUnsharded PROPERTIES SKIP_RETURN_CO
 # built for with PYTHONPATH=build/python, as a user runs it; exit 77 (skipped) only where that interpreter
 # is missing.
 if(PNPBENCH_BUILD_PYTHON)
-  foreach(case Solvers Problem Files Solve Score Sweep Gil PythonSolver ConfigName Robustness)
+  foreach(case Solvers Problem Files Solve Score Sweep Outputs Interrupt Writing Plugin Gil PythonSolver ConfigName
+               Robustness)
     add_test(NAME Python.${case}
       COMMAND sh -c "if [ -x \"$0\" ]; then exec \"$0\" \"$1\" \"$2\" -v; else echo \"SKIPPED: $0 not found\"; exit 77; fi"
               "${PNPBENCH_PYTHON}" "${CMAKE_CURRENT_SOURCE_DIR}/test_python.py" ${case}Test)
     set_tests_properties(Python.${case} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PNPBENCH_EXE=$<TARGET_FILE:pnpbench_cli>")
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PNPBENCH_EXE=$<TARGET_FILE:pnpbench_cli>;PNPBENCH_TEST_PLUGIN=$<TARGET_FILE:test_plugin_good>")
   endforeach()
 endif()
 

@@ -91,7 +91,7 @@ def summary_rows_from_csv(path):
                 v = r[k]
                 if k in ("solver", "corr_type", "preset", "solver_note", "swept"):
                     typed[k] = v
-                elif k in ("samples", "failures", "seed"):
+                elif k in ("samples", "failures", "seed", "invalid"):
                     typed[k] = int(v)
                 else:
                     typed[k] = float(v)
@@ -140,8 +140,10 @@ class SolversTest(unittest.TestCase):
         self.assertEqual(pnpbench.solvers(), sorted(listed))
         self.assertIn("ransac-epnp", pnpbench.solvers())
 
-    def test_module_reports_its_version(self):
+    def test_module_reports_the_version_of_the_cli(self):
         self.assertRegex(pnpbench.__version__, r"^\d+\.\d+")
+        _, out, _ = cli("--version")
+        self.assertEqual(out.split()[:2], ["pnpbench", pnpbench.__version__])
 
 
 def box_problem(noise=0.0, corr_type="point", m=5, seed=0):
@@ -643,6 +645,295 @@ class SweepTest(TempDirTest):
             self.assertIn(message, str(e.exception))
 
 
+class OutputsTest(TempDirTest):
+    """Issue 38: every file a call writes is checked, before any work, against every input of the call (the
+    config, the files its solver options name), by any spelling or link, with the CLI's rule and message; and
+    no two outputs of one call are one file."""
+
+    def refused(self, config, expected, **kwargs):
+        """The call's ValueError, which must leave every file as it was; `expected` the CLI's message with
+        its flags' names replaced by the call's arguments'."""
+        def files():
+            out = {}
+            for name in os.listdir(self.tmp):
+                if os.path.isfile(os.path.join(self.tmp, name)):
+                    with open(os.path.join(self.tmp, name), "rb") as f:
+                        out[name] = f.read()
+            return out
+
+        before = files()
+        with self.assertRaises(ValueError) as e:
+            pnpbench.sweep(config, **kwargs)
+        self.assertEqual(str(e.exception), expected)
+        self.assertEqual(files(), before)
+        return str(e.exception)
+
+    def test_a_part_over_an_input_is_refused_as_the_cli_refuses_it(self):
+        config = self.write("o.toml", POINT_CONFIG)
+        link = os.path.join(self.tmp, "o_link.toml")
+        os.symlink("o.toml", link)
+        spelled = os.path.join(self.tmp, ".", "o.toml")
+        for part in (config, link, spelled):
+            expected = cli_error("sweep", "--quiet", "--config", config, "--shard", "1/1", "--out", part)
+            self.assertIn("writing it would destroy the input", expected)
+            self.refused(config, expected.replace("--out", "part").replace("--config", "config"),
+                         shard=(1, 1), part=part)
+        # A file that the config's solver options name (a network's weights) is an input too, whatever the
+        # solver, and in a config given as a dict as well.
+        weights = self.write("w.pnw", "weights\n")
+        with_weights = self.write("ow.toml", POINT_CONFIG + '[solver_options."ransac-epnp"]\nweights = "%s"\n'
+                                  % weights)
+        expected = cli_error("sweep", "--quiet", "--config", with_weights, "--shard", "1/1", "--out", weights)
+        self.assertIn("is the file that option weights of ransac-epnp names,", expected)
+        self.refused(with_weights, expected.replace("--out", "part"), shard=(1, 1), part=weights)
+        self.refused(with_weights, expected.replace("--out", "part"), part=pathlib_path(weights))
+        as_dict = {"seed": 5, "samples": 3, "solvers": ["ransac-epnp"],
+                   "sweep": {"variable": "noise_px", "values": [0.0], "outlier_ratio": 0.2},
+                   "solver_options": {"ransac-epnp": {"weights": weights}}}
+        self.refused(as_dict, expected.replace("--out", "part"), part=weights)
+        # An output that cannot be written is refused before the work, as the CLI refuses it.
+        folder = os.path.join(self.tmp, "folder")
+        os.mkdir(folder)
+        expected = cli_error("sweep", "--quiet", "--config", config, "--shard", "1/1", "--out", folder)
+        self.refused(config, expected.replace("--out", "part"), shard=(1, 1), part=folder)
+        self.refused(config, "part '': the path is empty", shard=(1, 1), part="")
+        with self.assertRaises(TypeError) as e:
+            pnpbench.sweep(config, shard=(1, 1), part=5)
+        self.assertEqual(str(e.exception), "part must be a path (str or os.PathLike), got 5")
+        # Elsewhere the part is written, a pathlib.Path as well as a str.
+        rows = pnpbench.sweep(config, shard=(1, 1), part=pathlib_path(os.path.join(self.tmp, "p.csv")))
+        for a, b in zip(pnpbench.merge([os.path.join(self.tmp, "p.csv")]), rows, strict=True):
+            self.assertRowsEqual(a, b, skip=())
+
+
+def pathlib_path(path):
+    import pathlib
+    return pathlib.Path(path)
+
+
+class InterruptTest(TempDirTest):
+    """Issue 38: Ctrl-C during sweep or solve with a Python solver raises KeyboardInterrupt at once, whatever
+    the solver does: each case runs in a child interpreter that is sent SIGINT while its solver runs, a run
+    that would otherwise take minutes (a 3 s sleep a problem) or never end (a loop)."""
+
+    CHILD = r"""
+import sys, time
+import pnpbench
+
+call, kind, config = sys.argv[1:4]
+
+def sleeps(problem):
+    time.sleep(3)
+
+def loops(problem):
+    while True:
+        pass
+
+def sleeps_between(problems):
+    for _ in problems:
+        time.sleep(3)
+    return [None] * len(problems)
+
+fn = {"sleeps": sleeps, "loops": loops, "batch": pnpbench.PythonSolver(sleeps_between, batch=True)}[kind]
+problems = pnpbench.generate(config)
+print("ready", flush=True)
+start = time.monotonic()
+try:
+    if call == "sweep":
+        pnpbench.sweep(config, solvers={"slow": fn}, threads=1)
+    else:
+        pnpbench.solve("slow", problems, solvers={"slow": fn})
+except KeyboardInterrupt:
+    print("KeyboardInterrupt after %.2f s" % (time.monotonic() - start), flush=True)
+    sys.exit(0)
+print("finished", flush=True)
+sys.exit(1)
+"""
+
+    def test_ctrl_c_stops_a_python_solver_within_a_second(self):
+        import signal
+        config = self.write("i.toml", PY_CONFIG)
+        for call in ("sweep", "solve"):
+            for kind in ("sleeps", "loops", "batch"):
+                child = subprocess.Popen([sys.executable, "-c", self.CHILD, call, kind, config],
+                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                try:
+                    ready = child.stdout.readline()
+                    if ready != "ready\n":
+                        child.kill()
+                        self.fail("%s %s: %s%s" % (call, kind, ready, child.communicate()[1][-2000:]))
+                    time.sleep(1.0)  # inside the solver by now
+                    sent = time.monotonic()
+                    child.send_signal(signal.SIGINT)
+                    out, err = child.communicate(timeout=60)
+                    waited = time.monotonic() - sent
+                finally:
+                    if child.poll() is None:
+                        child.kill()
+                        child.communicate()
+                self.assertEqual(child.returncode, 0, "%s %s: %s%s" % (call, kind, out, err[-2000:]))
+                self.assertIn("KeyboardInterrupt after", out)
+                self.assertLess(waited, 5.0, "%s %s" % (call, kind))
+
+
+class WritingTest(TempDirTest):
+    """Issue 41: what the CLI writes, Python writes byte for byte: the per-problem errors of sweep and merge,
+    the summary CSV of a list of rows, and the progress line."""
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        cls.config = cls.write("w.toml", POINT_CONFIG)
+
+    def read(self, path):
+        with open(path, "rb") as f:
+            return f.read()
+
+    def test_errors_file_equals_the_cli_one(self):
+        cli_errors = os.path.join(self.tmp, "cli.errors.csv")
+        cli("sweep", "--quiet", "--config", self.config, "--out", os.path.join(self.tmp, "cli.csv"),
+            "--errors", cli_errors)
+        errors = os.path.join(self.tmp, "py.errors.csv")
+        rows = pnpbench.sweep(self.config, errors=errors)
+        self.assertEqual(len(rows), 4)
+        self.assertEqual(self.read(errors), self.read(cli_errors))
+        self.assertTrue(self.read(errors).startswith(b"# pnpbench errors v1\n"))
+        # Merged from parts, as `merge --errors` writes it.
+        parts = [os.path.join(self.tmp, "w%d.part.csv" % k) for k in (1, 2)]
+        for k, part in enumerate(parts, 1):
+            pnpbench.sweep(self.config, shard=(k, 2), part=part)
+        merged = os.path.join(self.tmp, "merged.errors.csv")
+        pnpbench.merge(parts, errors=merged)
+        self.assertEqual(self.read(merged), self.read(cli_errors))
+        # Refused as the CLI refuses it, before any work.
+        with self.assertRaises(ValueError) as e:
+            pnpbench.sweep(self.config, shard=(1, 2), part=parts[0], errors=errors)
+        self.assertEqual(str(e.exception), "errors needs every problem: with shard, give it to pnpbench.merge "
+                                           "instead")
+        for call, given in ((lambda path: pnpbench.sweep(self.config, errors=path), self.config),
+                            (lambda path: pnpbench.merge(parts, errors=path), parts[1])):
+            before = self.read(given)
+            with self.assertRaises(ValueError) as e:
+                call(given)
+            self.assertIn("errors '%s' is the file " % given, str(e.exception))
+            self.assertIn(": writing it would destroy the input", str(e.exception))
+            self.assertEqual(self.read(given), before)
+        # Two outputs of one call are two files, by any spelling or link, whether or not they exist yet.
+        new = os.path.join(self.tmp, "new.csv")
+        link = os.path.join(self.tmp, "new_link.csv")
+        os.symlink("new.csv", link)
+        for other in (os.path.join(self.tmp, ".", "new.csv"), link):
+            with self.assertRaises(ValueError) as e:
+                pnpbench.sweep(self.config, part=new, errors=other)
+            self.assertEqual(str(e.exception), "part '%s' and errors '%s' are one file: one output would "
+                                               "replace the other" % (new, other))
+            self.assertFalse(os.path.exists(new))
+        with self.assertRaises(TypeError):
+            pnpbench.sweep(self.config, errors=3)
+
+    def test_write_csv_writes_the_cli_csv_byte_for_byte(self):
+        config = self.write("wc.toml", SCORE_CONFIG.replace("POLICY", "fallback"))
+        out = os.path.join(self.tmp, "cli.csv")
+        cli("sweep", "--quiet", "--config", config, "--out", out)
+        # The CLI's rows, read back as the module's dicts, write the CLI's file.
+        _, from_cli = summary_rows_from_csv(out)
+        mine = os.path.join(self.tmp, "mine.csv")
+        pnpbench.write_csv(from_cli, mine)
+        self.assertEqual(self.read(mine), self.read(out))
+        # A sweep's own rows: the same file but for the timing column.
+        pnpbench.write_csv(pnpbench.sweep(config), mine)
+        def strip(path):
+            with open(path) as f:
+                lines = list(csv.reader(f))
+            col = lines[0].index("ms_per_solve")
+            return [r[:col] + r[col + 1:] for r in lines]
+
+        self.assertEqual(strip(mine), strip(out))
+        self.assertEqual(len(strip(mine)), 5)
+        # Rows of score_rows too, and none at all.
+        problems = pnpbench.generate(config)
+        pnpbench.write_csv(pnpbench.score_rows(problems, pnpbench.solve("epnp-all", problems)), mine)
+        self.assertEqual(len(self.read(mine).splitlines()), 3)
+        pnpbench.write_csv([], mine)
+        self.assertEqual(self.read(mine), self.read(out).splitlines(keepends=True)[0])
+        # Bad rows: one error naming the row and the column, and the file left as it was.
+        row = dict(from_cli[0])
+        before = self.read(mine)
+        for rows, error, message in [
+                (row, TypeError, "rows must be a list of rows (dicts), got one dict: give [row]"),
+                ([row, 3], TypeError, "rows[1] is not a summary row (a dict) but 3"),
+                ([dict(row, colour=1)], ValueError, "rows[0] has a key 'colour' that is no column of the summary CSV"),
+                ([{k: v for k, v in row.items() if k != "seed"}], ValueError, "rows[0] has no 'seed'"),
+                ([dict(row, err3d_mean="0.1")], TypeError, "rows[0]['err3d_mean'] must be a number, got '0.1'"),
+                ([dict(row, samples=1.5)], TypeError, "rows[0]['samples'] must be an int, got 1.5"),
+                ([dict(row, solver=None)], TypeError, "rows[0]['solver'] must be a str, got None"),
+                ([dict(row, failure_rate=2.0)], ValueError, "rows[0]: column 'failure_rate' '2' is not a rate"),
+                ([dict(row, samples=-1)], ValueError, "rows[0]: column 'samples'")]:
+            with self.assertRaises(error, msg=message) as e:
+                pnpbench.write_csv(rows, mine)
+            self.assertIn(message, str(e.exception))
+            self.assertEqual(self.read(mine), before)
+        with self.assertRaises(ValueError) as e:
+            pnpbench.write_csv([row], self.tmp)
+        self.assertEqual(str(e.exception), "path '%s': is a directory" % self.tmp)
+
+    def test_progress_is_the_cli_progress_line(self):
+        child = "import sys, pnpbench; pnpbench.sweep(sys.argv[1], progress=%s)"
+        runs = {}
+        for progress in ("True", "False"):
+            r = subprocess.run([sys.executable, "-c", child % progress, self.config], capture_output=True,
+                               text=True, timeout=300)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            runs[progress] = r.stderr
+        _, _, cli_err = cli("sweep", "--config", self.config, "--out", os.path.join(self.tmp, "p.csv"))
+        form = lambda text: [re.sub(r"[0-9.]+", "N", l) for l in text.splitlines()  # noqa: E731
+                             if l.startswith("[sweep ")]
+        self.assertEqual(form(runs["True"]), form(cli_err))
+        self.assertEqual(len(form(runs["True"])), 3)  # each level's last chunk, and the end
+        self.assertRegex(runs["True"], r"(?m)^\[sweep w\] level 1/2 \(noise_px=0, outlier_ratio=0.2\): 3/3 "
+                                       r"problems, \d+ problems/s, ETA ")
+        self.assertRegex(runs["True"], r"(?m)^\[sweep w\] done: 6 problems in ")
+        self.assertEqual(runs["False"], "")
+        with self.assertRaises(TypeError) as e:
+            pnpbench.sweep(self.config, progress=None)
+        self.assertEqual(str(e.exception), "progress must be True or False, got None")
+
+
+PLUGIN = os.environ.get("PNPBENCH_TEST_PLUGIN", os.path.join(ROOT, "build", "tests", "libtest_plugin_good.so"))
+
+
+class PluginTest(TempDirTest):
+    def test_load_plugin_adds_its_solvers_as_the_cli_does(self):
+        self.assertNotIn("test-epnp", pnpbench.solvers())
+        info = pnpbench.load_plugin(PLUGIN)
+        self.assertEqual((info["path"], info["version"], info["solvers"]), (PLUGIN, "test-plugin 1.0", ["test-epnp"]))
+        self.assertRegex(info["digest"], r"^[0-9a-f]{16}$")
+        self.assertIn("test-epnp", pnpbench.solvers())
+        # Its rows are those of the CLI with --plugin, its own numbers (flipped: not epnp-all's).
+        config = self.write("pl.toml", POINT_CONFIG.replace('["epnp-all", "ransac-epnp"]', '["test-epnp", "epnp-all"]')
+                            + '[solver_options."test-epnp"]\nflip = 1\n')
+        out = os.path.join(self.tmp, "pl.csv")
+        cli("--plugin", PLUGIN, "sweep", "--quiet", "--config", config, "--out", out)
+        _, expected = summary_rows_from_csv(out)
+        rows = pnpbench.sweep(config)
+        for a, b in zip(rows, expected):
+            self.assertRowsEqual(a, b)
+        self.assertNotEqual(rows[0]["err3d_mean"], rows[2]["err3d_mean"])
+        problems = pnpbench.generate(config)
+        self.assertTrue(all(e.success for e in pnpbench.solve("test-epnp", problems, flip=0)))
+        # Loaded once: a second time, or a file that is none, is the CLI's error.
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.load_plugin(PLUGIN)
+        self.assertIn("plugin '%s'" % PLUGIN, str(e.exception))
+        self.assertIn("test-epnp", str(e.exception))
+        missing = os.path.join(self.tmp, "missing.so")
+        with self.assertRaises(RuntimeError) as e:
+            pnpbench.load_plugin(missing)
+        self.assertEqual(str(e.exception), cli_error("--plugin", missing, "list"))
+        with self.assertRaises(TypeError):
+            pnpbench.load_plugin(None)
+
+
 class GilTest(TempDirTest):
     """solve and sweep release the GIL: another Python thread runs while they work.
 
@@ -859,6 +1150,49 @@ class PythonSolverTest(TempDirTest):
         e = pnpbench.solve("e", self.problems[:1], solvers={"e": with_inliers})[0]
         self.assertEqual((e.success, e.inliers, e.message, e.solver), (True, 8, "mine", "e"))
 
+    def test_a_solver_gets_no_ground_truth(self):
+        # Issue 38: the problem handed to a solver carried its true pose, and `lambda p: p.pose` scored 0.
+        estimates = pnpbench.solve("peek", self.problems, solvers={"peek": lambda p: p.pose})
+        self.assertEqual(len(estimates), 14)
+        for e in estimates:
+            self.assertFalse(e.success)
+            self.assertEqual(e.message, "AttributeError: 'pnpbench.SolverInput' object has no attribute 'pose'")
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            rows = self.rows_of(pnpbench.sweep(self.config, solvers={"peek": lambda p: p.pose}), "peek")
+        self.assertEqual([(r["samples"], r["failures"]) for r in rows], [(7, 7), (7, 7)])
+        # What it gets instead: the problem's inputs, equal to the Problem's, and none of its truth.
+        seen = []
+
+        def look(p):
+            seen.append(p)
+            return dlt(p)
+
+        pnpbench.solve("look", self.problems, solvers={"look": look})
+        batched = []
+        pnpbench.sweep(self.config, solvers={"look": pnpbench.PythonSolver(lambda ps: batched.extend(ps) or
+                                                                           dlt_batch(ps), batch=True)})
+        self.assertEqual((len(seen), len(batched)), (14, 14))
+        for given, p in zip(seen + batched, self.problems + self.problems):
+            self.assertIs(type(given), pnpbench.SolverInput)
+            for attr in ("pose", "id", "level", "is_outlier", "outliers", "record"):
+                self.assertFalse(hasattr(given, attr), attr)
+            for attr in ("keypoints", "cells", "offsets"):
+                np.testing.assert_array_equal(getattr(given, attr), getattr(p, attr))
+            for attr in ("corr_type", "camera", "diameter", "seed"):
+                self.assertEqual(getattr(given, attr), getattr(p, attr))
+        self.assertRegex(repr(seen[0]), r"^<pnpbench.SolverInput n=8 correspondences=\d+ point>$")
+        # A solver may hand its input on to a built-in solver; scoring it needs the truth it lacks.
+        ransac = pnpbench.solve("ransac-epnp", seen)
+        for a, b in zip(ransac, pnpbench.solve("ransac-epnp", self.problems)):
+            np.testing.assert_array_equal(a.R, b.R)
+        with self.assertRaises(TypeError) as e:
+            pnpbench.score(seen, ransac)
+        self.assertIn("problems[0] is not a pnpbench.Problem but pnpbench.SolverInput", str(e.exception))
+        with self.assertRaises(TypeError):
+            pnpbench.SolverInput()
+
     def test_bad_returns_and_interrupts_end_the_call(self):
         cases = [
             (lambda p: (np.eye(3)[:2], np.zeros(3)), "returned (array([[1., 0., 0.]"),
@@ -1017,7 +1351,7 @@ for _ in range(int(sys.argv[2])):
     except Exception:
         pass
     calls += 1
-for cls in (pnpbench.Problem, pnpbench.Estimate, pnpbench.PythonSolver):
+for cls in (pnpbench.Problem, pnpbench.SolverInput, pnpbench.Estimate, pnpbench.PythonSolver):
     try:
         cls.__new__(cls)
         print("created", cls)
