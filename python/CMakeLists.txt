@@ -7,7 +7,8 @@ find_package(pybind11 2.6 CONFIG REQUIRED)
 
 # NO_EXTRAS: no link-time optimisation of the module against the static libraries (a slow link, and the
 # solvers' time is spent inside those libraries anyway).
-pybind11_add_module(pnpbench_python MODULE NO_EXTRAS pnpbench_module.cc)
+pybind11_add_module(pnpbench_python MODULE NO_EXTRAS pnpbench_module.cc args.cc problems.cc solvers.cc sweeps.cc
+                    scoring.cc files.cc)
 set_target_properties(pnpbench_python PROPERTIES OUTPUT_NAME pnpbench
                                                  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
 target_link_libraries(pnpbench_python PRIVATE pnpbench::pnpbench ${OpenCV_LIBS})

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Tests of the Python module pnpbench (python/pnpbench_module.cc) against the command line.
+"""Tests of the Python module pnpbench (python/) against the command line.
 
     PYTHONPATH=build/python PNPBENCH_EXE=build/pnpbench /usr/bin/python3 tests/test_python.py [CLASS] [-v]
 
