@@ -1297,14 +1297,20 @@ class ConfigNameTest(TempDirTest):
 
 # Issue 28, item 7: nothing a caller does from Python without touching memory by hand crashes the interpreter.
 ROBUSTNESS_CHILD = r"""
-import math, random, sys
+import math, os, random, shutil, sys, tempfile
 import numpy as np
 import pnpbench
 rng = random.Random(int(sys.argv[1]))
+# The calls that write files write them here, whatever path the pool gives them.
+tmp = tempfile.mkdtemp(prefix="pnpbench_robust_")
+os.chdir(tmp)
 config = {"seed": 1, "samples": 1, "solvers": ["epnp-all"],
           "sweep": {"variable": "noise_px", "values": [1.0], "outlier_ratio": 0.1}}
 good = pnpbench.generate(config)[0]
 estimate = pnpbench.solve("epnp-all", [good])[0]
+row = pnpbench.score([good], [estimate])
+seen = []
+pnpbench.solve("py", [good], solvers={"py": lambda p: seen.append(p)})
 kp = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float)
 cells = np.full((8, 5, 2), 100.0) + np.arange(80).reshape(8, 5, 2)
 pool = [None, True, 0, -1, 1, 3, 2 ** 70, -2 ** 70, 1.5, math.nan, math.inf, "", "x", "point", "vector",
@@ -1314,7 +1320,7 @@ pool = [None, True, 0, -1, 1, 3, 2 ** 70, -2 ** 70, 1.5, math.nan, math.inf, "",
         np.zeros((2, 2, 2, 2)), kp * 1e300, object(), good, [good], [good, None], estimate, [estimate],
         [estimate, estimate], lambda *a, **k: None, lambda *a: 1 / 0, (1, 2), (800, 800, 320, 240, 640, 480),
         (0, 0, 0, 0, 0, 0), b"bytes", (np.eye(3), np.zeros(3)), (np.eye(3) * 2, np.ones(3)),
-        (np.eye(3), np.array([0, 0, math.nan]))]
+        (np.eye(3), np.array([0, 0, math.nan])), row, [row], [dict(row, solver=3)], seen[0], [seen[0]]]
 # Each entry point with arguments that work; every call replaces one to three of them by values of the
 # pool (or drops them), so that most calls reach far into the argument handling before anything fails.
 entry = [(pnpbench.Problem, dict(keypoints=kp, cells=cells, offsets=np.ones((8, 5, 2)), corr_type="point",
@@ -1329,8 +1335,10 @@ entry = [(pnpbench.Problem, dict(keypoints=kp, cells=cells, offsets=np.ones((8, 
          (pnpbench.score_rows, dict(problems=[good], estimates=[estimate], failure_policy="count", solver="s")),
          (pnpbench.sweep, dict(config_path=config, samples=1, threads=1, seed=2,
                                solvers={"py": pnpbench.PythonSolver(lambda p: None)})),
-         (pnpbench.load_problems, dict(path="/nonexistent")), (pnpbench.merge, dict(parts=[])),
-         (pnpbench.solvers, dict())]
+         (pnpbench.sweep, dict(config_path=config, samples=1, threads=1, errors="e.csv", progress=False)),
+         (pnpbench.write_csv, dict(rows=[row], path="rows.csv")),
+         (pnpbench.load_problems, dict(path="/nonexistent")), (pnpbench.merge, dict(parts=[], errors=None)),
+         (pnpbench.load_plugin, dict(path="/nonexistent.so")), (pnpbench.solvers, dict())]
 calls = succeeded = 0
 for _ in range(int(sys.argv[2])):
     fn, valid = rng.choice(entry)
@@ -1358,6 +1366,8 @@ for cls in (pnpbench.Problem, pnpbench.SolverInput, pnpbench.Estimate, pnpbench.
         sys.exit(3)
     except TypeError:
         pass
+os.chdir("/")
+shutil.rmtree(tmp)
 print("done", calls, "succeeded", succeeded)
 """
 
