@@ -218,6 +218,13 @@ std::string SceneObject::check() const {
   return "";
 }
 
+std::vector<Eigen::Vector3d> surface_points(const SceneObject& object) {
+  Rng rng(derive_seed(0x73757266ULL /* "surf" */, 0));
+  std::vector<Eigen::Vector3d> points(kSurfacePoints);
+  for (Eigen::Vector3d& x : points) x = surface_point(object, rng);
+  return points;
+}
+
 std::vector<Eigen::Vector3d> scene_keypoints(const SceneObject& object, const KeypointSpec& spec) {
   const Eigen::Vector3d& h = object.half_extents;
   const bool plane = object.shape == ObjectShape::kPlane;

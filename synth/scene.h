@@ -64,6 +64,12 @@ struct KeypointSpec {
 constexpr int kMinKeypoints = 4, kMaxKeypoints = 64;
 constexpr int kFarthestCandidates = 4096;
 
+// The object's surface as ADD and ADD-S see it (experiments/metrics.h, surface_errors): kSurfacePoints points
+// uniform by area on the surface, drawn from a fixed seed, so the same object always gives the same points
+// (one set per shape and size, whatever the scene's keypoints, pose law or seed).
+constexpr int kSurfacePoints = 512;
+std::vector<Eigen::Vector3d> surface_points(const SceneObject& object);
+
 // The keypoints of `spec` on `object`. Throws std::invalid_argument for a law the object has no keypoints
 // of (box corners of a plane, plane corners of a solid) or a count out of range.
 std::vector<Eigen::Vector3d> scene_keypoints(const SceneObject& object, const KeypointSpec& spec);
