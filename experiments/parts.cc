@@ -22,12 +22,17 @@ namespace {
 constexpr const char* kPartMagic = "# pnpbench sweep part v2";
 constexpr const char* kPartMagicV1 = "# pnpbench sweep part v1";
 constexpr const char* kChecksumPrefix = "# checksum fnv1a64 ";
-// flipped (-1, 0, 1: SampleResult::flipped) came after the first v2 parts: theirs have 12 columns and read
-// as -1 (not judged).
+// The rows' layouts, the newest first; a v2 part has any of them. Those of the older layouts read what they
+// lack as unknown: trans, add_surf and adds_surf nan, gross -1, and flipped -1, also where they hold it, as
+// it was decided by another rule (nearer the mirror pose than the truth, however far from both).
 constexpr const char* kPartColumns =
+    "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread,invalid,flipped,"
+    "trans,add_surf,adds_surf,gross";
+constexpr const char* kPartColumnsBeforeGross =
     "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread,invalid,flipped";
 constexpr const char* kPartColumnsBeforeFlipped =
     "solver_idx,level_idx,index,success,err3d,err2d_px,rot_deg,trans_pct,inliers,ms,spread,invalid";
+constexpr size_t kPartFields = 17;
 
 // FNV-1a 64 of every line of a part but the checksum line, each with its '\n', in file order.
 class LineChecksum {
@@ -123,7 +128,8 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
             << format_exact(x.errors.err3d) << ',' << format_exact(x.errors.err2d_px) << ','
             << format_exact(x.errors.rot_deg) << ',' << format_exact(x.errors.trans_pct) << ',' << x.inliers
             << ',' << format_exact(x.ms) << ',' << format_exact(x.spread) << ',' << (x.invalid ? 1 : 0) << ','
-            << x.flipped << '\n';
+            << x.flipped << ',' << format_exact(x.errors.trans) << ',' << format_exact(x.surface.add) << ','
+            << format_exact(x.surface.adds) << ',' << x.gross << '\n';
   // The checksum covers every other line, so that merge refuses an edited row, note or header.
   LineChecksum sum;
   sum.add(kPartMagic);
@@ -181,9 +187,9 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         break;
       }
     }
-    if (line != kPartColumns && line != kPartColumnsBeforeFlipped)
+    if (line != kPartColumns && line != kPartColumnsBeforeGross && line != kPartColumnsBeforeFlipped)
       throw fail("expected the column header '" + std::string(kPartColumns) + "'");
-    const size_t columns = line == kPartColumns ? 13 : 12;
+    const size_t columns = line == kPartColumns ? kPartFields : line == kPartColumnsBeforeGross ? 13 : 12;
     for (const char* key : {"fingerprint", "shard", "name", "samples", "seed", "pose_validity"})
       if (!header.count(key)) throw fail(std::string("header line '# ") + key + "' missing");
     SweepConfig config;
@@ -290,7 +296,16 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         x.ms = parse_real(f[9], "ms", 0, std::numeric_limits<double>::max());
         x.spread = error_field(f[10], "spread");
         x.invalid = parse_integer(f[11], "invalid", 0, 1) == 1;
-        if (columns == 13) x.flipped = static_cast<int>(parse_integer(f[12], "flipped", -1, 1));
+        x.errors.trans = std::numeric_limits<double>::quiet_NaN();
+        if (columns == kPartFields) {
+          x.flipped = static_cast<int>(parse_integer(f[12], "flipped", -1, 1));
+          x.errors.trans = error_field(f[13], "trans");
+          x.surface.add = error_field(f[14], "add_surf");
+          x.surface.adds = error_field(f[15], "adds_surf");
+          x.gross = static_cast<int>(parse_integer(f[16], "gross", -1, 1));
+        } else if (columns == 13) {
+          parse_integer(f[12], "flipped", -1, 1);  // checked, not kept
+        }
         if (!in_shard(x.index, k, n))
           throw std::invalid_argument("problem " + std::to_string(x.index) + " does not belong to shard " +
                                       header["shard"]);

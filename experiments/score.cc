@@ -3,6 +3,7 @@
 #include "solvers/pose_validity.h"
 #include "solvers/solver.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -10,6 +11,7 @@
 #include <stdexcept>
 
 #include "experiments/csv.h"
+#include "synth/scene.h"
 
 namespace pnpbench {
 namespace {
@@ -42,6 +44,32 @@ Estimate judged(const Problem& problem, Estimate e) {
 }
 
 bool same_number(double a, double b) { return a == b || (std::isnan(a) && std::isnan(b)); }
+
+// The surface points of a problem's object. A problems file names its scene only (the level record's
+// preset); a named scene's object is known, and it is the problem's when its keypoints and diameter are
+// that scene's. Any other problem (a [scene] table's, a hand-made one) has no known surface: empty.
+class Surfaces {
+ public:
+  const ObjectSurface& of(const Problem& p) {
+    static const ObjectSurface kNone;
+    const std::vector<std::string> names = scene_names();
+    if (std::find(names.begin(), names.end(), p.scene) == names.end()) return kNone;
+    auto it = scenes_.find(p.scene);
+    if (it == scenes_.end()) {
+      const Scene scene = named_scene(p.scene);
+      it = scenes_.emplace(p.scene, Entry{scene, ObjectSurface(surface_points(scene.object))}).first;
+    }
+    const Scene& scene = it->second.scene;
+    return scene.keypoints == p.keypoints_obj && scene.diameter() == p.diameter ? it->second.points : kNone;
+  }
+
+ private:
+  struct Entry {
+    Scene scene;
+    ObjectSurface points;
+  };
+  std::map<std::string, Entry> scenes_;
+};
 
 }  // namespace
 
@@ -111,6 +139,7 @@ std::vector<SummaryRow> score_rows(const std::vector<const ProblemRecord*>& prob
   c.axis.variable = swept.size() == 1 && *swept.begin() == "outlier_ratio" ? SweepVariable::kOutliers
                                                                            : SweepVariable::kNoise;
   c.seed = seeds.size() == 1 ? by_level.begin()->second.seed : 0;
+  Surfaces surfaces;
   for (const SolverEstimates& s : solvers) {
     c.solvers.push_back(s.solver);
     std::vector<std::vector<SampleResult>> per_level;
@@ -118,8 +147,8 @@ std::vector<SummaryRow> score_rows(const std::vector<const ProblemRecord*>& prob
       std::vector<SampleResult> level;
       for (size_t j = 0; j < kv.second.members.size(); ++j) {
         const size_t i = kv.second.members[j];
-        level.push_back(score(problems[i]->problem, judged(problems[i]->problem, s.estimates[i]),
-                              static_cast<int64_t>(j), policy));
+        const Problem& p = problems[i]->problem;
+        level.push_back(score(p, judged(p, s.estimates[i]), static_cast<int64_t>(j), policy, surfaces.of(p)));
       }
       per_level.push_back(std::move(level));
     }

@@ -122,6 +122,20 @@ const std::vector<Column>& columns() {
       text("swept", &SummaryRow::swept),
       optional_count("invalid", &SummaryRow::invalid),
       number("flipped", &SummaryRow::flipped, Domain::kFraction),
+      // The standard metrics beside err3d (gross errors, rotation and translation statistics, ADD(-S) on
+      // the object's surface), in one block: a file written before them reads them as nan.
+      number("gross", &SummaryRow::gross, Domain::kFraction),
+      number("rot_deg_mean", &SummaryRow::rot_deg_mean, Domain::kMeasure),
+      number("rot_deg_p90", &SummaryRow::rot_deg_p90, Domain::kMeasure),
+      number("trans_mean", &SummaryRow::trans_mean, Domain::kMeasure),
+      number("trans_median", &SummaryRow::trans_median, Domain::kMeasure),
+      number("trans_p90", &SummaryRow::trans_p90, Domain::kMeasure),
+      number("trans_pct_mean", &SummaryRow::trans_pct_mean, Domain::kMeasure),
+      number("trans_pct_p90", &SummaryRow::trans_pct_p90, Domain::kMeasure),
+      number("add_surf_01d", &SummaryRow::add_surf_01d, Domain::kFraction),
+      number("adds_surf_01d", &SummaryRow::adds_surf_01d, Domain::kFraction),
+      number("add_surf_auc", &SummaryRow::add_surf_auc, Domain::kFraction),
+      number("adds_surf_auc", &SummaryRow::adds_surf_auc, Domain::kFraction),
   };
   return kColumns;
 }
@@ -207,6 +221,18 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.swept = to_string(c.axis.variable);
       row.invalid = m.invalid;
       row.flipped = m.flipped;
+      row.gross = m.gross;
+      row.rot_deg_mean = m.rot_deg_mean;
+      row.rot_deg_p90 = m.rot_deg_p90;
+      row.trans_mean = m.trans_mean;
+      row.trans_median = m.trans_median;
+      row.trans_p90 = m.trans_p90;
+      row.trans_pct_mean = m.trans_pct_mean;
+      row.trans_pct_p90 = m.trans_pct_p90;
+      row.add_surf_01d = m.add_surf_01d;
+      row.adds_surf_01d = m.adds_surf_01d;
+      row.add_surf_auc = m.add_surf_auc;
+      row.adds_surf_auc = m.adds_surf_auc;
       rows.push_back(std::move(row));
     }
   }

@@ -30,10 +30,17 @@ struct SummaryRow {
   // Poses that broke the validity rule (docs/reference.md, "Pose validity"); -1, written as an empty cell, in
   // a file written before the column existed, whose count is unknown.
   int64_t invalid = -1;
-  // Of a planar target: the fraction of the level's solved problems whose estimate is nearer the mirror pose
-  // than the truth (experiments/metrics.h, planar_mirror_pose); `nan` for other scenes and in a file written
-  // before the column existed.
+  // Of a planar target: the fraction of the level's solved problems whose estimate is flipped
+  // (experiments/metrics.h, kFlipBound); `nan` for other scenes and in a file written before the column
+  // existed.
   double flipped = NAN;
+  // The standard metrics beside err3d (LevelSummary's, experiments/metrics.h): `nan` in a file written before
+  // they existed, and where they are unknown.
+  double gross = NAN;
+  double rot_deg_mean = NAN, rot_deg_p90 = NAN;
+  double trans_mean = NAN, trans_median = NAN, trans_p90 = NAN;
+  double trans_pct_mean = NAN, trans_pct_p90 = NAN;
+  double add_surf_01d = NAN, adds_surf_01d = NAN, add_surf_auc = NAN, adds_surf_auc = NAN;
   // The cell of `column` (one of summary_columns()) as the writer writes it.
   std::string cell(const std::string& column) const;
 };

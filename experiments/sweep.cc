@@ -21,6 +21,7 @@
 #include "solvers/registry.h"
 #include "synth/generator.h"
 #include "synth/rng.h"
+#include "synth/scene.h"
 
 namespace pnpbench {
 namespace {
@@ -274,6 +275,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   };
   for (int level = 0; level < config.num_levels(); ++level) {
     const GeneratorOptions& gen = out.levels[level];
+    const ObjectSurface surface(surface_points(gen.scene.object));
     // A solver that tunes per level (ransac-epnp-tuned) is replaced, for this level, by the plain solver
     // its tuning chose; the others solve every level as made.
     std::vector<std::unique_ptr<Solver>> tuned(solvers.size());
@@ -317,9 +319,12 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
         const std::vector<Estimate>& est = chunk[s];
         if (est.size() != ptrs.size())
           throw std::logic_error("solver '" + config.solvers[s] + "' returned the wrong number of estimates");
-        for (size_t i = 0; i < est.size(); ++i)
-          out.results[s][level].push_back(
-              score(problems[i], est[i], indices[begin + i], config.failure_policy));
+        // ADD-S searches kSurfacePoints nearest points a problem; each result depends on its problem alone.
+        std::vector<SampleResult> scored(est.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+        for (int64_t i = 0; i < static_cast<int64_t>(est.size()); ++i)
+          scored[i] = score(problems[i], est[i], indices[begin + i], config.failure_policy, surface);
+        out.results[s][level].insert(out.results[s][level].end(), scored.begin(), scored.end());
         if (config.repeats > 1)
           add_repeat_spreads(level_solver(s), problems, est, config.repeats, threads, config.pose_validity,
                              &out.results[s][level]);

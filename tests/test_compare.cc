@@ -72,6 +72,18 @@ TEST(Compare, SameFileHasNoRegression) {
   EXPECT_EQ(r.rows_only_in_new, 0);
 }
 
+// compare compares err3d_mean, err3d_median and failure_rate only (docs/reference.md): the standard metrics
+// beside them, worse or missing from the baseline, are no regression.
+TEST(Compare, TheOtherMetricsAreNotCompared) {
+  std::istringstream in(kRows);
+  std::string now =
+      std::string(kHeader).insert(std::string(kHeader).size() - 1, ",gross,adds_surf_auc,rot_deg_p90");
+  for (std::string line; std::getline(in, line);) now += line + ",1,0,180\n";
+  const CompareReport r = compare_text(now);
+  EXPECT_TRUE(r.ok()) << format_compare_report(r);
+  EXPECT_EQ(r.rows_compared, 4);
+}
+
 TEST(Compare, MeanGrowthBeyondToleranceIsARegression) {
   // err3d_mean of ransac-p3p at noise 10: 0.061 -> 0.07 (+14.8 %).
   const CompareReport r = compare_text(planted(3, 8, "0.07"));

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -175,6 +176,14 @@ TEST_F(ScoreFiles, FailurePolicyIsTheSweeps) {
     ASSERT_EQ(run_cli("sweep --quiet --config " + tmp("cfg_p.toml") + " --out " + tmp("sweep_p.csv")).rc, 0);
     ASSERT_EQ(score(tmp("ransac-epnp.csv"), std::string(" --failure-policy ") + policy).rc, 0);
     expect_rows_equal_but_timing(tmp("sweep_p.csv"), tmp("out.csv"), "ransac-epnp");
+    // Issue 38: the fallback pose puts keypoints behind the camera; every number is finite all the same
+    // (but flipped, of planar targets only, and repeat_spread, of repeats only).
+    if (std::string(policy) != "fallback") continue;
+    for (const SummaryRow& row : read_summary_csv(tmp("out.csv")).rows)
+      for (const std::string& c : summary_columns())
+        if (summary_column_kind(c) == SummaryColumnKind::kNumber && c != "flipped" && c != "repeat_spread") {
+          EXPECT_TRUE(std::isfinite(std::strtod(row.cell(c).c_str(), nullptr))) << c << " " << row.cell(c);
+        }
   }
   expect_error(score(tmp("ransac-epnp.csv"), " --failure-policy drop"), "unknown failure_policy 'drop'");
 }
@@ -341,6 +350,25 @@ TEST(Score, RowsFollowTheLevelRecords) {
   EXPECT_EQ(rows[0].failures, 1);
   EXPECT_EQ(rows[0].add_01d, 0.5);   // the failure is a miss
   EXPECT_EQ(rows[0].err3d_mean, 0);  // the exact pose, the failure excluded
+  // The problems are the paper scene's, and say so: their surface is the sphere's.
+  EXPECT_EQ(rows[0].add_surf_01d, 0.5);
+  EXPECT_EQ(rows[0].adds_surf_01d, 0.5);
+  EXPECT_EQ(rows[0].gross, 0);
+  // A problem of no named scene, or of other keypoints than its named scene's, has no known surface.
+  for (int edit = 0; edit < 2; ++edit) {
+    std::vector<ProblemRecord> other = problems;
+    for (ProblemRecord& r : other) {
+      if (edit == 0) r.problem.scene.clear();
+      if (edit == 1) r.problem.keypoints_obj[0] *= 0.5;
+    }
+    std::vector<const ProblemRecord*> other_ptrs;
+    for (const ProblemRecord& r : other) other_ptrs.push_back(&r);
+    for (const SummaryRow& row :
+         score_rows(other_ptrs, {s}, FailurePolicy::kExclude, ScoreGroups::kByLevel, label)) {
+      EXPECT_TRUE(std::isnan(row.add_surf_01d)) << edit;
+      EXPECT_TRUE(std::isnan(row.adds_surf_auc)) << edit;
+    }
+  }
   EXPECT_EQ(rows[1].noise_px, 2);
   EXPECT_EQ(rows[1].samples, 2);
   EXPECT_TRUE(std::isnan(rows[2].noise_px));
@@ -432,9 +460,14 @@ outlier_ratio = 0.1
   expect_rows_equal_but_timing(tmp("planar_w.csv"), tmp("planar_s.csv"), "ransac-p3p");
   const SummaryTable t = read_summary_csv(tmp("planar_s.csv"));
   ASSERT_EQ(t.rows.size(), 2u);
-  // ransac-p3p's 4-point samples of a 4-keypoint target repeat a keypoint 9 times in 10: it flips often.
-  EXPECT_GT(t.rows[1].flipped, 0.0);
-  EXPECT_LE(t.rows[1].flipped, 1.0);
+  // ransac-p3p's 4-point samples of a 4-keypoint target repeat a keypoint 9 times in 10: it goes wrong often,
+  // far from the mirror pose as from the truth (0 flipped and 73 % gross at 1 px, 0 and 87 % at 20 px when
+  // this was written). Judged all the same: flipped is a number, not the nan of a solid.
+  for (const SummaryRow& row : t.rows) {
+    EXPECT_GE(row.flipped, 0.0);
+    EXPECT_LE(row.flipped + row.gross, 1.0);
+    EXPECT_GT(row.gross, 0.5);
+  }
 }
 
 }  // namespace

@@ -17,6 +17,8 @@
 #include "experiments/sweep.h"
 #include "solvers/lm_refine.h"
 #include "solvers/registry.h"
+#include "synth/rng.h"
+#include "synth/scene.h"
 #include "tests/accuracy_regression.h"
 #include "tests/expect_error.h"
 #include "tests/planar_problems.h"
@@ -290,6 +292,11 @@ TEST_F(SweepDeterminism, PartRowsAreRangeCheckedBehindTheirChecksum) {
   EXPECT_NE(with_field(10, "-3").find("spread '-3' is negative"), std::string::npos);
   EXPECT_EQ(with_field(5, "inf"), "no error") << "a raw pose may project to infinity";
   EXPECT_EQ(with_field(10, "nan"), "no error") << "no repeats: no spread";
+  EXPECT_NE(with_field(13, "-1").find("trans '-1' is negative"), std::string::npos);
+  EXPECT_NE(with_field(14, "-0.1").find("add_surf '-0.1' is negative"), std::string::npos);
+  EXPECT_NE(with_field(15, "x").find("adds_surf"), std::string::npos);
+  EXPECT_NE(with_field(16, "2").find("gross 2 is out of range (allowed: -1 to 1)"), std::string::npos);
+  EXPECT_EQ(with_field(14, "inf"), "no error") << "a failure's surface errors are infinite";
   // The same edit without the checksum's update is refused as an edit.
   std::string edited = part;
   edited.replace(edited.find("\n0,0,0,1,"), 9, "\n0,0,0,0,");
@@ -370,7 +377,7 @@ TEST_F(SweepDeterminism, EveryRefusalOfMergeIsTestedByTheInputItRefuses) {
   // Rows: too few fields; a problem of the other shard; one missing in the middle and one at the end.
   const size_t row_at = one.find("\n0,0,0,") + 1;
   const std::string row = one.substr(row_at, one.find('\n', row_at) - row_at);
-  expect_refusal(error_of(edit(one, row + "\n", "0,0,0,1\n"), two), "expected 13 fields, got 4");
+  expect_refusal(error_of(edit(one, row + "\n", "0,0,0,1\n"), two), "expected 17 fields, got 4");
   expect_refusal(error_of(edit(one, "\n0,0,0,", "\n0,0,1,"), two), "problem 1 does not belong to shard 1/2");
   expect_refusal(error_of(edit(one, row + "\n", ""), two), "merge: problem 0 missing or doubled");
   const size_t last_at = two.find("\n0,1,3,") + 1;
@@ -646,17 +653,19 @@ TEST(Metrics, PlanarMirrorPoseOfAKnownTilt) {
   EXPECT_FALSE(planar_mirror_pose(line, &mo));
 }
 
+// A solve that returned `pose`.
+Estimate estimate(const Pose& pose) {
+  Estimate e;
+  e.success = true;
+  e.R = pose.R;
+  e.t = pose.t;
+  return e;
+}
+
 TEST(Metrics, FlippedMarksEstimatesNearerTheMirrorPose) {
   const Problem p = tilted_square(0.6, 10.0);
   Pose mirror;
   ASSERT_TRUE(planar_mirror_pose(p, &mirror));
-  auto estimate = [](const Pose& pose) {
-    Estimate e;
-    e.success = true;
-    e.R = pose.R;
-    e.t = pose.t;
-    return e;
-  };
   Pose near_truth = p.cam_from_obj;
   near_truth.t.x() += 0.01;
   Pose near_mirror = mirror;
@@ -679,6 +688,195 @@ TEST(Metrics, FlippedMarksEstimatesNearerTheMirrorPose) {
   const SampleResult e = score(box, estimate(mirror), 0, FailurePolicy::kExclude);
   EXPECT_EQ(e.flipped, -1);
   EXPECT_TRUE(std::isnan(summarize({e}, FailurePolicy::kExclude).flipped));
+}
+
+// A flip is an estimate near the mirror pose (within kFlipBound) and nearer it than the truth; an
+// estimate far from both is a gross error, whichever of the two it is nearer, and so is any estimate of a
+// solid beyond kGrossBound.
+TEST(Metrics, GrossErrorsAreNotFlips) {
+  const Problem p = tilted_square(0.6, 10.0);
+  Pose mirror;
+  ASSERT_TRUE(planar_mirror_pose(p, &mirror));
+  const SampleResult at_mirror = score(p, estimate(mirror), 0, FailurePolicy::kExclude);
+  EXPECT_GT(at_mirror.errors.err3d, kGrossBound) << "the mirror pose is far from the truth";
+  EXPECT_EQ(at_mirror.flipped, 1);
+  EXPECT_EQ(at_mirror.gross, 0);
+  // The mirror pose moved by a diameter: nearer the mirror than the truth (flipped by the rule of before),
+  // but near neither.
+  Pose far = mirror;
+  far.t += Eigen::Vector3d(p.diameter, 0, 0);
+  ASSERT_LT(p.pose_distance(far, mirror), p.pose_distance(far, p.cam_from_obj));
+  ASSERT_GT(p.pose_distance(far, mirror), kFlipBound);
+  const SampleResult lost = score(p, estimate(far), 1, FailurePolicy::kExclude);
+  EXPECT_EQ(lost.flipped, 0);
+  EXPECT_EQ(lost.gross, 1);
+  Pose near_truth = p.cam_from_obj;
+  near_truth.t.x() += 0.01;
+  const SampleResult good = score(p, estimate(near_truth), 2, FailurePolicy::kExclude);
+  EXPECT_EQ(good.flipped, 0);
+  EXPECT_EQ(good.gross, 0);
+  const SampleResult failed = score(p, Estimate{}, 3, FailurePolicy::kFallback);
+  EXPECT_EQ(failed.gross, -1);
+  for (FailurePolicy policy : {FailurePolicy::kExclude, FailurePolicy::kFallback}) {
+    const LevelSummary s = summarize({at_mirror, lost, good, failed}, policy);
+    EXPECT_DOUBLE_EQ(s.flipped, 1.0 / 3.0);
+    EXPECT_DOUBLE_EQ(s.gross, 1.0 / 3.0);
+  }
+  // A solid: never flipped, gross beyond kGrossBound (err3d 0.1 is a miss of add_01d, so gross).
+  Problem box = p;
+  box.keypoints_obj.push_back({0, 0, 1});
+  Pose off = box.cam_from_obj;
+  off.t.x() += 0.5 * box.diameter;
+  const SampleResult solid = score(box, estimate(off), 0, FailurePolicy::kExclude);
+  EXPECT_EQ(solid.flipped, -1);
+  EXPECT_EQ(solid.gross, 1);
+  const SampleResult fine = score(box, estimate(box.cam_from_obj), 1, FailurePolicy::kExclude);
+  EXPECT_EQ(fine.gross, 0);
+  const LevelSummary s = summarize({solid, fine}, FailurePolicy::kExclude);
+  EXPECT_DOUBLE_EQ(s.gross, 0.5);
+  EXPECT_TRUE(std::isnan(s.flipped));
+  // Unknown (a part of before the column) is never counted as 0.
+  SampleResult unknown = fine;
+  unknown.gross = -1;
+  EXPECT_TRUE(std::isnan(summarize({solid, unknown}, FailurePolicy::kExclude).gross));
+  EXPECT_TRUE(std::isnan(summarize({failed}, FailurePolicy::kFallback).gross)) << "nothing solved";
+}
+
+// The rotation and translation statistics: mean, median and 90th percentile (type 7) over the problems the
+// policy scores.
+TEST(Metrics, RotationAndTranslationStatistics) {
+  std::vector<SampleResult> r(11);
+  for (int i = 0; i < 11; ++i) {
+    r[i].index = i;
+    r[i].success = i != 10;
+    r[i].errors.rot_deg = i;
+    r[i].errors.trans = 0.1 * i;
+    r[i].errors.trans_pct = 2.0 * i;
+  }
+  const LevelSummary ex = summarize(r, FailurePolicy::kExclude);  // 0 .. 9
+  EXPECT_DOUBLE_EQ(ex.rot_deg_mean, 4.5);
+  EXPECT_DOUBLE_EQ(ex.rot_deg_median, 4.5);
+  EXPECT_DOUBLE_EQ(ex.rot_deg_p90, 8.1);
+  EXPECT_NEAR(ex.trans_mean, 0.45, 1e-12);
+  EXPECT_NEAR(ex.trans_median, 0.45, 1e-12);
+  EXPECT_NEAR(ex.trans_p90, 0.81, 1e-12);
+  EXPECT_DOUBLE_EQ(ex.trans_pct_mean, 9.0);
+  EXPECT_DOUBLE_EQ(ex.trans_pct_p90, 16.2);
+  const LevelSummary fb = summarize(r, FailurePolicy::kFallback);  // 0 .. 10
+  EXPECT_DOUBLE_EQ(fb.rot_deg_mean, 5.0);
+  EXPECT_DOUBLE_EQ(fb.rot_deg_p90, 9.0);
+  EXPECT_NEAR(fb.trans_median, 0.5, 1e-12);
+  // An unknown absolute translation (a part of before the column) leaves its statistics unknown.
+  r[4].errors.trans = std::numeric_limits<double>::quiet_NaN();
+  const LevelSummary part = summarize(r, FailurePolicy::kExclude);
+  EXPECT_TRUE(std::isnan(part.trans_mean));
+  EXPECT_TRUE(std::isnan(part.trans_median));
+  EXPECT_TRUE(std::isnan(part.trans_p90));
+  EXPECT_DOUBLE_EQ(part.trans_pct_mean, 9.0);
+}
+
+TEST(Metrics, SurfacePointsAreFixedAndOnTheSurface) {
+  for (const std::string& name : scene_names()) {
+    const Scene scene = named_scene(name);
+    const std::vector<Eigen::Vector3d> a = surface_points(scene.object), b = surface_points(scene.object);
+    ASSERT_EQ(a.size(), static_cast<size_t>(kSurfacePoints));
+    EXPECT_EQ(a, b) << name;
+    const Eigen::Vector3d& h = scene.object.half_extents;
+    for (const Eigen::Vector3d& x : a) {
+      if (scene.object.shape == ObjectShape::kSphere) {
+        EXPECT_NEAR(x.norm(), h.x(), 1e-12);
+      } else {
+        // A box or plane: inside, and on a face (a plane's only face is z = 0).
+        EXPECT_LE(x.cwiseAbs().maxCoeff(), h.maxCoeff() + 1e-12);
+        EXPECT_NEAR(((x.cwiseAbs() - h).cwiseAbs().minCoeff()), 0.0, 1e-12) << name << " " << x.transpose();
+      }
+    }
+  }
+  // The k-d tree finds the nearest point as a scan does.
+  const std::vector<Eigen::Vector3d> points = surface_points(named_scene("reference").object);
+  const ObjectSurface surface(points);
+  Rng rng(7);
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d q(rng.uniform(-2, 2), rng.uniform(-2, 2), rng.uniform(-2, 2));
+    double best = std::numeric_limits<double>::infinity();
+    for (const Eigen::Vector3d& x : points) best = std::min(best, (q - x).squaredNorm());
+    EXPECT_EQ(surface.nearest_distance(q), std::sqrt(best)) << q.transpose();
+  }
+}
+
+// ADD and ADD-S on the paper's sphere: a shift moves every surface point by it; a spin about the centre moves
+// ADD but not ADD-S beyond the points' spacing, the symmetry ADD-S forgives.
+TEST(Metrics, AddAndAddSOnTheSurface) {
+  const Scene scene = named_scene("paper");
+  const ObjectSurface surface(surface_points(scene.object));
+  Problem p;
+  p.keypoints_obj = scene.keypoints;
+  p.diameter = scene.diameter();
+  p.cam_from_obj.R = Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  p.cam_from_obj.t = {0.5, -0.2, 6};
+  const SurfaceErrors exact = surface_errors(p, p.cam_from_obj, surface);
+  EXPECT_LT(exact.add, 1e-12);  // R^T R is I to rounding
+  EXPECT_LT(exact.adds, 1e-12);
+  Pose shifted = p.cam_from_obj;
+  shifted.t.x() += 0.2;
+  const SurfaceErrors s = surface_errors(p, shifted, surface);
+  EXPECT_NEAR(s.add, 0.1, 1e-12);
+  EXPECT_LE(s.adds, s.add);
+  Pose spun = p.cam_from_obj;
+  spun.R = p.cam_from_obj.R * Eigen::AngleAxisd(1.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const SurfaceErrors r = surface_errors(p, spun, surface);
+  EXPECT_GT(r.add, 0.3);
+  EXPECT_LT(r.adds, 0.05);  // the spacing of 512 points on the unit sphere, over its diameter
+  EXPECT_TRUE(std::isnan(surface_errors(p, spun, ObjectSurface()).add));
+  // Through score() and summarize(): accuracy below kAddThreshold and the AUC over all samples, a failure a
+  // miss, the AUC the exact integral: mean of max(0, 1 - e / 0.1).
+  Pose small = p.cam_from_obj;
+  small.t.x() += 0.05;  // ADD 0.025
+  const std::vector<SampleResult> level = {
+      score(p, estimate(p.cam_from_obj), 0, FailurePolicy::kExclude, surface),
+      score(p, estimate(small), 1, FailurePolicy::kExclude, surface),
+      score(p, estimate(spun), 2, FailurePolicy::kExclude, surface),
+      score(p, Estimate{}, 3, FailurePolicy::kExclude, surface)};
+  EXPECT_TRUE(std::isinf(level[3].surface.add));
+  const LevelSummary m = summarize(level, FailurePolicy::kExclude);
+  EXPECT_DOUBLE_EQ(m.add_surf_01d, 2.0 / 4.0);
+  EXPECT_DOUBLE_EQ(m.adds_surf_01d, 3.0 / 4.0);
+  EXPECT_NEAR(m.add_surf_auc, (1.0 + 0.75 + 0 + 0) / 4, 1e-12);
+  EXPECT_NEAR(m.adds_surf_auc, (1.0 + (1 - level[1].surface.adds / 0.1) + (1 - r.adds / 0.1)) / 4, 1e-12);
+  EXPECT_DOUBLE_EQ(summarize(level, FailurePolicy::kFallback).add_surf_01d, 2.0 / 4.0);
+  // An unknown object: every ADD(-S) column nan, never 0, even where everything failed.
+  const std::vector<SampleResult> unknown = {score(p, estimate(small), 0, FailurePolicy::kExclude),
+                                             score(p, Estimate{}, 1, FailurePolicy::kExclude)};
+  const LevelSummary u = summarize(unknown, FailurePolicy::kExclude);
+  EXPECT_TRUE(std::isnan(u.add_surf_01d));
+  EXPECT_TRUE(std::isnan(u.adds_surf_auc));
+  EXPECT_TRUE(std::isnan(summarize({unknown[1]}, FailurePolicy::kExclude).add_surf_auc));
+}
+
+// The fallback pose puts keypoints behind the camera; each counts as the image's diagonal, so
+// that every error column of a fallback level is finite.
+TEST(Metrics, TheFallbackPoseScoresFinitely) {
+  const Scene scene = named_scene("paper");
+  Problem p;
+  p.keypoints_obj = scene.keypoints;
+  p.diameter = scene.diameter();
+  p.cam_from_obj.t = {0, 0, 6};
+  // R = I, t = (0, 0, 1) puts the corners of z = -1 at depth 0.
+  EXPECT_TRUE(std::isinf(pose_errors(p, fallback_pose()).err2d_px)) << "a raw pose behind the camera";
+  const SampleResult f = score(p, Estimate{}, 0, FailurePolicy::kFallback);
+  const double diagonal = std::hypot(640.0, 480.0);
+  EXPECT_DOUBLE_EQ(behind_camera_penalty_px(p.camera), diagonal);
+  double in_front = 0;
+  for (const Eigen::Vector3d& X : p.keypoints_obj)
+    if (X.z() > 0)
+      in_front +=
+          (p.camera.project(fallback_pose().apply(X)) - p.camera.project(p.cam_from_obj.apply(X))).norm();
+  EXPECT_NEAR(f.errors.err2d_px, (in_front + 4 * diagonal) / 8, 1e-9);
+  const LevelSummary s = summarize({f, f}, FailurePolicy::kFallback);
+  for (double v : {s.err3d_mean, s.err3d_median, s.err2d_mean_px, s.err2d_median_px, s.rot_deg_mean,
+                   s.rot_deg_median, s.rot_deg_p90, s.trans_mean, s.trans_median, s.trans_p90,
+                   s.trans_pct_mean, s.trans_pct_median, s.trans_pct_p90, s.add_01d, s.rep_5px})
+    EXPECT_TRUE(std::isfinite(v)) << v;
 }
 
 TEST(Metrics, PoseErrorsOfKnownPerturbations) {
@@ -806,6 +1004,10 @@ void expect_same_numbers(const SweepResults& a, const SweepResults& b, const std
         EXPECT_TRUE(same_number(x.errors.err2d_px, y.errors.err2d_px));
         EXPECT_TRUE(same_number(x.errors.rot_deg, y.errors.rot_deg));
         EXPECT_TRUE(same_number(x.errors.trans_pct, y.errors.trans_pct));
+        EXPECT_TRUE(same_number(x.errors.trans, y.errors.trans));
+        EXPECT_EQ(x.gross, y.gross);
+        EXPECT_TRUE(same_number(x.surface.add, y.surface.add)) << x.surface.add << " vs " << y.surface.add;
+        EXPECT_TRUE(same_number(x.surface.adds, y.surface.adds));
         EXPECT_TRUE(same_number(x.spread, y.spread)) << x.spread << " vs " << y.spread;
       }
     }
@@ -886,7 +1088,8 @@ namespace pnpbench {
 namespace {
 
 // A sweep of the planar scene writes the flipped fraction, the paper scene's is nan; parts carry the flags
-// through a merge, and parts written before the column (12 columns) still merge, as not judged.
+// through a merge, and parts of the older layouts (12 columns: before flipped; 13: before gross, with flipped
+// by an older rule) still merge, with what they lack unknown: nan in the summary, never 0.
 TEST(Metrics, PlanarSweepsWriteFlippedAndOldPartsStillMerge) {
   const std::string planar_config = R"(
 name = "planar_small"
@@ -907,6 +1110,9 @@ outlier_ratio = 0.0
     for (const auto& level : solver)
       for (const SampleResult& x : level) {
         EXPECT_EQ(x.flipped >= 0, x.success);
+        EXPECT_EQ(x.gross >= 0, x.success);
+        EXPECT_FALSE(x.flipped == 1 && x.gross == 1);
+        EXPECT_EQ(std::isfinite(x.surface.add), x.success);
         judged += x.flipped >= 0;
       }
   EXPECT_GT(judged, 100);
@@ -914,44 +1120,82 @@ outlier_ratio = 0.0
   ASSERT_EQ(rows.size(), 4u);
   for (const SummaryRow& row : rows) {
     EXPECT_GE(row.flipped, 0.0) << row.solver;
-    EXPECT_LE(row.flipped, 1.0) << row.solver;
+    EXPECT_LE(row.flipped + row.gross, 1.0) << row.solver;
+    EXPECT_GE(row.add_surf_auc, 0.0) << row.solver;
+    EXPECT_LE(row.adds_surf_01d, 1.0) << row.solver;
   }
-  // At 40 px of noise on a 4-point target some estimates fall nearer the mirror; at 2 px fewer do.
-  EXPECT_GT(rows[1].flipped, 0.0);
-  EXPECT_LT(rows[0].flipped, rows[1].flipped);
+  // At 40 px of noise on a 4-point target some estimates fall near the mirror, and more go wrong.
+  EXPECT_GT(rows[1].flipped + rows[1].gross, 0.0);
+  EXPECT_LT(rows[0].flipped + rows[0].gross, rows[1].flipped + rows[1].gross);
   write_summary_csv(rows, temp_path("planar.csv"));
   const SummaryTable back = read_summary_csv(temp_path("planar.csv"));
-  for (size_t i = 0; i < rows.size(); ++i) EXPECT_NEAR(back.rows[i].flipped, rows[i].flipped, 1e-9);
+  for (size_t i = 0; i < rows.size(); ++i) {
+    EXPECT_NEAR(back.rows[i].flipped, rows[i].flipped, 1e-9);
+    EXPECT_NEAR(back.rows[i].gross, rows[i].gross, 1e-9);
+    EXPECT_NEAR(back.rows[i].adds_surf_auc, rows[i].adds_surf_auc, 1e-9);
+    EXPECT_NEAR(back.rows[i].trans_p90, rows[i].trans_p90, 1e-9 * rows[i].trans_p90);
+  }
   SweepConfig paper = planar;
   paper.base.scene = named_scene("paper");
   paper.samples = 5;
-  for (const SummaryRow& row : summary_rows(run_sweep(paper, quiet()))) EXPECT_TRUE(std::isnan(row.flipped));
-  // The flags survive a part file; a part of before the column reads as not judged.
+  for (const SummaryRow& row : summary_rows(run_sweep(paper, quiet()))) {
+    EXPECT_TRUE(std::isnan(row.flipped));
+    EXPECT_GE(row.gross, 0.0);
+    EXPECT_GE(row.adds_surf_01d, 0.0);
+  }
+  // The flags survive a part file; a part of an older layout reads what it lacks as unknown.
   write_part_csv(r, temp_path("flip_part.csv"));
   expect_same_numbers(merge_parts({temp_path("flip_part.csv")}), r, "part round trip");
-  std::istringstream in(file_contents(temp_path("flip_part.csv")));
-  std::string old, line;
-  bool rows_started = false;
-  while (std::getline(in, line)) {
-    if (line.rfind("solver_idx,", 0) == 0) {
-      rows_started = true;
-      line = line.substr(0, line.rfind(','));
-    } else if (rows_started && !line.empty()) {
-      line = line.substr(0, line.rfind(','));
+  const auto truncated = [&](size_t fields) {
+    std::istringstream in(file_contents(temp_path("flip_part.csv")));
+    std::string old, line;
+    bool rows_started = false;
+    while (std::getline(in, line)) {
+      rows_started = rows_started || line.rfind("solver_idx,", 0) == 0;
+      if (rows_started && !line.empty()) {
+        size_t end = 0;
+        for (size_t f = 0; f < fields; ++f) end = line.find(',', end) + 1;
+        line = line.substr(0, end - 1);
+      }
+      old += line + "\n";
     }
-    old += line + "\n";
+    const std::string path = temp_path("old_part" + std::to_string(fields) + ".csv");
+    std::ofstream(path) << with_checksum(old);
+    return merge_parts({path});
+  };
+  for (size_t fields : {12, 13}) {
+    SCOPED_TRACE(std::to_string(fields) + " columns");
+    const SweepResults merged = truncated(fields);
+    for (const auto& solver : merged.results)
+      for (const auto& level : solver)
+        for (const SampleResult& x : level) {
+          EXPECT_EQ(x.flipped, -1);
+          EXPECT_EQ(x.gross, -1);
+          EXPECT_TRUE(std::isnan(x.errors.trans));
+          EXPECT_TRUE(std::isnan(x.surface.adds));
+        }
+    const std::vector<SummaryRow> old_rows = summary_rows(merged);
+    for (size_t i = 0; i < old_rows.size(); ++i) {
+      const SummaryRow& row = old_rows[i];
+      EXPECT_TRUE(std::isnan(row.flipped));
+      EXPECT_TRUE(std::isnan(row.gross));
+      EXPECT_TRUE(std::isnan(row.trans_mean));
+      EXPECT_TRUE(std::isnan(row.add_surf_01d));
+      EXPECT_TRUE(std::isnan(row.adds_surf_auc));
+      // What they hold is read as before.
+      EXPECT_EQ(row.err3d_mean, rows[i].err3d_mean);
+      EXPECT_EQ(row.rot_deg_p90, rows[i].rot_deg_p90);
+      EXPECT_EQ(row.trans_pct_mean, rows[i].trans_pct_mean);
+    }
   }
-  std::ofstream(temp_path("old_part.csv")) << with_checksum(old);
-  const SweepResults merged = merge_parts({temp_path("old_part.csv")});
-  for (const auto& solver : merged.results)
-    for (const auto& level : solver)
-      for (const SampleResult& x : level) EXPECT_EQ(x.flipped, -1);
-  for (const SummaryRow& row : summary_rows(merged)) EXPECT_TRUE(std::isnan(row.flipped));
   // A summary CSV without the column reads as nan.
   std::ofstream(temp_path("old_summary.csv"))
       << "solver,corr_type,preset,noise_px,outlier_ratio,failure_rate,err3d_mean,err3d_median\n"
          "x,point,planar,5,0,0,1,1\n";
-  EXPECT_TRUE(std::isnan(read_summary_csv(temp_path("old_summary.csv")).rows[0].flipped));
+  const SummaryRow old = read_summary_csv(temp_path("old_summary.csv")).rows[0];
+  for (double v : {old.flipped, old.gross, old.rot_deg_mean, old.trans_median, old.trans_pct_p90,
+                   old.add_surf_01d, old.adds_surf_auc})
+    EXPECT_TRUE(std::isnan(v));
 }
 
 }  // namespace
