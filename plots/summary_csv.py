@@ -7,13 +7,19 @@ import csv
 import math
 
 # Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied), "invalid" (poses that
-# broke the validity rule; empty where not recorded) and "flipped" (planar targets: the fraction of solved
-# problems nearer the mirror pose; nan elsewhere) are missing from files written before they existed; the
-# others before them are what the scripts read.
+# broke the validity rule; empty where not recorded), "flipped" (planar targets: the fraction of solved
+# problems near the mirror pose and nearer it than the truth; nan elsewhere) and STANDARD_METRICS are missing
+# from files written before they existed (read them with row.get(column, "nan")); the others before them are
+# what the scripts read.
+# The standard metrics beside err3d (docs/reference.md, "The summary CSV"): gross errors, rotation and
+# translation statistics, ADD and ADD-S on the object's surface; nan where unknown.
+STANDARD_METRICS = ["gross", "rot_deg_mean", "rot_deg_p90", "trans_mean", "trans_median", "trans_p90",
+                    "trans_pct_mean", "trans_pct_p90", "add_surf_01d", "adds_surf_01d", "add_surf_auc",
+                    "adds_surf_auc"]
 COLUMNS = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "samples", "failures", "failure_rate",
            "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75", "err2d_mean_px", "err2d_median_px",
            "rot_deg_median", "trans_pct_median", "add_01d", "rep_5px", "ms_per_solve", "seed", "repeat_spread",
-           "solver_note", "swept", "invalid", "flipped"]
+           "solver_note", "swept", "invalid", "flipped"] + STANDARD_METRICS
 AXES = ("noise_px", "outlier_ratio")
 REQUIRED = COLUMNS[:COLUMNS.index("err3d_q75") + 1]
 

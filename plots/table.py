@@ -4,8 +4,8 @@
     python3 plots/table.py results/beyond/beyond_noise.csv [--column err3d_mean] [--levels 0,3,6] [--solvers a,b]
 
 The best value of each row is in bold (all of them where several are equally good): the lowest, or the highest for
-the columns where more is better (add_01d, rep_5px); a solver's failures, where it had any, follow its value in
-brackets. --solvers picks and orders the columns (default: every solver, in the CSV's order). Values are printed with 4 decimals from 0.001 to 10, else in
+the columns where more is better (add_01d, rep_5px and the ADD(-S) accuracies and AUCs: HIGHER_IS_BETTER); a
+solver's failures, where it had any, follow its value in brackets. --solvers picks and orders the columns (default: every solver, in the CSV's order). Values are printed with 4 decimals from 0.001 to 10, else in
 scientific notation with 1 digit (2 decimals from 10 to 10 000). Needs only the standard library.
 """
 
@@ -16,7 +16,7 @@ import sys
 from summary_csv import by_solver, number, read_summary, swept_variable
 
 HEADINGS = {"noise_px": "σ px", "outlier_ratio": "outlier ratio"}
-HIGHER_IS_BETTER = {"add_01d", "rep_5px"}
+HIGHER_IS_BETTER = {"add_01d", "rep_5px", "add_surf_01d", "adds_surf_01d", "add_surf_auc", "adds_surf_auc"}
 
 
 def fmt(v):

@@ -95,6 +95,16 @@ class SummaryCsvTest(unittest.TestCase):
             self.assertTrue(rows, path)
             self.assertTrue(all(len(r) == len(header) and None not in r for r in rows), path)
 
+    def test_columns_are_the_writers(self):
+        # The one column list of experiments/summary.cc (columns()), in its order.
+        with open(os.path.join(ROOT, "experiments", "summary.cc")) as f:
+            source = f.read()
+        block = source[source.index("kColumns = {"):source.index("};", source.index("kColumns = {"))]
+        written = re.findall(r'^\s*(?:text|number|count|seed|optional_count)\("(\w+)"', block, re.M)
+        self.assertGreater(len(written), 30)
+        self.assertEqual(summary_csv.COLUMNS, written)
+        self.assertEqual(summary_csv.COLUMNS[-len(summary_csv.STANDARD_METRICS):], summary_csv.STANDARD_METRICS)
+
     def test_reads_the_rows_in_file_order_as_text(self):
         rows = summary_csv.read_summary(data("table_noise.csv"))
         self.assertEqual(len(rows), 8)
@@ -209,6 +219,22 @@ class TableTest(unittest.TestCase):
         path = data("table_noise.csv")
         self.expect([path, "--solvers", "ransac-p3p,nope"], "", 1,
                     f"table: error: {path}: no solver nope (has ransac-epnp, ransac-p3p, net-grouped)\n")
+
+    def test_the_surface_accuracies_and_aucs_are_better_higher_and_gross_lower(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            header, rows = read_csv(data("table_noise.csv"))
+            header = header + summary_csv.STANDARD_METRICS
+            path = os.path.join(tmp, "metrics_noise.csv")
+            write_csv(path, header, [dict(r, **{c: repr(0.1 * i) for c in summary_csv.STANDARD_METRICS})
+                                     for i, r in enumerate(rows)])
+            table_of = {c: run("table.py", path, "--column", c, "--levels", "0", "--solvers", "ransac-epnp,ransac-p3p")
+                        for c in ("adds_surf_auc", "add_surf_01d", "gross")}
+            for c, r in table_of.items():
+                self.assertEqual(r.returncode, 0, r.stderr)
+            # At 0 px ransac-epnp's row is the file's second (0.1), ransac-p3p's a later one (higher).
+            self.assertIn("| 0 | 0.1000 | **", table_of["adds_surf_auc"].stdout)
+            self.assertIn("| 0 | 0.1000 | **", table_of["add_surf_01d"].stdout)
+            self.assertIn("| 0 | **0.1000** |", table_of["gross"].stdout)
 
     def test_number_format(self):
         cases = {0.0: "0", 0.001: "0.0010", 0.07: "0.0700", -0.02: "-0.0200", 9.5: "9.5000", 12.3456: "12.35",

@@ -471,6 +471,18 @@ class ScoreTest(TempDirTest):
         failures = sum(r["failures"] for r in self.sweeps["exclude"])
         self.assertGreater(failures, 0, "the test needs failures to tell the policies apart")
 
+    def test_fallback_scores_are_finite(self):
+        # The fallback pose puts keypoints behind the camera: each counts as the image's diagonal, so that
+        # err2d_mean_px and err2d_median_px are finite (they were inf and nan); flipped (planar targets) and
+        # repeat_spread (repeats) are nan by their definitions.
+        problems = self.by_level(1)
+        row = pnpbench.score(problems, pnpbench.solve("ransac-epnp", problems), failure_policy="fallback")
+        self.assertGreater(row["failures"], 0)
+        for column, value in row.items():
+            if isinstance(value, float) and column not in ("flipped", "repeat_spread"):
+                self.assertTrue(math.isfinite(value), f"{column} = {value}")
+        self.assertIn("adds_surf_auc", row)
+
     def test_poses_of_ones_own_solver(self):
         problems = self.by_level(1)
         estimates = pnpbench.solve("ransac-epnp", problems)
