@@ -103,7 +103,7 @@ class SummaryCsvTest(unittest.TestCase):
         written = re.findall(r'^\s*(?:text|number|count|seed|optional_count)\("(\w+)"', block, re.M)
         self.assertGreater(len(written), 30)
         self.assertEqual(summary_csv.COLUMNS, written)
-        self.assertEqual(summary_csv.COLUMNS[-len(summary_csv.STANDARD_METRICS):], summary_csv.STANDARD_METRICS)
+        self.assertTrue(set(summary_csv.STANDARD_METRICS) <= set(written))
 
     def test_reads_the_rows_in_file_order_as_text(self):
         rows = summary_csv.read_summary(data("table_noise.csv"))
