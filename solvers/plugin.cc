@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <memory>
+#include <new>
 #include <stdexcept>
 #include <system_error>
 
@@ -29,6 +31,134 @@ std::string name_problem(const std::string& name) {
       return "solver name " + quoted_excerpt(name) +
              " has a character other than letters, digits, '.', '_' and '-'";
   return "";
+}
+
+// The longest digest a plugin's weights_digest may return: it becomes part of a cache file's name.
+constexpr size_t kMaxPluginDigest = 128;
+
+// Empty when `digest` can stand in a part file's digest line and a cache file's name, else what is wrong.
+std::string digest_problem(const std::string& digest) {
+  if (digest.size() > kMaxPluginDigest)
+    return "its digest function returned " + std::to_string(digest.size()) + " characters, more than " +
+           std::to_string(kMaxPluginDigest);
+  for (char c : digest)
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+          c == '_' || c == '-'))
+      return "its digest function returned " + quoted_excerpt(digest) +
+             ", which has a character other than letters, digits, '.', '_' and '-'";
+  return "";
+}
+
+}  // namespace
+
+// A plugin's solver as the host holds it: every call forwarded, and whatever escapes the plugin's code
+// (a std::exception or any other type: `throw 42` would reach std::terminate in an OpenMP region) comes out
+// as a std::runtime_error that names the plugin and the solver, so that a broken plugin is one line.
+class PluginSolver final : public Solver {
+ public:
+  PluginSolver(std::unique_ptr<Solver> inner, std::string origin, std::string name)
+      : inner_(std::move(inner)), origin_(std::move(origin)), name_(std::move(name)) {}
+  std::string name() const override {
+    return guard([&] { return inner_->name(); });
+  }
+  bool accepts(CorrType type) const override {
+    return guard([&] { return inner_->accepts(type); });
+  }
+  // A std::exception here is a failed problem, as from any solver (the caller turns it into one).
+  Estimate solve(const Problem& problem) const override {
+    try {
+      return inner_->solve(problem);
+    } catch (const std::exception&) {
+      throw;
+    } catch (...) {
+      throw std::runtime_error(who() + " threw an exception that is not a std::exception");
+    }
+  }
+  bool refines_a_base() const override {
+    return guard([&] { return inner_->refines_a_base(); });
+  }
+
+ protected:
+  std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
+                                       PoseValidity validity) const override {
+    return guard([&] { return inner_->do_solve_batch(problems, threads, validity); });
+  }
+  std::vector<Estimate> do_refine_batch(const std::vector<const Problem*>& problems,
+                                        std::vector<Estimate> base, int threads) const override {
+    return guard([&] { return inner_->do_refine_batch(problems, std::move(base), threads); });
+  }
+
+ private:
+  std::string who() const { return "plugin " + origin_ + ": solver '" + name_ + "'"; }
+  template <typename F>
+  auto guard(F f) const -> decltype(f()) {
+    try {
+      return f();
+    } catch (const std::bad_alloc&) {
+      throw;  // said as "out of memory" by the command
+    } catch (const std::exception& e) {
+      // The solver's own message names it already ("solver 'NAME' threw ..."): the plugin is added.
+      const std::string what = e.what();
+      if (what.rfind("solver '" + name_ + "'", 0) == 0)
+        throw std::runtime_error("plugin " + origin_ + ": " + what);
+      throw std::runtime_error(who() + ": " + what);
+    } catch (...) {
+      throw std::runtime_error(who() + " threw an exception that is not a std::exception");
+    }
+  }
+  std::unique_ptr<Solver> inner_;
+  std::string origin_, name_;
+};
+
+namespace {
+
+// The entry `s` of a plugin with its functions wrapped: make() gives a PluginSolver (a null solver, or an
+// exception that is not a std::exception, an error naming the plugin and the solver); the digest and the
+// tuning say the same of what escapes them, and a digest is checked to be one that a part file and a cache
+// file name can hold.
+void guard_plugin_entry(SolverInfo& s, const std::string& origin) {
+  const std::string who = "plugin " + origin + ": solver '" + s.name + "'";
+  const std::string name = s.name;
+  s.make = [make = s.make, who, origin, name](const SolverParams& params) -> std::unique_ptr<Solver> {
+    std::unique_ptr<Solver> solver;
+    try {
+      solver = make(params);
+    } catch (const std::exception&) {
+      throw;  // an option out of range and the like: the registry names the solver
+    } catch (...) {
+      throw std::runtime_error(who + ": its make function threw an exception that is not a std::exception");
+    }
+    if (!solver) throw std::runtime_error(who + ": its make function returned no solver (a null pointer)");
+    return std::make_unique<PluginSolver>(std::move(solver), origin, name);
+  };
+  if (s.weights_digest) {
+    s.weights_digest = [digest = s.weights_digest, who](const SolverParams& params) {
+      std::string d;
+      try {
+        d = digest(params);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(who + ": its digest function threw: " + e.what());
+      } catch (...) {
+        throw std::runtime_error(who +
+                                 ": its digest function threw an exception that is not a std::exception");
+      }
+      const std::string problem = digest_problem(d);
+      if (!problem.empty()) throw std::runtime_error(who + ": " + problem);
+      return d;
+    };
+  }
+  if (s.tune) {
+    s.tune = [tune = s.tune, who](const SolverParams& params, const GeneratorOptions& gen, uint64_t seed,
+                                  int threads) {
+      try {
+        return tune(params, gen, seed, threads);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(who + ": its tuning threw: " + e.what());
+      } catch (...) {
+        throw std::runtime_error(who + ": its tuning threw an exception that is not a std::exception");
+      }
+    };
+  }
 }
 
 }  // namespace
@@ -113,6 +243,8 @@ PluginInfo PluginLoader::load(const std::string& path, SolverRegistry& registry)
     }
     s.plugin = origin;
     s.plugin_digest = info.digest;
+    guard_plugin_entry(
+        s, quoted_excerpt(path) + (info.version.empty() ? "" : " (version " + info.version + ")"));
     info.solvers.push_back(s.name);
   }
   return info;

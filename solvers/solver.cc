@@ -2,6 +2,7 @@
 
 #include "common/parse.h"
 
+#include <atomic>
 #include <chrono>
 #include <new>
 #include <stdexcept>
@@ -131,6 +132,8 @@ std::vector<Estimate> Solver::do_solve_batch(const std::vector<const Problem*>& 
                                              PoseValidity) const {
   std::vector<Estimate> out(problems.size());
   const long n = static_cast<long>(problems.size());
+  // Caught here, not let out of the parallel region, where it would reach std::terminate.
+  std::atomic<bool> foreign_exception{false};
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : 1)
   for (long i = 0; i < n; ++i) {
     const auto start = Clock::now();
@@ -142,9 +145,15 @@ std::vector<Estimate> Solver::do_solve_batch(const std::vector<const Problem*>& 
     } catch (const std::exception& e) {
       est = Estimate{};
       est.message = failure_message(e);
+    } catch (...) {
+      foreign_exception = true;
     }
     est.ms = ms_since(start);
   }
+  if (foreign_exception)
+    throw std::runtime_error("solver '" + name() +
+                             "' threw an exception that is not a std::exception (a solver reports a failed "
+                             "problem with a std::exception)");
   return out;
 }
 

@@ -48,6 +48,8 @@ constexpr int kMaxRansacIterations = 1000000;  // RANSAC iterations: seconds per
 constexpr double kMaxThresholdPx = 10000;      // inlier thresholds and loss scales, pixels
 constexpr int kMaxLmIterations = 10000;        // Levenberg-Marquardt iterations
 
+class PluginSolver;
+
 class Solver {
  public:
   virtual ~Solver() = default;
@@ -74,8 +76,11 @@ class Solver {
  protected:
   // The batched solve itself, one estimate per problem. The default solves the problems one by one on
   // `threads` threads, validating each and turning exceptions into failures, so one bad problem never ends
-  // a sweep; a learned solver overrides it for batched inference, and a composite one passes `validity` on
-  // to its bases' solve_batch. An override must give the same guarantees; solve_batch judges the poses.
+  // a sweep; an exception that is not a std::exception (`throw 42`) is no failure of a problem but a broken
+  // solver, and ends the batch with std::runtime_error "solver 'NAME' threw an exception that is not a
+  // std::exception"; a learned solver overrides it for batched inference, and a composite one passes
+  // `validity` on to its bases' solve_batch. An override must give the same guarantees; solve_batch judges
+  // the poses.
   virtual std::vector<Estimate> do_solve_batch(const std::vector<const Problem*>& problems, int threads,
                                                PoseValidity validity) const;
   // refines_a_base(): what do_solve_batch does after its base's solve_batch, from those estimates.
@@ -83,6 +88,8 @@ class Solver {
                                                 std::vector<Estimate> base, int threads) const;
 
  private:
+  // The host's guard around a plugin's solver (solvers/plugin.cc) forwards the protected calls too.
+  friend class PluginSolver;
   template <typename Solve>
   std::vector<Estimate> judged_batch(const std::vector<const Problem*>& problems, int threads,
                                      PoseValidity validity, Solve solve_todo) const;

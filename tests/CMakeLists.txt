@@ -38,7 +38,7 @@ pnpbench_add_test(test_plugin test_plugin.cc)
 add_dependencies(test_plugin pnpbench_cli)
 # Its in-process test loads plugins too: it exports its pnpbench symbols as the binary does.
 target_link_options(test_plugin PRIVATE "LINKER:--dynamic-list=${PROJECT_SOURCE_DIR}/experiments/cli/plugin_exports.list")
-foreach(kind GOOD GOOD_V2 THROWS DUPLICATE BAD_NAME NONE FOREIGN_ABI FAILS NO_ENTRY)
+foreach(kind GOOD GOOD_V2 THROWS DUPLICATE BAD_NAME NONE FOREIGN_ABI FAILS NO_ENTRY HOSTILE)
   string(TOLOWER ${kind} _lower)
   set(_plugin test_plugin_${_lower})
   add_library(${_plugin} MODULE plugins/test_plugins.cc)

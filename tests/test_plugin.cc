@@ -234,6 +234,58 @@ TEST(Plugin, EveryBrokenPluginIsOneLineAndANonZeroExit) {
   }
 }
 
+// Issue 38: a plugin whose solvers load but break when used: `throw 42` ended the host in std::terminate
+// (exit 134), a null solver was a segmentation fault (139) in sweep, solve and NAME+lm, and a throwing digest
+// said "no weights here" without the plugin. Each is now one line that names the plugin and the solver.
+TEST(Plugin, ABrokenSolverOfAPluginIsOneLineNamingThePluginAndTheSolver) {
+  const std::string hostile = TEST_PLUGIN_HOSTILE_PATH;
+  const std::string origin = "plugin '" + hostile + "' (version test-plugin hostile): solver '";
+  const CliResult list = run_cli("--plugin " + hostile + " list");
+  ASSERT_EQ(list.rc, 0) << list.out;
+  EXPECT_NE(list.out.find("\nhostile-null\n"), std::string::npos) << list.out;
+  write_text(tmp("hostile_problems.toml"),
+             "seed = 1\nsamples = 2\nsolvers = [\"epnp-all\"]\n[sweep]\nvariable = "
+             "\"noise_px\"\nvalues = [1]\noutlier_ratio = 0\n");
+  ASSERT_EQ(run_cli("generate --config " + tmp("hostile_problems.toml") + " --samples 2 --out " +
+                    tmp("hostile_p.csv"))
+                .rc,
+            0);
+  const std::string thrown_int = "threw an exception that is not a std::exception";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"hostile-throws-int", "hostile-throws-int' " + thrown_int},
+      {"hostile-null", "hostile-null': its make function returned no solver"},
+      {"hostile-make-int", "hostile-make-int': its make function " + thrown_int},
+      {"hostile-digest-throws", "hostile-digest-throws': its digest function threw: no weights here"},
+      {"hostile-digest-int", "hostile-digest-int': its digest function " + thrown_int},
+      {"hostile-digest-bad",
+       "hostile-digest-bad': its digest function returned 'ab\\n# name other', which has a "
+       "character other than letters, digits"},
+  };
+  for (const auto& [solver, message] : cases) {
+    for (const std::string& name : {solver, solver + "+lm"}) {
+      SCOPED_TRACE(name);
+      write_text(tmp("hostile.toml"),
+                 "name = \"hostile\"\nseed = 1\nsamples = 3\nsolvers = [\"" + name +
+                     "\"]\n[sweep]\nvariable = \"noise_px\"\nvalues = [1]\noutlier_ratio = 0\n");
+      const std::string out = tmp("hostile_out.csv");
+      fs::remove(out);
+      expect_one_line_error(
+          run_cli("--plugin " + hostile + " sweep --quiet --config " + tmp("hostile.toml") + " --out " + out),
+          origin + message);
+      EXPECT_FALSE(fs::exists(out));
+      // solve computes no digest: the digest cases solve (their solvers are epnp-all).
+      const CliResult solved = run_cli("--plugin " + hostile + " solve --solver " + name + " --in " +
+                                       tmp("hostile_p.csv") + " --out " + out);
+      if (solver.find("digest") != std::string::npos) {
+        EXPECT_EQ(solved.rc, 0) << solved.out;
+      } else {
+        expect_one_line_error(solved, origin + message);
+        EXPECT_FALSE(fs::exists(out));
+      }
+    }
+  }
+}
+
 // In process (this test exports its pnpbench symbols as the binary does): a plugin that fails leaves the
 // registry as it was, even when it had added solvers before failing, and a good one then loads.
 TEST(Plugin, AFailedLoadLeavesTheRegistryAsItWas) {

@@ -1,5 +1,6 @@
 // The solver plugins of tests/test_plugin.cc, one source built once per kind (TEST_PLUGIN_KIND): a good one
-// (in two versions), and one for each way a plugin can be wrong.
+// (in two versions), one for each way a plugin can fail to load, and a hostile one whose solvers load but
+// break when used.
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -22,6 +23,7 @@ using pnpbench::SolverRegistry;
 #define TEST_PLUGIN_FOREIGN_ABI 6
 #define TEST_PLUGIN_FAILS 7
 #define TEST_PLUGIN_NO_ENTRY 8
+#define TEST_PLUGIN_HOSTILE 9
 
 // test-epnp: EPnP on every correspondence with a rotation of 0 or (option `flip` = 1) 180 degrees about the
 // camera's z axis: deterministic, and tellable apart from the host's epnp-all by its numbers when flipped.
@@ -55,6 +57,43 @@ class TestEpnp final : public pnpbench::Solver {
     return std::make_unique<TestEpnp>(registry.make("epnp-all"), p.get_int("flip", 0, 0, 1) == 1);
   };
   registry.add(std::move(info));
+}
+
+// The hostile plugin's solvers, each broken in one way that must not crash the host: a solve that throws an
+// int, a make that returns null or throws an int, digests that throw (a std::exception, an int) or return
+// what no part file can hold. Each is otherwise epnp-all.
+[[maybe_unused]] void register_hostile(SolverRegistry& registry) {
+  class ThrowsInt final : public pnpbench::Solver {
+   public:
+    std::string name() const override { return "hostile-throws-int"; }
+    bool accepts(pnpbench::CorrType) const override { return true; }
+    pnpbench::Estimate solve(const pnpbench::Problem&) const override { throw 42; }
+  };
+  const auto epnp = [&registry](const SolverParams&) { return registry.make("epnp-all"); };
+  registry.add({"hostile-throws-int",
+                "test plugin: solve() throws 42",
+                {},
+                [](const SolverParams&) -> std::unique_ptr<pnpbench::Solver> {
+                  return std::make_unique<ThrowsInt>();
+                }});
+  registry.add({"hostile-null", "test plugin: make() returns null", {}, [](const SolverParams&) {
+                  return std::unique_ptr<pnpbench::Solver>();
+                }});
+  registry.add({"hostile-make-int",
+                "test plugin: make() throws 42",
+                {},
+                [](const SolverParams&) -> std::unique_ptr<pnpbench::Solver> { throw 42; }});
+  SolverInfo digest_throws{"hostile-digest-throws", "test plugin: its digest throws", {}, epnp};
+  digest_throws.weights_digest = [](const SolverParams&) -> std::string {
+    throw std::runtime_error("no weights here");
+  };
+  registry.add(std::move(digest_throws));
+  SolverInfo digest_int{"hostile-digest-int", "test plugin: its digest throws 42", {}, epnp};
+  digest_int.weights_digest = [](const SolverParams&) -> std::string { throw 42; };
+  registry.add(std::move(digest_int));
+  SolverInfo digest_bad{"hostile-digest-bad", "test plugin: its digest holds a line break", {}, epnp};
+  digest_bad.weights_digest = [](const SolverParams&) -> std::string { return "ab\n# name other"; };
+  registry.add(std::move(digest_bad));
 }
 
 }  // namespace
@@ -95,6 +134,8 @@ extern "C" __attribute__((visibility("default"))) int pnpbench_register_solvers(
   std::snprintf(call->error, sizeof call->error, "%s", "no GPU found");
   return pnpbench::kPluginFailed;
 }
+#elif TEST_PLUGIN_IS(HOSTILE)
+PNPBENCH_PLUGIN("test-plugin hostile", register_hostile);
 #elif TEST_PLUGIN_IS(NO_ENTRY)
 // A shared library, but no plugin.
 extern "C" __attribute__((visibility("default"))) int some_other_function() { return 42; }
