@@ -6,7 +6,9 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
+#include "common/parse.h"
 #include "experiments/csv.h"
 
 namespace pnpbench {
@@ -16,6 +18,19 @@ std::string fmt(double v) { return format_number(v, 6); }
 
 std::string pad(const std::string& s, size_t width) {
   return s.size() >= width ? s + " " : s + std::string(width - s.size(), ' ');
+}
+
+// A baseline's err3d of inf could never be exceeded: every new value would pass. nan stays (no solve
+// succeeded at that level), so does inf in the new file (a regression).
+void check_baseline(const SummaryTable& baseline, const std::string& label) {
+  for (const SummaryRow& r : baseline.rows)
+    for (const auto& [metric, value] :
+         {std::pair<const char*, double>{"err3d_mean", r.err3d_mean}, {"err3d_median", r.err3d_median}})
+      if (std::isinf(value))
+        throw std::runtime_error(label + ": column '" + metric + "' is " + fmt(value) + " for solver " +
+                                 quoted_excerpt(r.solver) + " at noise_px " + fmt(r.noise_px) +
+                                 ", outlier_ratio " + fmt(r.outlier_ratio) +
+                                 ": a baseline's errors must be finite (or nan: no successful solve)");
 }
 
 }  // namespace
@@ -30,6 +45,7 @@ CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable
                                 const CompareOptions& options) {
   const std::string err = options.check();
   if (!err.empty()) throw std::invalid_argument(err);
+  check_baseline(baseline, "the baseline");
   CompareReport report;
   report.tolerance = options.tolerance;
   std::map<SummaryKey, size_t, SummaryKeyLess> now_rows;
@@ -68,7 +84,9 @@ CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable
 
 CompareReport compare_summary_files(const std::string& baseline_path, const std::string& new_path,
                                     const CompareOptions& options) {
-  return compare_summaries(read_summary_csv(baseline_path), read_summary_csv(new_path), options);
+  const SummaryTable baseline = read_summary_csv(baseline_path);
+  check_baseline(baseline, baseline_path);
+  return compare_summaries(baseline, read_summary_csv(new_path), options);
 }
 
 std::string format_compare_report(const CompareReport& r) {

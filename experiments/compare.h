@@ -33,9 +33,12 @@ struct CompareReport {
   bool ok() const { return regressions.empty(); }
 };
 
+// Throws std::runtime_error "the baseline: column 'err3d_mean' is inf for solver 'S' at noise_px A,
+// outlier_ratio B: ..." for a baseline error that is infinite, which no new value could exceed.
 CompareReport compare_summaries(const SummaryTable& baseline, const SummaryTable& now,
                                 const CompareOptions& options);
-// Reads both files (see read_summary_csv for the errors) and compares them.
+// Reads both files (see read_summary_csv for the errors) and compares them; the baseline's errors are
+// checked as by compare_summaries, the message naming the file.
 CompareReport compare_summary_files(const std::string& baseline_path, const std::string& new_path,
                                     const CompareOptions& options);
 

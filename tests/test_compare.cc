@@ -125,9 +125,10 @@ TEST(Compare, MissingRowIsARegressionAndAnExtraRowIsNot) {
 }
 
 TEST(Compare, AnAcceptedFileHasNoRegressionAgainstItself) {
-  // NaN errors (no successful solve) and infinite ones are measures; against itself neither regresses.
+  // NaN errors (no successful solve) are measures; against itself the file does not regress. (An infinite
+  // error is no baseline: AnInfiniteBaselineErrorIsRefused.)
   const std::string path = tmp("self.csv");
-  write(path, planted(0, 8, "nan") + "ransac-epnp,point,paper,20,0.1,1,inf,x,inf\n");
+  write(path, planted(0, 8, "nan") + "ransac-epnp,point,paper,20,0.1,1,nan,x,nan\n");
   const CompareReport report = compare_summary_files(path, path, CompareOptions{});
   EXPECT_TRUE(report.ok()) << format_compare_report(report);
   EXPECT_EQ(report.rows_compared, 5);
@@ -170,6 +171,24 @@ TEST(Compare, FailuresAtALevelThatHadNoProblemsAreARegression) {
   ASSERT_EQ(failing.regressions.size(), 1u) << format_compare_report(failing);
   EXPECT_EQ(failing.regressions[0].metric, "failure_rate");
   EXPECT_TRUE(compare_summary_files(tmp("empty_level.csv"), tmp("solved_level.csv"), CompareOptions{}).ok());
+}
+
+// Issue 38: an infinite err3d in the baseline gave "no regression" whatever the new file held. Refused,
+// naming the file, the column, the solver and the level (exit 2, a file that is no baseline); in the new file
+// it is a regression, and nan (no successful solve) stays a baseline.
+TEST(Compare, AnInfiniteBaselineErrorIsRefused) {
+  const std::string base = baseline();
+  for (const auto& [field, column] : {std::pair<int, std::string>{8, "err3d_mean"}, {6, "err3d_median"}}) {
+    write(tmp("inf_base.csv"), planted(3, field, "inf"));
+    const Result r = run("compare " + tmp("inf_base.csv") + " " + base);
+    EXPECT_EQ(r.rc, 2) << r.out;
+    EXPECT_EQ(r.out, "pnpbench compare: error: " + tmp("inf_base.csv") + ": column '" + column +
+                         "' is inf for solver 'ransac-p3p' at noise_px 10, outlier_ratio 0.1: a baseline's "
+                         "errors must be finite (or nan: no successful solve)\n");
+  }
+  EXPECT_EQ(compare_text(planted(3, 8, "inf")).regressions.size(), 1u);
+  write(tmp("nan_base.csv"), planted(3, 8, "nan"));
+  EXPECT_EQ(run("compare " + tmp("nan_base.csv") + " " + base).rc, 0);
 }
 
 TEST(Compare, MalformedFilesAreNamed) {
