@@ -200,7 +200,31 @@ std::string cluster_defect(const Problem& problem) {
   return "";
 }
 
-// Empty, or the first cluster none of whose candidates carries evidence.
+// Empty when two of the evidence-carrying candidates of vector cluster `k` have directions that cross (the
+// sine of their angle above kMinDirectionSine), else why the cluster places its keypoint nowhere: its point
+// is where the candidates' lines meet, and lines of no direction, or of one, meet nowhere.
+std::string direction_defect(const Problem& problem, int k) {
+  const Correspondence* first = nullptr;
+  for (int i = problem.cluster_begin[k]; i < problem.cluster_begin[k + 1]; ++i) {
+    const Correspondence& c = problem.corrs[i];
+    if (!carries_evidence(c, problem.camera, problem.corr_type)) continue;
+    const double length = std::hypot(c.dx, c.dy);
+    if (!(length > 0)) continue;
+    if (first == nullptr) {
+      first = &c;
+      continue;
+    }
+    const double sine =
+        std::abs(first->dx * c.dy - first->dy * c.dx) / (std::hypot(first->dx, first->dy) * length);
+    if (sine > kMinDirectionSine) return "";
+  }
+  return first == nullptr
+             ? "every direction of its candidates is (0, 0)"
+             : "the directions of its candidates are all parallel, and parallel lines do not meet";
+}
+
+// Empty, or the first cluster none of whose candidates carries evidence, or (vector correspondences) whose
+// directions cross nowhere.
 std::string evidence_defect(const Problem& problem) {
   for (int k = 0; k < problem.num_keypoints(); ++k) {
     bool any = false;
@@ -214,6 +238,10 @@ std::string evidence_defect(const Problem& problem) {
                   ? "its predicted point within " + format_double(kMaxEvidenceRay) +
                         " focal lengths of the principal point"
                   : "a direction of length <= " + format_double(kMaxEvidenceDirection));
+    if (problem.corr_type == CorrType::kVector) {
+      const std::string why = direction_defect(problem, k);
+      if (!why.empty()) return "cluster " + std::to_string(k) + " carries no evidence of a point: " + why;
+    }
   }
   return "";
 }
@@ -439,11 +467,15 @@ void write_net_file(const NetFile& file, const std::string& path) {
 
 NetFile read_net_file(const std::string& path) {
   if (path.empty()) throw std::runtime_error("network file: the path is empty (weights = FILE names one)");
-  const std::string bytes = read_file_text(path, "network file");
-  if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
+  // The magic and the size first: a file of another kind (2 GB of zeros, say) is refused before it is read.
+  const std::string head = read_file_head(path, "network file", sizeof(kMagic));
+  if (head.size() < sizeof(kMagic) || std::memcmp(head.data(), kMagic, sizeof(kMagic)) != 0)
     throw std::runtime_error(path +
                              ": not a pnpbench network file (bad magic; expected a file written by "
                              "`pnpbench train`)");
+  const std::string bytes = read_file_text(path, "network file", kMaxNetFileBytes);
+  if (bytes.size() < sizeof(kMagic) || std::memcmp(bytes.data(), kMagic, sizeof(kMagic)) != 0)
+    throw std::runtime_error(path + ": the network file changed while it was read");
   Reader r(bytes, path);
   r.bytes(sizeof(kMagic), "magic");
   const uint32_t version = r.get<uint32_t>("version");

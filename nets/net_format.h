@@ -82,8 +82,10 @@ Pose decode_pose(NetArch arch, const float* out, const Problem& problem);
 // protocol's poses, the reference law's outliers and the generic family's cameras stay within 3); in vector
 // mode a direction (dx, dy) of length at most kMaxEvidenceDirection (a unit direction, or (0, 0) for a cell
 // on its keypoint). A learned solver reads only the candidates that carry evidence and refuses a problem with
-// a cluster of none (NetContract::check).
-constexpr double kMaxEvidenceRay = 10, kMaxEvidenceDirection = 1.5;
+// a cluster of none (NetContract::check); in vector mode also a cluster whose candidates' directions are all
+// (0, 0) or all parallel (no two with the sine of their angle above kMinDirectionSine): its lines meet
+// nowhere, so it is no evidence of a point.
+constexpr double kMaxEvidenceRay = 10, kMaxEvidenceDirection = 1.5, kMinDirectionSine = 1e-6;
 bool carries_evidence(const Correspondence& c, const Camera& camera, CorrType type);
 // Whether every candidate of `problem` carries evidence; else the problem without those that do not (its
 // cluster offsets, outlier flags and flat order kept consistent).
@@ -134,8 +136,11 @@ struct NetFile {
   std::string get(const std::string& key) const;  // throws naming the missing key
 };
 constexpr uint32_t kNetFileVersion = 1;
+// The longest network file read_net_file reads: pnpbench's networks and checkpoints take a few megabytes.
+constexpr size_t kMaxNetFileBytes = size_t{256} << 20;
 void write_net_file(const NetFile& file, const std::string& path);
-// Throws std::runtime_error "PATH: ..." for a missing, foreign, truncated, corrupt or newer file.
+// Throws std::runtime_error "PATH: ..." for a missing, foreign, truncated, corrupt or newer file, and for a
+// file longer than kMaxNetFileBytes; the magic is checked before the rest of the file is read.
 NetFile read_net_file(const std::string& path);
 
 }  // namespace pnpbench

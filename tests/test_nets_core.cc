@@ -382,6 +382,38 @@ TEST(NetFormat, TheContractRefusesAnotherSceneNamingBoth) {
   EXPECT_EQ(flat.check(planar), "");
 }
 
+// Issue 38: a vector cluster whose directions are all (0, 0), or all parallel, was "solved" with success:
+// its lines meet nowhere, so it is no evidence of a point, for the grouped and the generic contract alike.
+TEST(NetFormat, AVectorClusterOfNoCrossingDirectionsCarriesNoEvidence) {
+  GeneratorOptions opts;
+  opts.cluster_size = 10;
+  opts.corr_type = CorrType::kVector;
+  const Problem p = generate_problem(opts, 1, 0, 0);
+  for (const NetContract& contract :
+       {make_contract(NetArch::kGrouped, CorrType::kVector, named_scene("paper")),
+        make_contract(NetArch::kGeneric, CorrType::kVector, named_scene("paper"))}) {
+    EXPECT_EQ(contract.check(p), "");
+    Problem zero = p, parallel = p, one_crossing = p;
+    for (int i = p.cluster_begin[2]; i < p.cluster_begin[3]; ++i) {
+      zero.corrs[i].dx = zero.corrs[i].dy = 0;
+      parallel.corrs[i].dx = 1;
+      parallel.corrs[i].dy = 0;
+      one_crossing.corrs[i] = parallel.corrs[i];
+    }
+    // Parallel within 1e-7 rad is parallel still; one direction at a right angle is a point.
+    parallel.corrs[p.cluster_begin[2] + 3].dy = 1e-7;
+    one_crossing.corrs[p.cluster_begin[2] + 5].dx = 0;
+    one_crossing.corrs[p.cluster_begin[2] + 5].dy = 1;
+    EXPECT_EQ(contract.check(zero),
+              "cluster 2 carries no evidence of a point: every direction of its candidates is (0, 0)");
+    EXPECT_EQ(
+        contract.check(parallel),
+        "cluster 2 carries no evidence of a point: the directions of its candidates are all parallel, and "
+        "parallel lines do not meet");
+    EXPECT_EQ(contract.check(one_crossing), "");
+  }
+}
+
 TEST(TrainConfig, MultiStepSchedule) {
   TrainConfig c;
   c.samples = 3200;  // 100 steps of 32
@@ -392,6 +424,24 @@ TEST(TrainConfig, MultiStepSchedule) {
   EXPECT_DOUBLE_EQ(c.lr_at(50), 1e-4);
   EXPECT_DOUBLE_EQ(c.lr_at(80), 1e-5);
   EXPECT_NEAR(c.lr_at(99), 1e-6, 1e-18);
+}
+
+// Issue 38: a weights file of 2 GB of zeros was read whole before "bad magic". The magic is read first, and a
+// file of the right magic but longer than any network is refused by its size, before it is read (both files
+// sparse: they take no disk).
+TEST(NetFormat, AForeignOrHugeFileIsRefusedBeforeItIsRead) {
+  const std::string zeros = testing::temp_path("nets_core_zeros.pnw");
+  const std::string huge = testing::temp_path("nets_core_huge.pnw");
+  { std::ofstream(zeros, std::ios::trunc); }
+  std::filesystem::resize_file(zeros, uintmax_t{2} << 30);
+  expect_error([&] { read_net_file(zeros); }, zeros + ": not a pnpbench network file (bad magic");
+  { std::ofstream(huge, std::ios::trunc) << std::string("PNPBNET\x1a", 8); }
+  std::filesystem::resize_file(huge, kMaxNetFileBytes + 1);
+  expect_error([&] { read_net_file(huge); }, huge + ": " + std::to_string(kMaxNetFileBytes + 1) +
+                                                 " bytes, more than the " + std::to_string(kMaxNetFileBytes) +
+                                                 " a network file may hold");
+  std::filesystem::remove(zeros);
+  std::filesystem::remove(huge);
 }
 
 TEST(NetFormat, DecodesTheProtocolTranslationBox) {
