@@ -79,26 +79,11 @@ std::vector<Eigen::Vector2d> mask_cells(const Scene& scene, const Pose& pose) {
   const Camera& cam = scene.camera;
   const int stride = scene.grid_stride;
   std::vector<Eigen::Vector2d> cells;
-  if (scene.object.shape == ObjectShape::kSphere) {
-    // Rotation-free, and as before scenes (bit for bit): the ray hits the sphere iff its distance to the
-    // centre is at most the radius.
-    const Eigen::Vector3d& centre = pose.t;
-    const double c2 = centre.squaredNorm(), r = scene.object.half_extents.x();
-    for (int v = stride / 2; v < cam.height; v += stride) {
-      for (int u = stride / 2; u < cam.width; u += stride) {
-        const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
-        const double dc = d.dot(centre);
-        if (dc > 0 && c2 - dc * dc / d.squaredNorm() <= r * r) cells.emplace_back(u, v);
-      }
-    }
-    return cells;
-  }
-  // The camera centre and each ray in the object frame.
-  const Eigen::Matrix3d Rt = pose.R.transpose();
-  const Eigen::Vector3d origin = -(Rt * pose.t);
   // Only the cells inside the image rectangle of the object's bounding box can be hit (the object lies in
   // its box, and with the box in front of the camera the box's image lies within that of its corners), so
-  // the scan skips the others: the same cells in the same order, without testing the whole grid.
+  // the scan skips the others: the same cells in the same order, without testing the whole grid. A pose
+  // that puts the object beside the image then costs nothing, however large the grid (a scene whose object
+  // is never in view ends in the redraw limit at once, not after 10^4 scans of the whole image).
   const Eigen::Vector3d& h = scene.object.half_extents;
   double u_lo = 0, u_hi = cam.width, v_lo = 0, v_hi = cam.height;
   bool bounded = true;
@@ -128,6 +113,23 @@ std::vector<Eigen::Vector2d> mask_cells(const Scene& scene, const Pose& pose) {
     const int i = lo <= stride / 2 ? 0 : static_cast<int>(std::ceil((lo - stride / 2) / stride));
     return i * stride + stride / 2;
   };
+  if (scene.object.shape == ObjectShape::kSphere) {
+    // Rotation-free, and as before scenes (bit for bit): the ray hits the sphere iff its distance to the
+    // centre is at most the radius.
+    const Eigen::Vector3d& centre = pose.t;
+    const double c2 = centre.squaredNorm(), r = scene.object.half_extents.x();
+    for (int v = first(v_lo); v < cam.height && v <= v_hi; v += stride) {
+      for (int u = first(u_lo); u < cam.width && u <= u_hi; u += stride) {
+        const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
+        const double dc = d.dot(centre);
+        if (dc > 0 && c2 - dc * dc / d.squaredNorm() <= r * r) cells.emplace_back(u, v);
+      }
+    }
+    return cells;
+  }
+  // The camera centre and each ray in the object frame.
+  const Eigen::Matrix3d Rt = pose.R.transpose();
+  const Eigen::Vector3d origin = -(Rt * pose.t);
   for (int v = first(v_lo); v < cam.height && v <= v_hi; v += stride) {
     for (int u = first(u_lo); u < cam.width && u <= u_hi; u += stride) {
       const Eigen::Vector3d d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1.0);
@@ -215,7 +217,10 @@ Problem generate_problem(const GeneratorOptions& options, uint64_t seed, uint64_
       }
       if (++p.mask_redraws >= options.max_redraws)
         throw std::runtime_error("generator: no pose with at least " + std::to_string(m) +
-                                 " mask cells after " + std::to_string(options.max_redraws) + " draws");
+                                 " mask cells after " + std::to_string(options.max_redraws) +
+                                 " draws: the object is out of view or too small in the image at the "
+                                 "scene's poses (scene.pose.translation_min and translation_max, "
+                                 "scene.camera, cluster_size)");
     }
   } else {
     p.cam_from_obj = draw_pose(scene, rng);

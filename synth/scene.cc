@@ -1,12 +1,15 @@
 #include "synth/scene.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
+#include "synth/generator.h"
 #include "synth/rng.h"
 
 namespace pnpbench {
@@ -52,6 +55,13 @@ E parse_name(const Names<E> (&names)[N], const std::string& s, const std::string
 }
 
 std::string num(double v) { return toml_number(v); }
+
+// A number in a message: 6 significant digits.
+std::string short_num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 std::string vec(const Eigen::Vector3d& v) {
   return "[" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + "]";
@@ -104,6 +114,28 @@ std::string keypoints_error(const std::vector<Eigen::Vector3d>& kps) {
       if (kps[i] == kps[j])
         return "scene.keypoints: keypoints " + std::to_string(i) + " and " + std::to_string(j) +
                " are the same point " + vec(kps[i]);
+  // Keypoints that no camera resolves: at a vanishing scale, two of them as good as one point (relative to
+  // the set's span), or all on one line, about which the pose's rotation is free.
+  double span = 0;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) span = std::max(span, (kps[i] - kps[j]).stableNorm());
+  if (!(span >= kMinKeypointSpan))
+    return "scene.keypoints: the keypoints span " + short_num(span) +
+           ", less than 1e-6 (object units): too small to be resolved";
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if ((kps[i] - kps[j]).stableNorm() <= kKeypointTolerance * span)
+        return "scene.keypoints: keypoints " + std::to_string(i) + " and " + std::to_string(j) + " are " +
+               short_num((kps[i] - kps[j]).stableNorm()) + " apart, within 1e-9 of the keypoints' span " +
+               short_num(span) + ": one point twice";
+  Eigen::MatrixXd centred(n, 3);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& k : kps) mean += k / n;
+  for (int i = 0; i < n; ++i) centred.row(i) = (kps[i] - mean).transpose();
+  const Eigen::Vector3d sv = Eigen::JacobiSVD<Eigen::MatrixXd>(centred).singularValues();
+  if (!(sv[1] > kKeypointTolerance * sv[0]))
+    return "scene.keypoints: the keypoints lie on one line (within 1e-9 of their span): no pose is "
+           "determined by collinear points";
   return "";
 }
 
@@ -285,13 +317,18 @@ std::string Scene::check() const {
   err = keypoints_error(keypoints);
   if (!err.empty()) return err;
   const Camera& c = camera;
-  if (!(c.fx > 0) || !std::isfinite(c.fx)) return "scene.camera.fx must be a finite number > 0";
-  if (!(c.fy > 0) || !std::isfinite(c.fy)) return "scene.camera.fy must be a finite number > 0";
-  if (!std::isfinite(c.cx)) return "scene.camera.cx must be a finite number";
-  if (!std::isfinite(c.cy)) return "scene.camera.cy must be a finite number";
-  constexpr int kMaxPixels = 100000;
-  if (c.width < 1 || c.width > kMaxPixels) return "scene.camera.width must be an integer from 1 to 100000";
-  if (c.height < 1 || c.height > kMaxPixels) return "scene.camera.height must be an integer from 1 to 100000";
+  // A focal length of 1e308 px overflows every projection, one below a pixel sees nearly a half-space.
+  const auto focal = [](double f) { return f >= kMinFocalPx && f <= kMaxFocalPx; };
+  const std::string focal_range = "a number from 1 to 1e7 (pixels)";
+  if (!focal(c.fx)) return "scene.camera.fx " + short_num(c.fx) + " must be " + focal_range;
+  if (!focal(c.fy)) return "scene.camera.fy " + short_num(c.fy) + " must be " + focal_range;
+  if (!(std::abs(c.cx) <= kMaxFocalPx)) return "scene.camera.cx must be a number of at most 1e7 in size";
+  if (!(std::abs(c.cy) <= kMaxFocalPx)) return "scene.camera.cy must be a number of at most 1e7 in size";
+  if (c.width < kMinImageSide || c.width > kMaxImageSide || c.height < kMinImageSide ||
+      c.height > kMaxImageSide)
+    return "scene.camera.width and height must be integers from " + std::to_string(kMinImageSide) + " to " +
+           std::to_string(kMaxImageSide) + " (pixels), got " + std::to_string(c.width) + " x " +
+           std::to_string(c.height);
   if (!finite(t_min) || !finite(t_max) || t_min.cwiseAbs().maxCoeff() > kMaxSize ||
       t_max.cwiseAbs().maxCoeff() > kMaxSize)
     return "scene.pose.translation_min and translation_max must be finite numbers of at most 1e6";
@@ -311,6 +348,14 @@ std::string Scene::check() const {
   if (grid_stride < 1 || grid_stride > std::min(c.width, c.height))
     return "scene.cells.stride must be an integer from 1 to the smaller image side (" +
            std::to_string(std::min(c.width, c.height)) + ")";
+  if (cells == CellLaw::kMask) {
+    const int64_t grid = grid_cell_count(c.width, c.height, grid_stride);
+    if (grid > kMaxMaskCells)
+      return "scene.camera.width x height (" + std::to_string(c.width) + " x " + std::to_string(c.height) +
+             ") at scene.cells.stride " + std::to_string(grid_stride) + " makes a grid of " +
+             std::to_string(grid) + " cells, more than the " + std::to_string(kMaxMaskCells) +
+             " a silhouette mask may hold: a larger stride or a smaller image";
+  }
   return "";
 }
 

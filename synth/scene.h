@@ -62,6 +62,18 @@ struct KeypointSpec {
   int rows = 3, cols = 3;
 };
 constexpr int kMinKeypoints = 4, kMaxKeypoints = 64;
+// Keypoints a scene accepts: spanning at least kMinKeypointSpan (object units), no two within
+// kKeypointTolerance of that span, and not all on one line (the second singular value of the centred set
+// above kKeypointTolerance times the first). No PnP solves a pose from fewer distinct, non-collinear points.
+constexpr double kMinKeypointSpan = 1e-6, kKeypointTolerance = 1e-9;
+// The camera a scene accepts: fx and fy in [kMinFocalPx, kMaxFocalPx], |cx| and |cy| at most kMaxFocalPx,
+// each image side in [kMinImageSide, kMaxImageSide] pixels (an image of a few pixels has no cells to tell
+// keypoints apart by).
+constexpr double kMinFocalPx = 1, kMaxFocalPx = 1e7;
+constexpr int kMinImageSide = 8, kMaxImageSide = 100000;
+// The most cells of the grid a mask scene (CellLaw::kMask) may have (its image at its stride): the
+// silhouette mask of a pose holds up to that many cells, 16 bytes each.
+constexpr int64_t kMaxMaskCells = 4000000;
 constexpr int kFarthestCandidates = 4096;
 
 // The keypoints of `spec` on `object`. Throws std::invalid_argument for a law the object has no keypoints

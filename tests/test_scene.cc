@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -315,12 +316,51 @@ TEST(Scene, EveryBadValueIsNamed) {
       {"[scene]\npreset = \"cube\"\n", "key 'scene.preset': unknown scene 'cube'"},
       {"preset = \"planar\"\n[scene]\n", "either as 'preset' or as a [scene] table"},
       {"preset = \"cube\"\n", "unknown scene 'cube' (expected 'paper', 'reference', 'planar')"},
+      // Issue 38: scenes that no PnP solves, refused when read, not problem by problem.
+      {"[scene.keypoints]\nlaw = \"list\"\npoints = [[0, 0, 0], [1, 1, 1], [2, 2, 2], [-1, -1, -1.0]]\n",
+       "scene.keypoints: the keypoints lie on one line (within 1e-9 of their span)"},
+      {"[scene.keypoints]\nlaw = \"list\"\npoints = [[0, 0, 0], [1e-15, 0, 0], [0, 1, 0], [0, 0, 1.0]]\n",
+       "scene.keypoints: keypoints 0 and 1 are 1e-15 apart, within 1e-9 of the keypoints' span 1.41421: one "
+       "point twice"},
+      {"[scene.keypoints]\nlaw = \"list\"\npoints = [[0, 0, 0], [1e-300, 0, 0], [0, 1e-300, 0], [0, 0, "
+       "1e-300]]\n",
+       "scene.keypoints: the keypoints span 1.41421e-300, less than 1e-6 (object units)"},
+      {"[scene.camera]\nfx = 1e308\n", "scene.camera.fx 1e+308 must be a number from 1 to 1e7 (pixels)"},
+      {"[scene.camera]\nfy = 0.5\n", "scene.camera.fy 0.5 must be a number from 1 to 1e7 (pixels)"},
+      {"[scene.camera]\nwidth = 1\nheight = 1\n",
+       "scene.camera.width and height must be integers from 8 to 100000 (pixels), got 1 x 1"},
+      {"[scene.camera]\nwidth = 100000\nheight = 100000\n",
+       "scene.camera.width x height (100000 x 100000) at scene.cells.stride 8 makes a grid of 156250000 "
+       "cells, "
+       "more than the 4000000 a silhouette mask may hold"},
   };
   for (const auto& c : cases) {
     const std::string e = parse_error(c.toml);
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.toml << "\n gave: " << e;
   }
 }
+// Issue 38: an object never in view scanned the whole grid at every one of its 10^4 pose draws (10^10 cells
+// on a large image: a hang). The scan covers the object's image only, so the redraw limit comes at once.
+TEST(Scene, AnObjectNeverInViewFailsAtOnceWhateverTheImage) {
+  for (const char* shape : {"[scene.object]\nshape = \"sphere\"\nradius = 1\n",
+                            "[scene.object]\nshape = \"box\"\nhalf_extents = [1, 1, 1]\n"}) {
+    const SweepConfig c = parse(std::string(shape) +
+                                "[scene.camera]\nwidth = 16000\nheight = 16000\ncx = 8000\ncy = 8000\n"
+                                "[scene.pose]\ntranslation_min = [1000, 1000, 5]\ntranslation_max = [1000, "
+                                "1000, 6]\n");
+    const auto start = std::chrono::steady_clock::now();
+    try {
+      generate_problem(c.level(0), c.seed, 0, 0);
+      ADD_FAILURE() << "a problem of an object never in view";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("mask cells after 10000 draws: the object is out of view"),
+                std::string::npos)
+          << e.what();
+    }
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 5.0) << shape;
+  }
+}
+
 // Issue 27: the family a generic network trains on draws complete, valid scenes: every shape, camera, cell
 // and outlier law of its lists, the keypoints' diameter in the scale range, the translation box in units of
 // it, planes front-facing; a pure function of the seed.
