@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <climits>
@@ -295,10 +296,54 @@ void write_file_atomically(const std::string& path, const std::string& text) {
   file.commit();
 }
 
+namespace {
+
+// Where writing `path` would put the file: every symbolic link followed, a dangling one too (AtomicFile
+// creates the file it names once another output has made its target exist), then made absolute with "." and
+// ".." resolved. Bounded like the system's own resolution (ELOOP after 40 links).
+fs::path resolved_output_path(const std::string& path) {
+  std::error_code ec;
+  fs::path p = fs::absolute(path, ec);
+  for (int hops = 0; hops < 40 && fs::is_symlink(fs::symlink_status(p, ec)); ++hops) {
+    const fs::path target = fs::read_symlink(p, ec);
+    if (ec) break;
+    p = target.is_absolute() ? target : p.parent_path() / target;
+  }
+  return fs::weakly_canonical(p, ec).lexically_normal();
+}
+
+}  // namespace
+
+std::string lock_path_of(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_symlink(fs::symlink_status(path, ec))) return path + ".lock";
+  return resolved_output_path(path).string() + ".lock";
+}
+
 bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
+  const bool a_exists = fs::exists(a, ec), b_exists = fs::exists(b, ec);
+  if (a_exists != b_exists) return false;
+  if (!a_exists) return resolved_output_path(a) == resolved_output_path(b);
   const bool same = fs::equivalent(a, b, ec);
   return !ec && same;
+}
+
+void refuse_shared_outputs(const std::vector<std::pair<std::string, std::string>>& outputs) {
+  const auto written_in_place = [](const std::string& path) {
+    struct stat st;
+    return descriptor_of(path) >= 0 || names_a_descriptor(path) ||
+           (stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode));
+  };
+  for (size_t j = 1; j < outputs.size(); ++j) {
+    const auto& [what, path] = outputs[j];
+    if (path.empty() || written_in_place(path)) continue;
+    for (size_t i = 0; i < j; ++i)
+      if (!outputs[i].second.empty() && same_file(outputs[i].second, path))
+        throw std::invalid_argument(what + " " + quoted_excerpt(path) + " is the file " + outputs[i].first +
+                                    " " + quoted_excerpt(outputs[i].second) +
+                                    ": one output would replace the other");
+  }
 }
 
 void refuse_output_over_input(const std::string& out, const std::string& out_what, const std::string& in,
@@ -316,12 +361,125 @@ std::string file_name_error(const std::string& name) {
   return control_character_error(name, "a name");
 }
 
-std::string read_file_text(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open " + what);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+namespace {
+
+// A descriptor of `path` opened for reading, or -1 with *error saying why: O_NONBLOCK, so that a FIFO is
+// refused at once instead of waiting for a writer; anything but a regular file is refused.
+int open_input(const std::string& path, std::string* error) {
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+  if (fd < 0) {
+    *error = std::strerror(errno);
+    return -1;
+  }
+  struct stat st;
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    const bool dir = S_ISDIR(st.st_mode);
+    close(fd);
+    *error = dir ? "is a directory" : "is not a regular file (a FIFO, a device or a socket): give a file";
+    return -1;
+  }
+  fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  return fd;
+}
+
+constexpr char kUtf8Bom[] = "\xEF\xBB\xBF";
+
+}  // namespace
+
+std::string input_file_error(const std::string& path) {
+  std::string error;
+  const int fd = open_input(path, &error);
+  if (fd >= 0) close(fd);
+  return error;
+}
+
+LineReader::LineReader(const std::string& path, const std::string& what) : path_(path), what_(what) {
+  std::string error;
+  fd_ = open_input(path, &error);
+  if (fd_ < 0) throw std::runtime_error(path + ": cannot open " + what + ": " + error);
+}
+
+LineReader::~LineReader() {
+  if (fd_ >= 0) close(fd_);
+}
+
+bool LineReader::next(std::string* line) {
+  constexpr size_t kChunk = 1 << 16;
+  for (;;) {
+    const size_t newline = buf_.find('\n', begin_);
+    const bool last = newline == std::string::npos && eof_ && begin_ < buf_.size();
+    if (newline != std::string::npos || last) {
+      const size_t end = last ? buf_.size() : newline;
+      if (end - begin_ > kMaxLineBytes) break;
+      line->assign(buf_, begin_, end - begin_);
+      begin_ = last ? buf_.size() : newline + 1;
+      if (++line_no_ == 1 && line->compare(0, 3, kUtf8Bom) == 0) line->erase(0, 3);
+      return true;
+    }
+    if (eof_) return false;
+    if (buf_.size() - begin_ > kMaxLineBytes) break;
+    buf_.erase(0, begin_);
+    begin_ = 0;
+    const size_t have = buf_.size();
+    buf_.resize(have + kChunk);
+    ssize_t n;
+    do {
+      n = ::read(fd_, &buf_[have], kChunk);
+    } while (n < 0 && errno == EINTR);
+    if (n < 0) {
+      const int error = errno;
+      buf_.resize(have);
+      throw std::runtime_error(path_ + ":" + std::to_string(line_no_ + 1) + ": read error: " +
+                               std::strerror(error) + " (the " + what_ + " was not read to its end)");
+    }
+    buf_.resize(have + static_cast<size_t>(n));
+    eof_ = n == 0;
+  }
+  throw std::runtime_error(path_ + ":" + std::to_string(line_no_ + 1) + ": a line longer than " +
+                           std::to_string(kMaxLineBytes) + " bytes: no line of a " + what_ +
+                           " is that long (is it one?)");
+}
+
+namespace {
+
+// Up to `limit` bytes of `path` (the whole file when it is shorter); a file longer than `max_bytes` is
+// refused before any of it is read.
+std::string read_input(const std::string& path, const std::string& what, size_t limit, size_t max_bytes) {
+  std::string error;
+  const int fd = open_input(path, &error);
+  if (fd < 0) throw std::runtime_error(path + ": cannot open " + what + ": " + error);
+  struct stat st;
+  if (fstat(fd, &st) == 0 && static_cast<uint64_t>(st.st_size) > max_bytes) {
+    close(fd);
+    throw std::runtime_error(path + ": " + std::to_string(st.st_size) + " bytes, more than the " +
+                             std::to_string(max_bytes) + " a " + what + " may hold");
+  }
+  std::string out;
+  char buf[1 << 16];
+  while (out.size() < limit) {
+    const ssize_t n = ::read(fd, buf, std::min(sizeof buf, limit - out.size()));
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int e = errno;
+      close(fd);
+      throw std::runtime_error(path + ": read error: " + std::strerror(e) + " (the " + what +
+                               " was not read to its end)");
+    }
+    if (n == 0) break;
+    out.append(buf, static_cast<size_t>(n));
+  }
+  close(fd);
+  return out;
+}
+
+}  // namespace
+
+std::string read_file_text(const std::string& path, const std::string& what, size_t max_bytes) {
+  return read_input(path, what, SIZE_MAX, max_bytes);
+}
+
+std::string read_file_head(const std::string& path, const std::string& what, size_t n) {
+  return read_input(path, what, n, SIZE_MAX);
 }
 
 }  // namespace pnpbench

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/file_io.h"
 #include "common/parse.h"
 #include "experiments/config.h"
 #include "experiments/csv.h"
@@ -140,31 +141,31 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
   std::set<int> shards_seen;
   int shard_count = 0;
   for (const std::string& path : paths) {
-    std::ifstream in(path);
-    if (!in) throw std::runtime_error(path + ": cannot open part file");
+    LineReader in(path, "part file");
     std::string line;
     int line_no = 0;
     auto fail = [&](const std::string& what) {
       return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
     };
     line_no = 1;
-    if (std::getline(in, line) && line == kPartMagicV1)
+    const bool first = in.next(&line);
+    if (first && line == kPartMagicV1)
       throw fail(
           "a version 1 part file, from before parts carried a checksum of their rows: run its shard again "
           "(`pnpbench sweep --shard K/N`) with this build");
-    if (!in || line != kPartMagic)
+    if (!first || line != kPartMagic)
       throw fail("not a pnpbench sweep part file (written by `pnpbench sweep --shard K/N`)");
     LineChecksum sum;
     sum.add(line);
     ++line_no;
-    if (!std::getline(in, line) || line.rfind(kChecksumPrefix, 0) != 0)
+    if (!in.next(&line) || line.rfind(kChecksumPrefix, 0) != 0)
       throw fail("expected the line '" + std::string(kChecksumPrefix) + "HEX'");
     const std::string checksum = line.substr(std::string(kChecksumPrefix).size());
     std::map<std::string, std::string> header;
     std::vector<std::string> note_lines;
     std::vector<std::string> digest_lines;
     std::string toml;
-    while (std::getline(in, line)) {
+    while (in.next(&line)) {
       ++line_no;
       sum.add(line);
       if (line.rfind("#config ", 0) == 0 || line == "#config") {
@@ -267,7 +268,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     std::vector<std::pair<size_t, size_t>> where;  // (solver, level) of each row
     std::vector<SampleResult> rows;
     std::string row_error;
-    while (std::getline(in, line)) {
+    while (in.next(&line)) {
       ++line_no;
       sum.add(line);
       if (!row_error.empty() || line.empty()) continue;
@@ -312,9 +313,15 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.results[where[i].first][where[i].second].push_back(rows[i]);
   }
   if (static_cast<int>(shards_seen.size()) != shard_count) {
+    // The first few and the count: a part of shard 1/2147483647 misses two billion, too many to list.
+    constexpr int kNamed = 5;
+    const int64_t missing_count =
+        static_cast<int64_t>(shard_count) - static_cast<int64_t>(shards_seen.size());
     std::string missing;
-    for (int k = 1; k <= shard_count; ++k)
-      if (!shards_seen.count(k)) missing += (missing.empty() ? "" : ", ") + std::to_string(k);
+    int named = 0;
+    for (int k = 1; k <= shard_count && named < kNamed; ++k)
+      if (!shards_seen.count(k)) missing += (named++ == 0 ? "" : ", ") + std::to_string(k);
+    if (missing_count > kNamed) missing += ", ... (" + std::to_string(missing_count) + " shards in all)";
     throw std::runtime_error("merge: missing shard(s) " + missing + " of " + std::to_string(shard_count));
   }
   for (auto& per_solver : merged.results)

@@ -11,6 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "common/file_io.h"
 #include "common/parse.h"
 #include "experiments/csv.h"
 #include "experiments/metrics.h"
@@ -152,8 +153,7 @@ void write_problems_csv(const std::vector<ProblemRecord>& problems, const std::s
 }
 
 std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open problems file");
+  LineReader in(path, "problems file");
   std::vector<ProblemRecord> out;
   std::map<long long, size_t> seen;
   // Per problem under construction: the cluster of each correspondence, to build the offsets.
@@ -189,7 +189,7 @@ std::vector<ProblemRecord> read_problems_csv(const std::string& path) {
 
   std::string line;
   int line_no = 0;
-  while (std::getline(in, line)) {
+  while (in.next(&line)) {
     ++line_no;
     if (line_no == 1 && line.rfind(kProblemsMagicV2, 0) == 0) version = Version::kV2;
     if (line_no == 1 && line.rfind(kProblemsMagicV1, 0) == 0) version = Version::kV1;
@@ -326,8 +326,7 @@ void write_estimates_csv(const std::vector<ProblemRecord>& problems, const std::
 }
 
 std::vector<EstimateRecord> read_estimates_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open estimates file");
+  LineReader in(path, "estimates file");
   static const std::vector<std::string> kPose = {"r00", "r01", "r02", "r10", "r11", "r12",
                                                  "r20", "r21", "r22", "t0",  "t1",  "t2"};
   static const std::vector<std::string> kErrors = {"err3d", "err2d_px", "rot_deg", "trans_pct"};
@@ -348,7 +347,7 @@ std::vector<EstimateRecord> read_estimates_csv(const std::string& path) {
     throw std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
   };
   constexpr double kMax = std::numeric_limits<double>::max();
-  while (std::getline(in, line)) {
+  while (in.next(&line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;

@@ -289,8 +289,7 @@ std::string join_errors_csv(const std::vector<std::string>& texts) {
 }
 
 SummaryTable read_summary_csv(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open summary CSV");
+  LineReader in(path, "summary CSV");
   SummaryTable table;
   table.path = path;
   std::string line;
@@ -299,7 +298,7 @@ SummaryTable read_summary_csv(const std::string& path) {
     return std::runtime_error(path + ":" + std::to_string(line_no) + ": " + what);
   };
   bool ok = true;
-  while (std::getline(in, line)) {
+  while (in.next(&line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;
@@ -318,7 +317,7 @@ SummaryTable read_summary_csv(const std::string& path) {
 
   std::set<SummaryKey, SummaryKeyLess> keys;
   bool swept_given = seen.count("swept") > 0;
-  while (std::getline(in, line)) {
+  while (in.next(&line)) {
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty() || line[0] == '#') continue;

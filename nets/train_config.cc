@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <limits>
 #include <set>
 #include <sstream>
@@ -168,16 +167,9 @@ std::string TrainConfig::check() const {
   for (double v : val_noise_px)
     if (!(v >= 0) || !std::isfinite(v)) return "val_noise_px must hold finite numbers >= 0";
   if (out.empty() || log.empty() || checkpoint.empty()) return "out, log and checkpoint must name files";
-  // Three different files: the run writes all three, and one must never replace another.
-  const auto same = [](const std::string& a, const std::string& b) {
-    std::error_code ec;
-    const auto canonical = [&](const std::string& p) {
-      return std::filesystem::weakly_canonical(std::filesystem::absolute(p, ec), ec);
-    };
-    return a == b || canonical(a) == canonical(b);
-  };
-
-  if (same(out, log) || same(out, checkpoint) || same(log, checkpoint))
+  // Three different files by any spelling or link (same_file): the run writes all three, and one must never
+  // replace another.
+  if (same_file(out, log) || same_file(out, checkpoint) || same_file(log, checkpoint))
     return "out, log and checkpoint must be three different files (out = '" + out + "', log = '" + log +
            "', checkpoint = '" + checkpoint + "')";
   GeneratorOptions g;

@@ -125,6 +125,18 @@ TEST(Cli, UsageErrorsAreOneLineAndExit2) {
        "--config given 2 times; it takes one value"},
       {"score --problems " + ok + " --estimates " + ok + " --estimates " + ok + " --out " + tmp("x.csv"),
        "--estimates given 2 times; it takes one value"},
+      // Issue 38: every single-valued option and flag, not some; an empty value is no default.
+      {"sweep --config " + ok + " --threads 1 --threads 2 --out " + tmp("x.csv"),
+       "--threads given 2 times; it takes one value"},
+      {"sweep --config " + ok + " --quiet --quiet --out " + tmp("x.csv"),
+       "--quiet given 2 times; it takes one value"},
+      {"sweep --config " + ok + " --seed 1 --seed 1 --out " + tmp("x.csv"),
+       "--seed given 2 times; it takes one value"},
+      {"sweep --config " + ok + " --out ''", "--out: an empty value ('') is not one"},
+      {"sweep --config " + ok + " --shard '' --out " + tmp("x.csv"),
+       "--shard: an empty value ('') is not one"},
+      {"reproduce --out-dir ''", "--out-dir: an empty value ('') is not one"},
+      {"merge --out " + tmp("x.csv") + " --errors '' " + ok, "--errors: an empty value ('') is not one"},
   };
   for (const Case& c : cases) {
     const Result r = run(c.args);
@@ -443,6 +455,42 @@ TEST_F(ProblemFiles, AnOutputThatIsAnInputIsRefused) {
   std::filesystem::remove(longest);
   expect_error(run("sweep --quiet --config " + tmp("g.toml") + " --out " + dir + "/" + std::string(256, 'n')),
                "is longer than the file system's limit of 255 bytes");
+}
+
+// Issue 38: a byte-order mark (a spreadsheet's CSV) was "unknown record '<invisible>camera'"; a line beyond
+// any problems file's in the middle of one ended the file; a FIFO named as an input waited for a writer.
+TEST_F(ProblemFiles, AByteOrderMarkIsSkippedAndALongLineOrAFifoIsRefused) {
+  const std::string bom = "\xEF\xBB\xBF";
+  write(tmp("bom.csv"), bom + problems_);
+  const Result solved =
+      run("solve --solver ransac-epnp --in " + tmp("bom.csv") + " --out " + tmp("bom_e.csv"));
+  ASSERT_EQ(solved.rc, 0) << solved.out;
+  EXPECT_NE(solved.out.find("wrote 6 estimates"), std::string::npos) << solved.out;
+  write(tmp("bom_e2.csv"), bom + file_contents(tmp("bom_e.csv")));
+  const Result scored = run("score --problems " + tmp("bom.csv") + " --estimates " + tmp("bom_e2.csv") +
+                            " --out " + tmp("bom_s.csv"));
+  ASSERT_EQ(scored.rc, 0) << scored.out;
+  write(tmp("bom_s2.csv"), bom + file_contents(tmp("bom_s.csv")));
+  EXPECT_EQ(run("compare " + tmp("bom_s2.csv") + " " + tmp("bom_s.csv")).rc, 0);
+  write(tmp("bom.toml"), bom + kConfig);
+  EXPECT_EQ(
+      run("sweep --quiet --config " + tmp("bom.toml") + " --samples 2 --out " + tmp("bom_sweep.csv")).rc, 0);
+
+  std::string longer = problems_;
+  longer.insert(longer.find("\ncorr,") + 1, "# " + std::string(size_t{17} << 20, 'x') + "\n");
+  write(tmp("long.csv"), longer);
+  expect_error(run("solve --solver ransac-epnp --in " + tmp("long.csv") + " --out " + tmp("long_e.csv")),
+               "a line longer than 16777216 bytes: no line of a problems file is that long");
+  EXPECT_FALSE(std::filesystem::exists(tmp("long_e.csv")));
+
+  const std::string fifo = tmp("fifo.csv");
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  expect_error(run("solve --solver ransac-epnp --in " + fifo + " --out " + tmp("fifo_e.csv"), "timeout 20"),
+               fifo + ": cannot open problems file: is not a regular file (a FIFO, a device or a socket)");
+  expect_error(run("sweep --quiet --config " + fifo, "timeout 20"),
+               fifo + ": cannot open config file: is not a regular file");
+  std::filesystem::remove(fifo);
 }
 
 bool is_char_device(const std::string& path) {
@@ -768,6 +816,14 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   expect_error(run("merge --out " + tmp("m2.csv") + " " + tmp("p1.csv") + " " + tmp("p2.csv")),
                "missing shard(s) 3");
   expect_error(run("merge --out " + tmp("m3.csv") + " " + tmp("t1.csv")), "not a pnpbench sweep part file");
+  // Issue 38: the list of the 2147483646 shards missing beside 1/2147483647 took about 23 GB; the count and
+  // the first few take nothing (here under a 4 GiB cap on the address space).
+  ASSERT_EQ(run(cfg + " --shard 1/2147483647 --out " + tmp("p_huge.csv")).rc, 0);
+  const Result huge = run("merge --out " + tmp("m4.csv") + " " + tmp("p_huge.csv"), "ulimit -v 4194304;");
+  EXPECT_EQ(huge.out,
+            "pnpbench: error: merge: missing shard(s) 2, 3, 4, 5, 6, ... (2147483646 shards in all) of "
+            "2147483647\n");
+  EXPECT_EQ(huge.rc, 1);
 }
 
 // Some of a sweep's solvers redone (`sweep --solver`, whole or sharded) and joined with the rest (`join`):
@@ -842,6 +898,39 @@ TEST(Cli, PerProblemErrorsAreTheSameWhateverTheSplit) {
                "would destroy the input");
   expect_error(run(cfg + " --out " + tmp("e3.csv") + " --errors " + tmp("err.toml")),
                "would destroy the input");
+}
+
+// Issue 38: `--out s.csv --errors s.csv` wrote the errors over the summary (exit 0); so did a link between
+// the two, and the same in `merge`. Refused before any work, whether the file exists yet or not.
+TEST(Cli, TwoOutputsOfOneCommandAreNeverOneFile) {
+  write(tmp("two.toml"), kConfig);
+  const std::string cfg = "sweep --quiet --config " + tmp("two.toml");
+  const std::string s = tmp("two_s.csv");
+  std::filesystem::remove(s);
+  expect_error(run(cfg + " --out " + s + " --errors " + s), "is the file --out");
+  EXPECT_FALSE(std::filesystem::exists(s)) << "nothing written";
+  // A link made before its target exists (dangling), and then one to a file that does.
+  const std::string link = tmp("two_link.csv");
+  std::filesystem::remove(link);
+  std::filesystem::create_symlink(s, link);
+  expect_error(run(cfg + " --out " + s + " --errors " + link), "one output would replace the other");
+  EXPECT_FALSE(std::filesystem::exists(s));
+  ASSERT_EQ(run(cfg + " --out " + s).rc, 0);
+  const std::string summary = file_contents(s);
+  expect_error(run(cfg + " --out " + link + " --errors " + s), "--errors '" + s + "' is the file --out");
+  EXPECT_EQ(file_contents(s), summary);
+  ASSERT_EQ(run(cfg + " --shard 1/1 --out " + tmp("two_p.csv")).rc, 0);
+  const std::string m = tmp("two_m.csv");
+  std::filesystem::remove(m);
+  expect_error(run("merge --out " + m + " --errors " + m + " " + tmp("two_p.csv")), "is the file --out");
+  const std::string other_spelling =
+      std::filesystem::path(s).parent_path().string() + "/./" + std::filesystem::path(s).filename().string();
+  expect_error(run("merge --out " + link + " --errors " + other_spelling + " " + tmp("two_p.csv")),
+               "is the file --out");
+  EXPECT_FALSE(std::filesystem::exists(m));
+  EXPECT_EQ(file_contents(s), summary);
+  // What is written in place, not replaced, may take both.
+  EXPECT_EQ(run(cfg + " --out /dev/null --errors /dev/null").rc, 0);
 }
 
 TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {

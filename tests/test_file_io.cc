@@ -137,6 +137,74 @@ TEST(SameFile, SeesThroughSpellingsAndLinks) {
             }).find("is the file --in"),
             std::string::npos);
   EXPECT_NO_THROW(refuse_output_over_input(dir + "/new.csv", "--out", dir + "/a.csv", "--in"));
+  // Files yet to be written: one by its spelling, and by a dangling link that leads to it.
+  fs::create_symlink("new.csv", dir + "/dangling.csv");
+  EXPECT_TRUE(same_file(dir + "/new.csv", dir + "/sub/../new.csv"));
+  EXPECT_TRUE(same_file(dir + "/dangling.csv", dir + "/new.csv"));
+  EXPECT_FALSE(same_file(dir + "/new.csv", dir + "/other.csv"));
+  EXPECT_NE(error_of([&] {
+              refuse_shared_outputs({{"--out", dir + "/new.csv"}, {"--errors", dir + "/dangling.csv"}});
+            }).find("--errors '" + dir + "/dangling.csv' is the file --out"),
+            std::string::npos);
+  EXPECT_NO_THROW(refuse_shared_outputs({{"--out", dir + "/new.csv"}, {"--errors", dir + "/other.csv"}}));
+  EXPECT_NO_THROW(refuse_shared_outputs({{"--out", "/dev/null"}, {"--errors", "/dev/null"}}));
+  EXPECT_EQ(lock_path_of(dir + "/dangling.csv"), (fs::weakly_canonical(dir) / "new.csv.lock").string());
+  EXPECT_EQ(lock_path_of(dir + "/a.csv"), dir + "/a.csv.lock");
+}
+
+// Issue 38: a read that failed ended the file (a 2.2 GB line in the middle of a problems file solved half
+// of it with exit 0), a FIFO named as an input waited for a writer, a byte-order mark was a field's first
+// bytes. Every reader of text goes through LineReader.
+TEST(LineReader, ReadsLinesAndRefusesWhatIsNoFileOfLines) {
+  const std::string dir = fresh_dir("lines");
+  write_file_atomically(dir + "/bom.csv",
+                        "\xEF\xBB\xBF"
+                        "camera,0\r\nlast");
+  LineReader in(dir + "/bom.csv", "problems file");
+  std::string line;
+  ASSERT_TRUE(in.next(&line));
+  EXPECT_EQ(line, "camera,0\r") << "the mark skipped, the carriage return kept";
+  ASSERT_TRUE(in.next(&line));
+  EXPECT_EQ(line, "last");
+  EXPECT_EQ(in.line_no(), 2);
+  EXPECT_FALSE(in.next(&line));
+  // A mark that is not at the start of the file is the line's.
+  write_file_atomically(dir + "/late.csv", "a\n\xEF\xBB\xBF\n");
+  LineReader late(dir + "/late.csv", "x");
+  ASSERT_TRUE(late.next(&line) && late.next(&line));
+  EXPECT_EQ(line, "\xEF\xBB\xBF");
+  // One line longer than the limit, between two short ones: an error at its line, never the end.
+  write_file_atomically(dir + "/long.csv", "a\n" + std::string(kMaxLineBytes + 1, 'x') + "\nb\n");
+  LineReader long_line(dir + "/long.csv", "problems file");
+  ASSERT_TRUE(long_line.next(&line));
+  EXPECT_EQ(error_of([&] { long_line.next(&line); }),
+            dir + "/long.csv:2: a line longer than " + std::to_string(kMaxLineBytes) +
+                " bytes: no line of a problems file is that long (is it one?)");
+  write_file_atomically(dir + "/limit.csv", std::string(kMaxLineBytes, 'y') + "\n");
+  LineReader at_limit(dir + "/limit.csv", "x");
+  ASSERT_TRUE(at_limit.next(&line));
+  EXPECT_EQ(line.size(), kMaxLineBytes);
+  // A FIFO (no writer: opened without waiting), a device, a folder.
+  ASSERT_EQ(mkfifo((dir + "/fifo").c_str(), 0600), 0);
+  for (const std::string& path : {dir + "/fifo", std::string("/dev/zero")})
+    EXPECT_EQ(
+        error_of([&] { LineReader r(path, "summary CSV"); }),
+        path +
+            ": cannot open summary CSV: is not a regular file (a FIFO, a device or a socket): give a file");
+  EXPECT_EQ(error_of([&] { read_file_text(dir + "/fifo", "config file"); }),
+            dir +
+                "/fifo: cannot open config file: is not a regular file (a FIFO, a device or a socket): give "
+                "a file");
+  EXPECT_EQ(error_of([&] { LineReader r(dir, "summary CSV"); }),
+            dir + ": cannot open summary CSV: is a directory");
+  EXPECT_EQ(error_of([&] { LineReader r(dir + "/missing", "summary CSV"); }),
+            dir + "/missing: cannot open summary CSV: No such file or directory");
+  // Whole files: a length limit said before any byte is read, and the head alone.
+  EXPECT_EQ(read_file_head(dir + "/long.csv", "x", 3), "a\nx");
+  EXPECT_EQ(read_file_head(dir + "/late.csv", "x", 100), "a\n\xEF\xBB\xBF\n");
+  EXPECT_EQ(error_of([&] { read_file_text(dir + "/late.csv", "network file", 5); }),
+            dir + "/late.csv: 6 bytes, more than the 5 a network file may hold");
+  EXPECT_EQ(read_file_text(dir + "/late.csv", "x", 6), "a\n\xEF\xBB\xBF\n");
 }
 
 TEST(FileName, PlainNamesOnly) {

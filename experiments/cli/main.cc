@@ -50,6 +50,24 @@ std::string usage_message(const CLI::App& app, const CLI::ParseError& e) {
   return message;
 }
 
+// Two rules for every option of every subcommand, set here once. An option or flag given twice is an error,
+// never the last of the two silently (CLI11's default for a flag, TakeLast; the repeatable options, TakeAll,
+// stay). An empty value ('') is an error, never the default an unset option falls back to (`--out ''` wrote
+// a default name, `--out-dir ''` into results/paper, `--shard ''` ran the whole sweep).
+void apply_option_rules(CLI::App* app) {
+  const CLI::Validator non_empty(
+      [](std::string& text) {
+        return text.empty() ? std::string("an empty value ('') is not one") : std::string();
+      },
+      "");
+  for (CLI::Option* opt : app->get_options()) {
+    if (opt->get_multi_option_policy() == CLI::MultiOptionPolicy::TakeLast)
+      opt->multi_option_policy(CLI::MultiOptionPolicy::Throw);
+    if (opt->get_type_size_max() > 0) opt->check(non_empty);
+  }
+  for (CLI::App* sub : app->get_subcommands([](const CLI::App*) { return true; })) apply_option_rules(sub);
+}
+
 int main_impl(int argc, char** argv) {
   register_all_solvers();
   // Sweeps parallelise over problems; OpenCV's own threads inside each solve would only compete.
@@ -78,6 +96,7 @@ int main_impl(int argc, char** argv) {
 #if PNPBENCH_WITH_TORCH
   add_train_commands(app, &exit_code);
 #endif
+  apply_option_rules(&app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -100,7 +100,7 @@ int run_sweep_command(const SweepCli& cli) {
     if (!cli.shard.empty())
       throw std::invalid_argument("--errors needs every problem: with --shard, give it to `merge` instead");
     refuse_output_over_input(cli.errors, "--errors", cli.config, "--config");
-    refuse_output_over_input(cli.errors, "--errors", out, "--out");
+    refuse_shared_outputs({{"--out", out}, {"--errors", cli.errors}});
   }
   const SweepResults results = run_sweep(config, options);
   if (cli.shard.empty()) {
@@ -120,7 +120,7 @@ int run_merge(const std::string& out, const std::string& errors, const std::vect
     refuse_output_over_input(out, "--out", part, "part");
     if (!errors.empty()) refuse_output_over_input(errors, "--errors", part, "part");
   }
-  if (!errors.empty()) refuse_output_over_input(errors, "--errors", out, "--out");
+  refuse_shared_outputs({{"--out", out}, {"--errors", errors}});
   const SweepResults results = merge_parts(parts);
   write_summary_csv(results, out);
   std::cerr << "wrote " << out << " from " << parts.size() << " parts\n";
