@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
@@ -235,6 +236,17 @@ ReproduceReport reproduce(const ReproduceOptions& options) {
       throw std::runtime_error(path + ": name " + quoted_excerpt(name) + " is also the name of " +
                                it->second +
                                ": each figure's files are OUT_DIR/NAME.csv, so names must differ");
+  }
+  // A name in --exclude that no figure has is a typo, not a solver left out.
+  for (const std::string& name : options.exclude) {
+    std::set<std::string> all;
+    for (const SweepConfig& config : configs) all.insert(config.solvers.begin(), config.solvers.end());
+    if (!all.count(name)) {
+      std::string known;
+      for (const std::string& s : all) known += (known.empty() ? "" : ", ") + s;
+      throw std::invalid_argument("--exclude " + quoted_excerpt(name) + ": no config of " +
+                                  options.config_dir + " has that solver (they have " + known + ")");
+    }
   }
   check_outputs(options, report.out_dir, configs);
   fs::create_directories(report.out_dir);

@@ -155,6 +155,17 @@ TEST_F(Reproduce, ExcludedSolversAreLeftOutAndNamed) {
   ASSERT_EQ(report.figures[0].left_out.size(), 1u);
   EXPECT_EQ(report.figures[0].left_out[0].reason, "excluded by --exclude");
   EXPECT_EQ(read_summary_csv(report.figures[0].csv_path).rows.size(), 1u);
+  // Issue 38: a name no figure has (a typo) was ignored; it is an error before any sweep.
+  options.exclude = {"ransac-p3p", "ransac-p4p"};
+  options.out_dir = configs + "/never";
+  try {
+    reproduce(options);
+    ADD_FAILURE() << "--exclude of an unknown name accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_EQ(std::string(e.what()), "--exclude 'ransac-p4p': no config of " + configs +
+                                         " has that solver (they have ransac-epnp, ransac-p3p)");
+  }
+  EXPECT_FALSE(std::filesystem::exists(options.out_dir));
 }
 
 TEST_F(Reproduce, NamesWhyASolverCannotRun) {
