@@ -279,11 +279,16 @@ std::string log_header(const TrainConfig& c) {
 
 // Keeps the log's rows up to `step` (those the checkpoint has seen); later rows belong to the lost tail.
 void truncate_log(const std::string& path, const std::string& header, int64_t step) {
-  std::ifstream is(path);
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) {  // a log removed by hand: the checkpoint's run goes on without it
+    write_file_atomically(path, header + '\n');
+    return;
+  }
+  LineReader is(path, "training log");
   std::vector<std::string> kept;
   std::string line;
   int line_no = 0;
-  while (std::getline(is, line)) {
+  while (is.next(&line)) {
     if (++line_no == 1) {
       if (line != header) throw std::runtime_error(path + ": not the training log of this config");
       continue;
@@ -308,7 +313,10 @@ void truncate_log(const std::string& path, const std::string& header, int64_t st
 TrainSummary train(const TrainConfig& config, const TrainRunOptions& options) {
   const std::string err = config.check();
   if (!err.empty()) throw std::invalid_argument("training config: " + err);
-  const LockFile lock(config.checkpoint + ".lock", "the checkpoint " + config.checkpoint);
+  // A lock on the log as well as on the checkpoint: two runs of different checkpoints would otherwise both
+  // append to one log, which then kept only the later's rows.
+  const LockFile lock(lock_path_of(config.checkpoint), "the checkpoint " + config.checkpoint);
+  const LockFile log_lock(lock_path_of(config.log), "the log " + config.log);
   if (!options.resume && !options.overwrite && std::filesystem::exists(config.checkpoint))
     throw std::runtime_error(
         config.checkpoint +

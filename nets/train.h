@@ -94,11 +94,12 @@ struct TrainSummary {
   bool finished = false;  // reached the budget and wrote the weight file
 };
 
-// One run per checkpoint at a time: the lock file CHECKPOINT.lock (common/file_io.h, LockFile) is held for
-// the run. Without `resume`, an existing checkpoint is an error unless `overwrite`; the log and the
-// checkpoint of an earlier run stay as they were until this run has trained to its first log row (the log
-// then written whole, the earlier checkpoint removed unless this run has written its own), so a run that
-// fails before that (a config that cannot draw its first sample) leaves them untouched.
+// One run per checkpoint and per log at a time: the lock files CHECKPOINT.lock and LOG.lock
+// (common/file_io.h, LockFile, lock_path_of) are held for the run. Without `resume`, an existing checkpoint
+// is an error unless `overwrite`; the log and the checkpoint of an earlier run stay as they were until this
+// run has trained to its first log row (the log then written whole, the earlier checkpoint removed unless
+// this run has written its own), so a run that fails before that (a config that cannot draw its first sample)
+// leaves them untouched.
 TrainSummary train(const TrainConfig& config, const TrainRunOptions& options);
 
 // Training throughput of `config`'s network with a fresh initialisation: `repeats` timings of `steps`

@@ -648,6 +648,18 @@ TEST(TrainRun, OneRunAtATimePerCheckpointAndAStaleLockIsReplaced) {
   expect_error([&] { train(c, resume); },
                "a lock file of the checkpoint " + c.checkpoint + " that is not pnpbench's");
   std::filesystem::remove(lock);
+  // Issue 38: a run of another checkpoint but the same log (a live one's lock on it, this process's) stops
+  // too, before it touches either file: the log kept only the later run's rows.
+  TrainConfig other = c;
+  other.checkpoint = c.checkpoint + ".other";
+  std::filesystem::remove(other.checkpoint);
+  const std::string log = file_contents(c.log);
+  write(c.log + ".lock", text);
+  expect_error([&] { train(other, {false, 0, false}); }, "the log " + c.log + " is in use by process");
+  EXPECT_FALSE(std::filesystem::exists(other.checkpoint));
+  EXPECT_FALSE(std::filesystem::exists(other.checkpoint + ".lock")) << "its own lock released";
+  EXPECT_EQ(file_contents(c.log), log);
+  std::filesystem::remove(c.log + ".lock");
 }
 
 // Without a `weights` option a learned solver loads every shipped file of its architecture and serves each
