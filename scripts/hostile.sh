@@ -1,5 +1,6 @@
 #!/bin/bash
-# The hostile cases of issue 28 ("Hostile input, round two"), run as a user would run them against a build:
+# The hostile cases of issues 28 and 38 ("Hostile input", rounds two and three), run as a user would run them
+# against a build:
 # each refusal must be one clear line on stderr with a non-zero status that is not a signal's, within 60 s, with
 # no input file changed, no file left behind and at most 2 GiB resident; each interrupted run must exit with
 # the signal's conventional status (130, 143) and leave no file; pnpbench.sweep must raise KeyboardInterrupt
@@ -19,9 +20,13 @@ cd "$W"
 count=0
 failed=0
 
-# Every file of the user's folder and its digest (but those matching $busy: a run of the case's own at work).
+# Every file of the user's folder and its digest, and every link and where it leads (a dangling one too), but
+# those matching $busy: a run of the case's own at work.
 busy=
-snapshot() { find . \( -type f -o -type l \) ! -name "${busy:-/}" -print0 | sort -z | xargs -0 -r sha256sum; }
+snapshot() {
+  find . -type f ! -name "${busy:-/}" -print0 | sort -z | xargs -0 -r sha256sum
+  find . -type l ! -name "${busy:-/}" -printf 'link %p -> %l\n' | sort
+}
 
 bad() {
   echo "FAIL  $1: $2"
@@ -141,6 +146,9 @@ for _ in $(seq 50); do [ -f t.ckpt.lock ] && break; sleep 0.2; done
 lockfile=t.ckpt.lock
 busy='t.*'  # the holder writes its checkpoint and log meanwhile
 refused "a second train on a checkpoint in use" "in use by process $holder" "$P" train --config long.toml --resume --quiet
+sed 's|^checkpoint = .*|checkpoint = "other.ckpt"|' long.toml > otherckpt.toml
+refused "a second train of another checkpoint on the log in use" "the log t.log.csv is in use by process $holder" \
+  "$P" train --config otherckpt.toml --quiet
 busy=
 kill -TERM $holder
 wait $holder
@@ -154,6 +162,93 @@ interrupted "SIGINT during generate" INT 1.5 "$P" generate --config big.toml --o
 interrupted "SIGTERM during generate" TERM 1.5 "$P" generate --config big.toml --out big.csv
 interrupted "SIGINT during sweep --errors" INT 1.5 "$P" sweep --config big.toml --quiet --out s.csv --errors e.csv
 interrupted "SIGTERM during a sharded sweep" TERM 1.5 "$P" sweep --config big.toml --quiet --shard 1/2 --out s.part.csv
+
+echo "== two outputs, one file"
+rm -f two.csv
+refused "sweep --out and --errors the same new file" "one output would replace the other" \
+  "$P" sweep --config tiny.toml --quiet --out two.csv --errors two.csv
+ln -s two.csv two_link.csv
+refused "sweep --errors a dangling link to --out" "is the file --out" \
+  "$P" sweep --config tiny.toml --quiet --out two.csv --errors two_link.csv
+refused "sweep --errors a link to the existing --out" "is the file --out" \
+  "$P" sweep --config tiny.toml --quiet --out summary.csv --errors "$W/./summary.csv"
+"$P" sweep --config tiny.toml --shard 1/1 --quiet --out whole.part.csv > /dev/null 2>&1
+refused "merge --out and --errors one file" "one output would replace the other" \
+  "$P" merge --out two.csv --errors ./two.csv whole.part.csv
+rm -f two_link.csv
+
+echo "== plugins that break when used"
+H=$BUILD/tests/libtest_plugin_hostile.so
+if [ -f "$H" ]; then
+  for s in hostile-throws-int hostile-null hostile-throws-int+lm hostile-null+lm; do
+    refused "plugin: solve with $s" "solver '${s%+lm}'" "$P" --plugin "$H" solve --solver "$s" --in problems.csv --out e.csv
+  done
+  for s in hostile-throws-int hostile-null+lm hostile-make-int hostile-digest-throws hostile-digest-int hostile-digest-bad+lm; do
+    sed "s/^solvers = .*/solvers = [\"$s\"]/" tiny.toml > plug.toml
+    refused "plugin: sweep with $s" "(version test-plugin hostile): solver '${s%+lm}'" \
+      "$P" --plugin "$H" sweep --config plug.toml --quiet --out s.csv
+  done
+  works "plugin: list with the hostile plugin" "$P" --plugin "$H" list
+else
+  count=$((count + 1)); echo "FAIL  plugins: no $H (build the test_plugin target)"; failed=$((failed + 1))
+fi
+
+echo "== round two's leftovers"
+"$P" sweep --config tiny.toml --shard 1/2147483647 --quiet --out huge.part.csv > /dev/null 2>&1
+refused "merge of a part of shard 1/2147483647" "(2147483646 shards in all) of 2147483647" \
+  "$P" merge --out merged.csv huge.part.csv
+awk -F, 'BEGIN{OFS=","} NR==2{$9="inf"} {print}' summary.csv > infmean.csv
+refused "compare: an infinite err3d_mean in the baseline" "column 'err3d_mean' is inf for solver 'epnp-all'" \
+  "$P" compare infmean.csv summary.csv
+
+echo "== bad values said"
+printf '\xef\xbb\xbf' | cat - problems.csv > bom.csv
+works "a problems file with a byte-order mark" "$P" solve --solver epnp-all --in bom.csv --out bom_e.csv
+printf '\xef\xbb\xbf' | cat - tiny.toml > bom.toml
+works "a config with a byte-order mark" "$P" sweep --config bom.toml --quiet --out bom_s.csv
+rm -f bom_e.csv bom_s.csv
+mkdir -p one
+cp tiny.toml one/
+refused "reproduce --exclude of a name no config has" "--exclude 'nope'" \
+  "$P" reproduce --configs one --no-plots --out-dir out --exclude nope
+refused "reproduce --out-dir ''" "an empty value" "$P" reproduce --configs one --no-plots --out-dir ''
+refused "sweep --out ''" "an empty value" "$P" sweep --config tiny.toml --out ''
+refused "an option given twice" "--threads given 2 times" "$P" sweep --config tiny.toml --threads 1 --threads 2
+refused "a flag given twice" "--quiet given 2 times" "$P" sweep --config tiny.toml --quiet --quiet
+scene() { printf '%s\n' "$(grep -v '^preset' tiny.toml)" "$@" > scene.toml; }
+scene '[scene.keypoints]' 'law = "list"' 'points = [[0, 0, 0], [1, 1, 1], [2, 2, 2], [3, 3, 3.0]]'
+refused "collinear keypoints" "lie on one line" "$P" sweep --config scene.toml --out s.csv
+scene '[scene.keypoints]' 'law = "list"' 'points = [[0, 0, 0], [1e-15, 0, 0], [0, 1, 0], [0, 0, 1.0]]'
+refused "keypoints 1e-15 apart" "one point twice" "$P" sweep --config scene.toml --out s.csv
+scene '[scene.keypoints]' 'law = "list"' 'points = [[0, 0, 0], [1e-300, 0, 0], [0, 1e-300, 0], [0, 0, 1e-300]]'
+refused "keypoints at 1e-300 scale" "too small to be resolved" "$P" sweep --config scene.toml --out s.csv
+scene '[scene.camera]' 'fx = 1e308'
+refused "a focal length of 1e308" "scene.camera.fx" "$P" sweep --config scene.toml --out s.csv
+scene '[scene.camera]' 'width = 1' 'height = 1'
+refused "a 1x1 image" "scene.camera.width and height" "$P" sweep --config scene.toml --out s.csv
+
+echo "== sizes from the config, reads that fail"
+scene '[scene.camera]' 'width = 100000' 'height = 100000'
+refused "a 100000 x 100000 camera at stride 8" "a silhouette mask may hold" "$P" sweep --config scene.toml --out s.csv
+scene '[scene.pose]' 'translation_min = [1000, 1000, 5]' 'translation_max = [1000, 1000, 5]'
+refused "an object never in view" "the object is out of view" "$P" sweep --config scene.toml --quiet --out s.csv
+truncate -s 2G zeros.pnw
+sed 's|"w.pnw"|"zeros.pnw"|' net.toml > zeros.toml
+refused "weights of 2 GB of zeros" "bad magic" "$P" sweep --config zeros.toml --quiet --out s.csv
+rm -f zeros.pnw zeros.toml
+$PY -c "
+lines = open('problems.csv').read().split('\n')
+i = next(k for k, l in enumerate(lines) if l.startswith('corr,'))
+lines.insert(i, '# ' + 'x' * (17 << 20))
+open('longline.csv', 'w').write('\n'.join(lines))
+"
+refused "a problems file with a 17 MB line in its middle" "a line longer than 16777216 bytes" \
+  "$P" solve --solver epnp-all --in longline.csv --out e.csv
+rm -f longline.csv
+mkfifo fifo.csv
+refused "a FIFO given as the problems file" "is not a regular file" "$P" solve --solver epnp-all --in fifo.csv --out e.csv
+refused "a FIFO given as the config" "is not a regular file" "$P" sweep --config fifo.csv --out s.csv
+rm -f fifo.csv
 
 echo "== memory without bound"
 refused "pnpbench.generate with 10^15 samples" "samples" "$py" "pnpbench.generate('$W/tiny.toml', samples=10**15)"
