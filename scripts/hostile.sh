@@ -318,8 +318,9 @@ q = pnpbench.Problem(p.keypoints, c, pts - c, pose=(p.R, p.t))
 e = pnpbench.solve('epnp-all', [q])[0]
 assert not e.success and 'degenerate' in e.message, (e.success, e.message, e.t)
 " > "$M/out" 2> "$M/err"
+rc=$?
 count=$((count + 1))
-if [ $? -eq 0 ]; then echo "ok    nearly collinear predicted points: a failure named degenerate"
+if [ $rc -eq 0 ]; then echo "ok    nearly collinear predicted points: a failure named degenerate"
 else bad "nearly collinear predicted points" "$(cat "$M/err")"; fi
 
 echo "== the interpreter"
