@@ -199,6 +199,13 @@ TEST(LineReader, ReadsLinesAndRefusesWhatIsNoFileOfLines) {
             dir + ": cannot open summary CSV: is a directory");
   EXPECT_EQ(error_of([&] { LineReader r(dir + "/missing", "summary CSV"); }),
             dir + "/missing: cannot open summary CSV: No such file or directory");
+  // A read that fails (/proc/self/mem is a regular file whose first page is never mapped: EIO) is an error
+  // naming the line it stopped at, not the end of the file.
+  LineReader unreadable("/proc/self/mem", "problems file");
+  EXPECT_EQ(error_of([&] { unreadable.next(&line); }),
+            "/proc/self/mem:1: read error: Input/output error (the problems file was not read to its end)");
+  EXPECT_EQ(error_of([&] { read_file_text("/proc/self/mem", "config file"); }),
+            "/proc/self/mem: read error: Input/output error (the config file was not read to its end)");
   // Whole files: a length limit said before any byte is read, and the head alone.
   EXPECT_EQ(read_file_head(dir + "/long.csv", "x", 3), "a\nx");
   EXPECT_EQ(read_file_head(dir + "/late.csv", "x", 100), "a\n\xEF\xBB\xBF\n");
