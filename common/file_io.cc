@@ -353,38 +353,6 @@ void refuse_output_over_input(const std::string& out, const std::string& out_wha
                                 quoted_excerpt(in) + ": writing it would destroy the input");
 }
 
-namespace {
-
-// The file that writing `path` replaces, spelled one way: links followed (the last name's too, where it is a
-// dangling link, which AtomicFile replaces through), the rest normalized where the folders do not exist yet.
-fs::path output_target(const std::string& path) {
-  std::error_code ec;
-  fs::path p = fs::absolute(path, ec);
-  for (int hops = 0; hops < 40 && fs::is_symlink(p, ec); ++hops) {
-    const fs::path to = fs::read_symlink(p, ec);
-    if (ec) break;
-    p = to.is_absolute() ? to : p.parent_path() / to;
-  }
-  const fs::path canonical = fs::weakly_canonical(p, ec);
-  return ec ? p.lexically_normal() : canonical;
-}
-
-}  // namespace
-
-void refuse_two_outputs_one_file(const std::string& a, const std::string& a_what, const std::string& b,
-                                 const std::string& b_what) {
-  // A descriptor is written through, at its offset: two outputs to one append, neither replaces the other.
-  for (const std::string& p : {a, b})
-    if (descriptor_of(p) >= 0 || names_a_descriptor(p)) return;
-  const fs::path ta = output_target(a), tb = output_target(b);
-  std::error_code ec;
-  const fs::file_status st = fs::status(ta, ec);
-  if (fs::exists(st) && !fs::is_regular_file(st)) return;
-  if (ta == tb || same_file(a, b))
-    throw std::invalid_argument(a_what + " " + quoted_excerpt(a) + " and " + b_what + " " +
-                                quoted_excerpt(b) + " are one file: one output would replace the other");
-}
-
 std::string file_name_error(const std::string& name) {
   if (name.empty()) return "is empty";
   if (name.find_first_of("/\\") != std::string::npos) return "holds a path separator";

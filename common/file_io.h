@@ -128,13 +128,6 @@ void refuse_output_over_input(const std::string& out, const std::string& out_wha
 // shared, as `--out /dev/null --errors /dev/null` is: the outputs follow one another there.
 void refuse_shared_outputs(const std::vector<std::pair<std::string, std::string>>& outputs);
 
-// Throws std::invalid_argument "A_WHAT 'A' and B_WHAT 'B' are one file: ..." when writing both would write
-// one file: the same file by any spelling or link, whether or not it exists yet (a link is followed, dangling
-// or not, as AtomicFile follows it). Two outputs to one device, FIFO or descriptor (/dev/null, /dev/stdout)
-// are allowed: each is written in place, neither replaces the other's file.
-void refuse_two_outputs_one_file(const std::string& a, const std::string& a_what, const std::string& b,
-                                 const std::string& b_what);
-
 // Empty when `name` can be used as a file name's stem inside a folder, else what is wrong with it: empty,
 // a path separator, "..", or a control character.
 std::string file_name_error(const std::string& name);

@@ -22,14 +22,14 @@ namespace pnpbench::python {
 
 void check_outputs(const std::vector<Output>& outputs, const SweepConfig& config,
                    const std::string& config_file) {
-  for (size_t i = 0; i < outputs.size(); ++i) {
-    const Output& o = outputs[i];
+  std::vector<std::pair<std::string, std::string>> named;
+  for (const Output& o : outputs) {
     check_output_path(o.path, o.what);
     if (!config_file.empty()) refuse_output_over_input(o.path, o.what, config_file, "config");
     refuse_output_over_config_files(o.path, o.what, config);
-    for (size_t j = 0; j < i; ++j)
-      refuse_two_outputs_one_file(outputs[j].path, outputs[j].what, o.path, o.what);
+    named.emplace_back(o.what, o.path);
   }
+  refuse_shared_outputs(named);
 }
 
 namespace {

@@ -221,11 +221,11 @@ TEST(TwoOutputs, OneFileByAnySpellingOrLinkIsRefusedWhetherOrNotItExists) {
   fs::create_symlink("new.csv", dir + "/dangling.csv");
   fs::create_directory(dir + "/sub");
   const auto refused = [](const std::string& a, const std::string& b) {
-    return error_of([&] { refuse_two_outputs_one_file(a, "part", b, "errors"); });
+    return error_of([&] { refuse_shared_outputs({{"part", a}, {"errors", b}}); });
   };
-  EXPECT_EQ(refused(dir + "/a.csv", dir + "/./a.csv"),
-            "part '" + dir + "/a.csv' and errors '" + dir +
-                "/./a.csv' are one file: one output would replace " + "the other");
+  EXPECT_EQ(refused(dir + "/a.csv", dir + "/./a.csv"), "errors '" + dir + "/./a.csv' is the file part '" +
+                                                           dir +
+                                                           "/a.csv': one output would replace the other");
   EXPECT_NE(refused(dir + "/l.csv", dir + "/a.csv"), "");
   EXPECT_NE(refused(dir + "/new.csv", dir + "/sub/../new.csv"), "") << "neither exists yet";
   EXPECT_NE(refused(dir + "/dangling.csv", dir + "/new.csv"), "") << "a dangling link's target";

@@ -837,8 +837,8 @@ class WritingTest(TempDirTest):
         for other in (os.path.join(self.tmp, ".", "new.csv"), link):
             with self.assertRaises(ValueError) as e:
                 pnpbench.sweep(self.config, part=new, errors=other)
-            self.assertEqual(str(e.exception), "part '%s' and errors '%s' are one file: one output would "
-                                               "replace the other" % (new, other))
+            self.assertEqual(str(e.exception), "errors '%s' is the file part '%s': one output would "
+                                               "replace the other" % (other, new))
             self.assertFalse(os.path.exists(new))
         with self.assertRaises(TypeError):
             pnpbench.sweep(self.config, errors=3)
