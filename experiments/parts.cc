@@ -78,6 +78,8 @@ std::string part_fingerprint(const SweepConfig& config, const std::vector<std::s
 }
 
 constexpr const char* kDigestPrefix = "# digest ";
+// "# tags S L COUNT TAG": SweepResults::tags, summed over the parts (parts from before them have none).
+constexpr const char* kTagsPrefix = "# tags ";
 
 }  // namespace
 
@@ -115,6 +117,10 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
   for (size_t s = 0; s < r.notes.size(); ++s)
     for (size_t l = 0; l < r.notes[s].size(); ++l)
       if (!r.notes[s][l].empty()) out << "# note " << s << ' ' << l << ' ' << r.notes[s][l] << '\n';
+  for (size_t s = 0; s < r.tags.size(); ++s)
+    for (size_t l = 0; l < r.tags[s].size(); ++l)
+      for (const auto& [tag, count] : r.tags[s][l])
+        out << kTagsPrefix << s << ' ' << l << ' ' << count << ' ' << tag << '\n';
   out << kPartColumns << '\n';
   for (size_t s = 0; s < r.results.size(); ++s)
     for (size_t l = 0; l < r.results[s].size(); ++l)
@@ -163,6 +169,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     std::map<std::string, std::string> header;
     std::vector<std::string> note_lines;
     std::vector<std::string> digest_lines;
+    std::vector<std::string> tag_lines;
     std::string toml;
     while (std::getline(in, line)) {
       ++line_no;
@@ -171,6 +178,8 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         toml += (line.size() > 8 ? line.substr(8) : "") + "\n";
       } else if (line.rfind("# note ", 0) == 0) {
         note_lines.push_back(line.substr(7));
+      } else if (line.rfind(kTagsPrefix, 0) == 0) {
+        tag_lines.push_back(line.substr(std::string(kTagsPrefix).size()));
       } else if (line.rfind(kDigestPrefix, 0) == 0) {
         digest_lines.push_back(line.substr(std::string(kDigestPrefix).size()));
       } else if (line.rfind("# ", 0) == 0) {
@@ -224,6 +233,8 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.results.assign(config.solvers.size(),
                             std::vector<std::vector<SampleResult>>(config.num_levels()));
       merged.notes.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
+      merged.tags.assign(config.solvers.size(),
+                         std::vector<std::map<std::string, int64_t>>(config.num_levels()));
       merged.digests = digests;
       for (int level = 0; level < config.num_levels(); ++level) merged.levels.push_back(config.level(level));
     } else if (digests != merged.digests && config.fingerprint() == merged.config.fingerprint()) {
@@ -259,6 +270,16 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         throw fail("solver note of solver " + std::to_string(s) + ", level " + std::to_string(l) +
                    " differs between parts");
       merged.notes[s][l] = text;
+    }
+    for (const std::string& t : tag_lines) {
+      std::istringstream ts(t);
+      size_t s = 0, l = 0;
+      int64_t count = 0;
+      std::string tag;
+      if (!(ts >> s >> l >> count) || s >= merged.tags.size() || l >= merged.tags[s].size() || count < 0 ||
+          !std::getline(ts >> std::ws, tag) || tag.empty())
+        throw fail("malformed tags line " + quoted_excerpt(kTagsPrefix + t));
+      merged.tags[s][l][tag] += count;
     }
     // The rows, checked as they are hashed; a part whose checksum fails is refused as edited before any
     // complaint about what the edit left in it.

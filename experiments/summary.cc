@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -174,6 +175,23 @@ const std::vector<std::string>& summary_required_columns() {
   return kColumns;
 }
 
+namespace {
+
+// The solver_note of one solver and level: its tuning's note, then each tag (SweepResults::tags) as its
+// share of the level's problems ("kept ransac-epnp=87.5%;net-grouped failed=12.5%").
+std::string solver_note(const std::string& note, const std::map<std::string, int64_t>& tags,
+                        int64_t samples) {
+  std::string out = note;
+  for (const auto& [tag, count] : tags) {
+    char share[32];
+    std::snprintf(share, sizeof share, "%.4g%%", samples > 0 ? 100.0 * count / samples : NAN);
+    out += (out.empty() ? "" : ";") + tag + "=" + share;
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<SummaryRow> summary_rows(const SweepResults& r) {
   const SweepConfig& c = r.config;
   std::vector<SummaryRow> rows;
@@ -203,7 +221,9 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.ms_per_solve = m.ms_per_solve;
       row.seed = c.seed;
       row.repeat_spread = m.repeat_spread;
-      row.solver_note = r.notes.empty() ? "" : r.notes[s][l];
+      row.solver_note =
+          solver_note(r.notes.empty() ? "" : r.notes[s][l],
+                      r.tags.empty() ? std::map<std::string, int64_t>{} : r.tags[s][l], m.samples);
       row.swept = to_string(c.axis.variable);
       row.invalid = m.invalid;
       row.flipped = m.flipped;

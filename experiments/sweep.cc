@@ -52,6 +52,14 @@ class Progress {
     else
       std::cerr << buf << '\n';
   }
+  // A line that must be seen whether or not progress is shown; on a terminal it takes the progress line's
+  // place, which the next update writes again below it.
+  void say(const std::string& line) const {
+    if (enabled_ && tty_)
+      std::cerr << '\r' << line << "\033[K\n";
+    else
+      std::cerr << line << '\n';
+  }
   void finish() {
     if (!enabled_) return;
     const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
@@ -252,6 +260,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   out.shard_count = options.shard_count;
   out.results.assign(solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
   out.notes.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
+  out.tags.assign(solvers.size(), std::vector<std::map<std::string, int64_t>>(config.num_levels()));
   // A run's extra solvers (Python ones) are not in the registry: their version is their `python` option,
   // which the config and so the fingerprint carry already.
   for (const std::string& name : config.solvers)
@@ -317,15 +326,25 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
         const std::vector<Estimate>& est = chunk[s];
         if (est.size() != ptrs.size())
           throw std::logic_error("solver '" + config.solvers[s] + "' returned the wrong number of estimates");
-        for (size_t i = 0; i < est.size(); ++i)
+        for (size_t i = 0; i < est.size(); ++i) {
           out.results[s][level].push_back(
               score(problems[i], est[i], indices[begin + i], config.failure_policy));
+          for (const std::string& tag : est[i].tags) ++out.tags[s][level][tag];
+        }
         if (config.repeats > 1)
           add_repeat_spreads(level_solver(s), problems, est, config.repeats, threads, config.pose_validity,
                              &out.results[s][level]);
       }
       done += end - begin;
       progress.update(level, config.num_levels(), level_text, end, per_level, done, end == per_level);
+    }
+    // A solver that ran other than as configured says so now, not only in the summary's solver_note.
+    for (size_t s = 0; s < solvers.size(); ++s) {
+      const std::string warning = level_solver(s).level_warning(out.tags[s][level], per_level);
+      if (!warning.empty())
+        progress.say("[sweep " + (config.name.empty() ? std::string("sweep") : config.name) + "] level " +
+                     std::to_string(level + 1) + " (" + level_text + "), solver '" + config.solvers[s] +
+                     "': " + warning);
     }
   }
   progress.finish();

@@ -94,6 +94,9 @@ struct SweepResults {
   std::vector<std::vector<std::vector<SampleResult>>> results;
   // notes[s][l]: what the tuning of solver s chose for level l (the solver_note column); often empty.
   std::vector<std::vector<std::string>> notes;
+  // tags[s][l]: on how many of level l's problems solver s's estimate carried each tag (Estimate::tags);
+  // summed over shards by merge, given as shares in the solver_note column.
+  std::vector<std::vector<std::map<std::string, int64_t>>> tags;
   // digests[s]: SolverRegistry::weights_digest of solver s (its weight files, its plugin's build), empty for
   // a built-in classical solver; part files carry them so that merge never joins shards of two builds.
   std::vector<std::string> digests;

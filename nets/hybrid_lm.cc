@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 #include <stdexcept>
 
@@ -20,12 +21,37 @@ bool starts_with(const std::string& s, const std::string& prefix) { return s.rfi
 class HybridLmSolver final : public Solver {
  public:
   HybridLmSolver(std::unique_ptr<Solver> net, std::unique_ptr<Solver> ransac, const LmRefineOptions& lm)
-      : net_(std::move(net)), ransac_(std::move(ransac)), lm_(lm) {}
+      : net_(std::move(net)), ransac_(std::move(ransac)), lm_(lm) {
+    // Two bases of one name would share their tags: then each is named with its option.
+    net_label_ = net_->name();
+    ransac_label_ = ransac_->name();
+    if (net_label_ == ransac_label_) {
+      net_label_ += " (net_solver)";
+      ransac_label_ += " (ransac_solver)";
+    }
+  }
 
   std::string name() const override { return kHybridLmName; }
   bool accepts(CorrType type) const override { return type == CorrType::kPoint; }
   Estimate solve(const Problem& problem) const override {
     return do_solve_batch({&problem}, 1, PoseValidity::kRaw).front();
+  }
+
+  std::string level_warning(const std::map<std::string, int64_t>& counts, int64_t problems) const override {
+    std::string out;
+    for (const auto& [label, cure] :
+         {std::pair<std::string, std::string>{net_label_,
+                                              "on a scene of your own set net_solver = net-generic, or give "
+                                              "net_weights the scene's own network"},
+          {ransac_label_, "check its ransac_* options"}}) {
+      const auto it = counts.find(failed_tag(label));
+      if (problems <= 0 || it == counts.end() || it->second < problems) continue;
+      const std::string other = label == net_label_ ? ransac_label_ : net_label_;
+      out += std::string(out.empty() ? "" : "; ") + kHybridLmName + ": its base " + label + " failed all " +
+             std::to_string(problems) + " problems: every pose is " + other + "'s, refined (each problem's " +
+             "message says why " + label + " failed); " + cure;
+    }
+    return out;
   }
 
  protected:
@@ -49,16 +75,22 @@ class HybridLmSolver final : public Solver {
   }
 
  private:
-  // The refined candidate of lower robust cost; on a tie the RANSAC one. A failure names both reasons.
+  static std::string kept_tag(const std::string& label) { return "kept " + label; }
+  static std::string failed_tag(const std::string& label) { return label + " failed"; }
+
+  // The refined candidate of lower robust cost; on a tie the RANSAC one. A base that failed (or whose
+  // refined pose did) is named with its reason in the message, whether or not the other's pose is kept, and
+  // the tags say which base's pose was kept and which failed.
   Estimate choose(const Problem& problem, const Estimate& net, const Estimate& ransac,
                   PoseValidity validity) const {
     Estimate best;
     double best_cost = std::numeric_limits<double>::infinity();
-    std::string why;
+    std::string why, best_label;
+    std::vector<std::string> failed;
     bool any_invalid = false;
-    const std::pair<const Solver*, const Estimate*> candidates[] = {{ransac_.get(), &ransac},
-                                                                    {net_.get(), &net}};
-    for (const auto& [solver, base] : candidates) {
+    const std::pair<const std::string*, const Estimate*> candidates[] = {{&ransac_label_, &ransac},
+                                                                         {&net_label_, &net}};
+    for (const auto& [label, base] : candidates) {
       Estimate refined;
       try {
         refined = refine_pose_lm(problem, *base, lm_);
@@ -69,24 +101,33 @@ class HybridLmSolver final : public Solver {
       apply_pose_validity(problem, validity, &refined);
       if (!refined.success) {
         any_invalid = any_invalid || refined.invalid;
-        why += (why.empty() ? "" : "; ") + solver->name() + ": " +
-               (refined.message.empty() ? "no pose" : refined.message);
+        why += (why.empty() ? "" : "; ") + *label +
+               " failed: " + (refined.message.empty() ? "no pose" : refined.message);
+        failed.push_back(failed_tag(*label));
         continue;
       }
       const double cost = lm_robust_cost(problem, refined.pose(), lm_);
       if (!best.success || cost < best_cost) {
         best = refined;
         best_cost = cost;
+        best_label = *label;
       }
     }
     if (!best.success) {
       best.message = std::string(kHybridLmName) + ": both bases failed: " + why;
       best.invalid = any_invalid;  // it failed for want of a valid pose
+    } else {
+      if (!why.empty())
+        best.message = (best.message.empty() ? "" : best.message + "; ") + kHybridLmName + ": kept " +
+                       best_label + "'s pose; " + why;
+      best.tags.push_back(kept_tag(best_label));
     }
+    best.tags.insert(best.tags.end(), failed.begin(), failed.end());
     return best;
   }
 
   std::unique_ptr<Solver> net_, ransac_;
+  std::string net_label_, ransac_label_;
   LmRefineOptions lm_;
 };
 

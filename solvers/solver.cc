@@ -57,6 +57,8 @@ void apply_pose_validity(const Problem& problem, PoseValidity validity, Estimate
   *estimate = failure;
 }
 
+std::string Solver::level_warning(const std::map<std::string, int64_t>&, int64_t) const { return ""; }
+
 Estimate timed_solve(const Solver& solver, const Problem& problem, PoseValidity validity) {
   return solver.solve_batch({&problem}, 1, validity).front();
 }

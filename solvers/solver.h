@@ -5,6 +5,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <exception>
 #include <map>
 #include <memory>
@@ -27,6 +28,10 @@ struct Estimate {
   // PoseValidity::kChecked, kept as a success under kRaw. A solver that makes a new pose from another's
   // estimate (+lm) judges it afresh.
   bool invalid = false;
+  // What a composite solver did on this problem (hybrid-lm: "kept NAME", "NAME failed"): a sweep counts each
+  // tag per level, and the summary's solver_note gives each tag's share of the level's problems, so that a
+  // base that never contributes shows in the numbers' own file.
+  std::vector<std::string> tags;
   Pose pose() const { return {R, t}; }  // meaningful only when success
 };
 
@@ -70,6 +75,10 @@ class Solver {
                                               const std::vector<Estimate>& base, int threads,
                                               PoseValidity validity = PoseValidity::kChecked) const;
   virtual bool refines_a_base() const { return false; }
+  // One line for stderr when a sweep level's tag counts (Estimate::tags, `counts` over `problems` problems)
+  // show the solver running other than as configured (hybrid-lm: a base that failed every problem), so
+  // that the user hears of it before reading the summary; empty when all is well.
+  virtual std::string level_warning(const std::map<std::string, int64_t>& counts, int64_t problems) const;
 
  protected:
   // The batched solve itself, one estimate per problem. The default solves the problems one by one on

@@ -4,7 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <map>
 
+#include "experiments/config.h"
+#include "experiments/parts.h"
+#include "experiments/summary.h"
+#include "experiments/sweep.h"
 #include "nets/hybrid_lm.h"
 #include "solvers/lm_refine.h"
 #include "tests/exactness.h"
@@ -104,6 +110,14 @@ TEST(HybridLm, RefinesTheOtherBaseWhenOneFails) {
   const Estimate h = timed_solve(*SolverRegistry::instance().make("hybrid-lm"), p);
   ASSERT_TRUE(h.success) << h.message;
   EXPECT_LT(pose_errors(p, h.pose()).err3d, kRounding);
+  // The refusing base is named with its reason even though the other's pose is kept, and the tags say so.
+  EXPECT_NE(h.message.find("hybrid-lm: kept ransac-epnp's pose; net-grouped failed: "), std::string::npos)
+      << h.message;
+  const Estimate alone = timed_solve(*SolverRegistry::instance().make("net-grouped"), p);
+  ASSERT_FALSE(alone.success);
+  ASSERT_FALSE(alone.message.empty());
+  EXPECT_NE(h.message.find(alone.message), std::string::npos) << h.message << " | " << alone.message;
+  EXPECT_EQ(h.tags, (std::vector<std::string>{"kept ransac-epnp", "net-grouped failed"}));
   // Both fail: the message names both reasons.
   Problem q = make_problem(1.0, 0.1, 0);
   q.corrs[5].dx = std::numeric_limits<double>::quiet_NaN();
@@ -112,6 +126,89 @@ TEST(HybridLm, RefinesTheOtherBaseWhenOneFails) {
   EXPECT_NE(f.message.find("both bases failed"), std::string::npos) << f.message;
   EXPECT_NE(f.message.find("ransac-epnp"), std::string::npos) << f.message;
   EXPECT_NE(f.message.find("net-grouped"), std::string::npos) << f.message;
+}
+
+// A scene of one's own (a box with 10 keypoints): net-grouped, trained on the paper's 8, refuses every
+// problem. The sweep says so on stderr with the cure, and solver_note gives each base's share: RANSAC's
+// pose kept on every solved problem, the network's on none.
+TEST(HybridLm, ASweepSaysWhenABaseRefusesEveryProblem) {
+  register_all_solvers();
+  const SweepConfig config = parse_sweep_config(R"(
+name = "refused"
+seed = 5
+samples = 12
+cluster_size = 20
+solvers = ["hybrid-lm", "ransac-epnp+lm"]
+[scene]
+name = "box10"
+[scene.object]
+shape = "box"
+half_extents = [1.0, 0.5, 0.25]
+[scene.keypoints]
+law = "farthest_point"
+count = 10
+seed = 1
+[sweep]
+variable = "noise_px"
+values = [2]
+outlier_ratio = 0.1
+)",
+                                                "refused.toml");
+  SweepRunOptions quiet;
+  quiet.progress = false;
+  ::testing::internal::CaptureStderr();
+  const SweepResults r = run_sweep(config, quiet);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("[sweep refused] level 1 (noise_px=2, outlier_ratio=0.1), solver 'hybrid-lm': "
+                     "hybrid-lm: its base net-grouped failed all 12 problems: every pose is ransac-epnp's, "
+                     "refined"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("net_solver = net-generic"), std::string::npos) << err;
+  EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;  // ransac-epnp+lm has nothing to say
+  int solved = 0;
+  for (const SampleResult& x : r.results[0][0]) solved += x.success;
+  ASSERT_GT(solved, 6);
+  const std::map<std::string, int64_t> expected = {{"kept ransac-epnp", solved}, {"net-grouped failed", 12}};
+  EXPECT_EQ(r.tags[0][0], expected);
+  EXPECT_TRUE(r.tags[1][0].empty());
+  const std::vector<SummaryRow> rows = summary_rows(r);
+  char kept[64];
+  std::snprintf(kept, sizeof kept, "kept ransac-epnp=%.4g%%;net-grouped failed=100%%", 100.0 * solved / 12);
+  EXPECT_EQ(rows[0].solver_note, kept);
+  EXPECT_EQ(rows[1].solver_note, "");
+  // The counts survive a part file and sum over shards.
+  std::vector<std::string> parts;
+  for (int k = 1; k <= 2; ++k) {
+    SweepRunOptions shard = quiet;
+    shard.shard_index = k;
+    shard.shard_count = 2;
+    ::testing::internal::CaptureStderr();
+    const SweepResults part = run_sweep(config, shard);
+    ::testing::internal::GetCapturedStderr();
+    parts.push_back(::testing::TempDir() + "hybrid_tags_" + std::to_string(k) + ".csv");
+    write_part_csv(part, parts.back());
+  }
+  EXPECT_EQ(summary_rows(merge_parts(parts))[0].solver_note, kept);
+}
+
+// A warning only for a base that failed every problem of the level; two bases of one name are told apart.
+TEST(HybridLm, WarnsOnlyOfABaseThatFailedEveryProblem) {
+  register_all_solvers();
+  const auto hybrid = SolverRegistry::instance().make("hybrid-lm");
+  EXPECT_EQ(hybrid->level_warning({{"kept ransac-epnp", 3}, {"net-grouped failed", 3}}, 4), "");
+  EXPECT_EQ(hybrid->level_warning({{"kept net-grouped", 4}}, 4), "");
+  const std::string w = hybrid->level_warning({{"ransac-epnp failed", 4}, {"kept net-grouped", 4}}, 4);
+  EXPECT_NE(w.find("its base ransac-epnp failed all 4 problems: every pose is net-grouped's, refined"),
+            std::string::npos)
+      << w;
+  EXPECT_NE(w.find("ransac_* options"), std::string::npos) << w;
+  // Two bases of one name are told apart by their option.
+  const auto twins = SolverRegistry::instance().make("hybrid-lm", params({{"net_solver", "ransac-epnp"}}));
+  const Estimate e = timed_solve(*twins, make_problem(1.0, 0.1, 7));
+  ASSERT_TRUE(e.success) << e.message;
+  ASSERT_EQ(e.tags.size(), 1u);
+  EXPECT_EQ(e.tags[0], "kept ransac-epnp (ransac_solver)");  // a tie keeps the RANSAC one
 }
 
 TEST(HybridLm, BadOptionsGiveAClearError) {
