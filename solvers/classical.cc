@@ -29,8 +29,9 @@ void register_classical_solvers(SolverRegistry& registry) {
                 [](const SolverParams&) { return make_epnp_all(); }});
   registry.add(
       {"magsac",
-       "OpenCV USAC with MAGSAC++ scoring, sigma-consensus LO and P3P (defaults: 8 px max scale, 1000 it, "
-       "0.99)",
+       "OpenCV USAC with USAC_MAGSAC's settings: MAGSAC++ scoring, sigma-consensus LO (10 iterations, "
+       "50-point samples) and P3P (defaults: solvePnPRansac's 8 px max scale, 100 it, 0.99; OpenCV's "
+       "generator state 0, or random_state = problem)",
        MagsacOptions::keys(),
        [](const SolverParams& p) { return make_magsac(MagsacOptions::from_params(p)); },
        // Its sigma-consensus final fit weights exact inliers slightly unevenly: ~2e-6 measured.

@@ -3,6 +3,7 @@
 #include <opencv2/calib3d.hpp>
 #include <stdexcept>
 
+#include "solvers/opencv_family.h"
 #include "solvers/opencv_pnp.h"
 
 namespace pnpbench {
@@ -11,6 +12,8 @@ std::string MagsacOptions::check() const {
   if (!(threshold_px > 0)) return "threshold_px must be > 0";
   if (max_iterations < 1) return "max_iterations must be at least 1";
   if (!(confidence > 0 && confidence < 1)) return "confidence must lie in (0, 1)";
+  if (random_state != kUsacStateOpenCv && random_state != kUsacStateProblem)
+    return "random_state must be opencv or problem, got '" + random_state + "'";
   return "";
 }
 
@@ -19,6 +22,7 @@ MagsacOptions MagsacOptions::from_params(const SolverParams& params) {
   o.threshold_px = params.get_double("threshold_px", o.threshold_px, 0, kMaxThresholdPx);
   o.max_iterations = params.get_int("max_iterations", o.max_iterations, 1, kMaxRansacIterations);
   o.confidence = params.get_double("confidence", o.confidence, 0, 1);
+  o.random_state = params.get_string("random_state", o.random_state);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;
@@ -38,12 +42,12 @@ class MagsacSolver final : public Solver {
     cv::UsacParams params;
     params.confidence = options_.confidence;
     params.isParallel = false;
-    params.loIterations = 10;
+    params.loIterations = options_.lo_iterations;
     params.loMethod = cv::LOCAL_OPTIM_SIGMA;
-    params.loSampleSize = 14;
+    params.loSampleSize = options_.lo_sample_size;
     params.maxIterations = options_.max_iterations;
-    params.neighborsSearch = cv::NEIGH_GRID;
-    params.randomGeneratorState = static_cast<int>(problem.seed & 0x7fffffff);
+    params.neighborsSearch = cv::NEIGH_GRID;  // read only by graph-cut LO and NAPSAC: not here
+    params.randomGeneratorState = usac_random_state(options_.random_state, problem);
     params.sampler = cv::SAMPLING_UNIFORM;
     params.score = cv::SCORE_METHOD_MAGSAC;
     params.threshold = options_.threshold_px;

@@ -1,7 +1,8 @@
 // MAGSAC++: OpenCV's USAC framework (cv::solvePnPRansac with cv::UsacParams) with MAGSAC++ scoring and
 // sigma-consensus local optimisation (Barath et al., "MAGSAC++, a fast, reliable and accurate robust
-// estimator", CVPR 2020), P3P minimal solver, on all n x m point correspondences.
-// Marginalises the inlier threshold up to `threshold_px`; seeded from the problem, so deterministic.
+// estimator", CVPR 2020), P3P minimal solver, on all n x m point correspondences, with the settings
+// cv::solvePnPRansac gives its flag USAC_MAGSAC at its defaults. Marginalises the inlier threshold up to
+// `threshold_px`; deterministic (the generator's state is OpenCV's 0, or the problem's seed).
 #pragma once
 
 #include <memory>
@@ -13,11 +14,19 @@
 namespace pnpbench {
 
 struct MagsacOptions {
-  double threshold_px = 8.0;  // the largest noise scale MAGSAC++ considers (the paper baseline's 8 px)
-  int max_iterations = 1000;
+  // The largest noise scale MAGSAC++ considers: solvePnPRansac's reprojectionError, as its iterationsCount
+  // and confidence.
+  double threshold_px = 8.0;
+  int max_iterations = 100;
   double confidence = 0.99;
+  // USAC_MAGSAC's sigma-consensus LO for a model other than a homography (not options).
+  int lo_iterations = 10;
+  int lo_sample_size = 50;
+  std::string random_state = "opencv";  // opencv (0 for every problem, as the flag) | problem (its seed)
   std::string check() const;
-  static std::vector<std::string> keys() { return {"threshold_px", "max_iterations", "confidence"}; }
+  static std::vector<std::string> keys() {
+    return {"threshold_px", "max_iterations", "confidence", "random_state"};
+  }
   static MagsacOptions from_params(const SolverParams& params);
 };
 

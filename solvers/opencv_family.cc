@@ -182,10 +182,8 @@ class UsacSolver final : public Solver {
     params.loMethod = lo_of(options_.lo);
     params.loSampleSize = options_.lo_sample_size;
     params.maxIterations = options_.max_iterations;
-    // The grid graph, as magsac's: the presets' FLANN k-nearest-neighbour graph builds randomised kd-trees
-    // whose draws the problem's seed does not control. Only GC-LO and the NAPSAC samplers read it.
-    params.neighborsSearch = cv::NEIGH_GRID;
-    params.randomGeneratorState = static_cast<int>(problem.seed & 0x7fffffff);
+    params.neighborsSearch = options_.neighbors == "flann-knn" ? cv::NEIGH_FLANN_KNN : cv::NEIGH_GRID;
+    params.randomGeneratorState = usac_random_state(options_.random_state, problem);
     params.sampler = sampler_of(options_.sampler);
     params.score = score_of(options_.score);
     params.threshold = options_.threshold_px;
@@ -312,25 +310,34 @@ std::string UsacOptions::check() const {
     return "lo must be none, inner, inner-iter, gc or sigma";
   if (lo_iterations < 1) return "lo_iterations must be at least 1";
   if (lo_sample_size < 4) return "lo_sample_size must be at least 4";
+  if (!one_of(random_state, {kUsacStateOpenCv, kUsacStateProblem}))
+    return "random_state must be opencv or problem, got '" + random_state + "'";
+  if (!one_of(neighbors, {"grid", "flann-knn"}))
+    return "neighbors must be grid or flann-knn, got '" + neighbors + "'";
   return "";
 }
 
+int usac_random_state(const std::string& option, const Problem& problem) {
+  return option == kUsacStateProblem ? static_cast<int>(problem.seed & 0x7fffffff) : 0;
+}
+
 UsacOptions usac_preset_options(const std::string& preset) {
-  // OpenCV 4.6, usac/ransac_solvers.cpp, setParameters(flag, ...): every preset samples uniformly and
-  // scores by MSAC; LO iterations above 15 are cut to 15 for PnP; LO samples default to 16.
+  // OpenCV 4.6: solvePnPRansac's defaults (100 iterations, 8 px, 0.99) reach setParameters(flag, ...), where
+  // every preset samples uniformly and scores by MSAC, and for PnP cuts LO iterations above 15 to 15 and
+  // the iterative LO to 0 iterations, which leaves inner + iterative LO an inner LO; LO samples are 16.
   UsacOptions o;
   if (preset == "usac-default") {
-    o.lo = "inner-iter";
+    o.lo = "inner";  // the flag's inner + iterative LO, its iterative part cut to 0 for PnP
   } else if (preset == "usac-parallel") {
-    // The preset's parallel search makes the result depend on thread timing: off unless asked for.
+    // The flag's parallel search makes the result depend on thread timing: off unless asked for.
     o.lo = "inner";
   } else if (preset == "usac-fast") {
-    o.lo = "inner-iter";
+    o.lo = "inner";  // as usac-default's
     o.lo_iterations = 5;
   } else if (preset == "usac-accurate") {
     o.lo = "gc";
     o.lo_sample_size = 20;
-    o.lo_iterations = 15;  // the preset's 25, cut to 15 for PnP
+    o.lo_iterations = 15;  // the flag's 25, cut to 15 for PnP
   } else {
     throw std::logic_error("no USAC preset '" + preset + "'");
   }
@@ -351,6 +358,8 @@ UsacOptions UsacOptions::from_params(const std::string& preset, const SolverPara
   if (parallel != "true" && parallel != "false")
     throw std::invalid_argument("parallel must be true or false");
   o.parallel = parallel == "true";
+  o.random_state = params.get_string("random_state", o.random_state);
+  o.neighbors = params.get_string("neighbors", o.neighbors);
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;
@@ -406,18 +415,21 @@ void register_opencv_family(SolverRegistry& registry) {
     const char* name;
     const char* what;
   } usacs[] = {
-      {"usac-default", "USAC_DEFAULT's settings: MSAC, inner + iterative LO"},
+      {"usac-default", "USAC_DEFAULT's settings: MSAC, inner LO (15 iterations)"},
       {"usac-parallel",
        "USAC_PARALLEL's settings: MSAC, inner LO (its parallel search: parallel = true, not deterministic)"},
-      {"usac-fast", "USAC_FAST's settings: MSAC, inner + iterative LO, 5 LO iterations"},
-      {"usac-accurate", "USAC_ACCURATE's settings: MSAC, graph-cut LO (20-point samples)"},
+      {"usac-fast", "USAC_FAST's settings: MSAC, inner LO, 5 LO iterations"},
+      {"usac-accurate",
+       "USAC_ACCURATE's settings: MSAC, graph-cut LO (20-point samples) on a grid neighbourhood (OpenCV's "
+       "FLANN one: neighbors = flann-knn, not deterministic)"},
   };
   for (const auto& u : usacs) {
     const std::string name = u.name;
     registry.add(
         {name,
          "OpenCV USAC (UsacParams, P3P), " + std::string(u.what) +
-             ", seeded by the problem (defaults: 8 px, 1000 it, 0.99)",
+             " (defaults: solvePnPRansac's 8 px, 100 it, 0.99; OpenCV's generator state 0, or random_state "
+             "= problem)",
          UsacOptions::keys(),
          [name](const SolverParams& p) { return make_usac(name, UsacOptions::from_params(name, p)); },
          // USAC's final polish stops short of exact, as magsac's: up to 2.6e-6 measured on noiseless

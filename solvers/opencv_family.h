@@ -8,10 +8,12 @@
 //     with EPnP on 5 points and refits the consensus set with the flag (P3P and AP3P: 4-point samples,
 //     EPnP refit); IPPE_SQUARE cannot refit more than 4 points and is left out;
 //   - OpenCV's USAC framework (cv::solvePnPRansac with cv::UsacParams, P3P minimal solver) with the settings
-//     of its presets USAC_DEFAULT, USAC_PARALLEL, USAC_FAST and USAC_ACCURATE (`usac-default`, ...), beside
-//     `magsac` (USAC_MAGSAC). The presets' own flags always seed USAC's generator with 0; these solvers pass
-//     the same settings through UsacParams, seeded by the problem, so that they are deterministic per
-//     problem and independent draws across problems.
+//     that cv::solvePnPRansac gives its flags USAC_DEFAULT, USAC_PARALLEL, USAC_FAST and USAC_ACCURATE
+//     (`usac-default`, ...) at its default iterationsCount, reprojectionError and confidence, beside
+//     `magsac` (USAC_MAGSAC). They go through UsacParams so that every setting is an option; where a flag's
+//     setting cannot be had through UsacParams the effective one is used (the flags cut the iterative LO to
+//     0 iterations for PnP: inner LO), and where OpenCV's setting would break determinism (the parallel
+//     search, the FLANN neighbourhood graph of randomised trees) pnpbench's differs, as an option.
 // A solver that cannot solve a problem (IPPE on non-coplanar keypoints, IPPE_SQUARE on anything but a
 // square's corners) fails it with the reason and never returns a pose.
 #pragma once
@@ -54,26 +56,39 @@ std::unique_ptr<Solver> make_ippe_square(const IppeSquareOptions& options);
 std::unique_ptr<Solver> make_opencv_ransac(const std::string& name, int flag,
                                            const OpenCvRansacOptions& options);
 
+// USAC's generator state: "opencv" is OpenCV's 0 for every problem (what the flags use), "problem" the
+// problem's seed (independent draws across problems). Either is deterministic.
+constexpr const char* kUsacStateOpenCv = "opencv";
+constexpr const char* kUsacStateProblem = "problem";
+
 // cv::UsacParams, by option: a preset's settings are the defaults (usac_preset_options).
 struct UsacOptions {
-  double threshold_px = 8.0;
-  int max_iterations = 1000;
+  double threshold_px = 8.0;  // solvePnPRansac's reprojectionError, iterationsCount and confidence
+  int max_iterations = 100;
   double confidence = 0.99;
   std::string sampler = "uniform";  // uniform | prosac | napsac | progressive-napsac
   std::string score = "msac";       // ransac | msac | magsac | lmeds
-  std::string lo = "inner-iter";    // none | inner | inner-iter | gc | sigma
+  std::string lo = "inner";         // none | inner | inner-iter | gc | sigma
   int lo_iterations = 15;
   int lo_sample_size = 16;
   bool parallel = false;
+  std::string random_state = kUsacStateOpenCv;  // opencv | problem
+  // The neighbourhood graph of graph-cut LO and the NAPSAC samplers: grid (deterministic) | flann-knn
+  // (OpenCV's for PnP: FLANN's 2 nearest neighbours, randomised trees that no seed controls).
+  std::string neighbors = "grid";
   std::string check() const;
   static std::vector<std::string> keys() {
-    return {"threshold_px", "max_iterations", "confidence",     "sampler", "score",
-            "lo",           "lo_iterations",  "lo_sample_size", "parallel"};
+    return {"threshold_px",  "max_iterations", "confidence", "sampler",      "score",    "lo",
+            "lo_iterations", "lo_sample_size", "parallel",   "random_state", "neighbors"};
   }
   // `preset` (usac-default, usac-parallel, usac-fast, usac-accurate) gives the defaults; `params` the rest.
   static UsacOptions from_params(const std::string& preset, const SolverParams& params);
 };
-// The defaults of a preset: OpenCV 4.6's settings for its flag (usac/ransac_solvers.cpp, setParameters).
+// UsacParams::randomGeneratorState for `problem` under random_state `option` (kUsacStateOpenCv: 0).
+int usac_random_state(const std::string& option, const Problem& problem);
+
+// The defaults of a preset: what OpenCV 4.6's cv::solvePnPRansac runs for its flag (solvepnp.cpp's
+// defaults, usac/ransac_solvers.cpp's setParameters), but for parallel and neighbors (docs/solvers.md).
 UsacOptions usac_preset_options(const std::string& preset);
 std::unique_ptr<Solver> make_usac(const std::string& name, const UsacOptions& options);
 

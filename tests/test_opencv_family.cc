@@ -9,8 +9,13 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/calib3d.hpp>
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
+
+#include "solvers/magsac.h"
+#include "solvers/opencv_family.h"
+#include "solvers/opencv_pnp.h"
 #include "solvers/registry.h"
 #include "tests/accuracy_regression.h"
 #include "tests/exactness.h"
@@ -237,23 +242,104 @@ TEST(OpenCvFamily, ExactOnNoiselessProblemsWithGrossOutliers) {
   }
 }
 
-// USAC draws from the problem's seed (UsacParams::randomGeneratorState), as magsac does: the same
-// correspondences under another seed are other draws, so at 40 % outliers some pose differs; under the
-// same seed every pose is the same.
-TEST(OpenCvFamily, UsacIsSeededByTheProblem) {
-  for (const char* name : {"usac-default", "usac-parallel", "usac-fast", "usac-accurate"}) {
-    const auto solver = make(name);
+// With random_state = problem USAC draws from the problem's seed (UsacParams::randomGeneratorState): the
+// same correspondences under another seed are other draws, so at 40 % outliers some pose differs; under the
+// same seed every pose is the same. By default (OpenCV's state 0) the seed changes nothing.
+TEST(OpenCvFamily, UsacIsSeededByTheProblemWhenAsked) {
+  for (const char* name : {"usac-default", "usac-parallel", "usac-fast", "usac-accurate", "magsac"}) {
+    const auto seeded = make(name, params({{"random_state", "problem"}})), shipped = make(name);
     int differ = 0;
     for (uint64_t i = 0; i < 5; ++i) {
       const Problem p = make_problem(10.0, 0.4, 5000 + i);
       Problem q = p;
       q.seed ^= 0x9e3779b97f4a7c15ULL;
-      const Estimate a = timed_solve(*solver, p), b = timed_solve(*solver, q), c = timed_solve(*solver, p);
+      const Estimate a = timed_solve(*seeded, p), b = timed_solve(*seeded, q), c = timed_solve(*seeded, p);
       ASSERT_TRUE(a.success && b.success && c.success) << name;
       EXPECT_EQ(a.t, c.t) << name;
       differ += a.t != b.t ? 1 : 0;
+      const Estimate d = timed_solve(*shipped, p), e = timed_solve(*shipped, q);
+      ASSERT_TRUE(d.success && e.success) << name;
+      EXPECT_EQ(d.t, e.t) << name << ": the default state is 0 whatever the problem's seed";
     }
     EXPECT_GE(differ, 1) << name << ": another seed changed no pose";
+  }
+  EXPECT_EQ(testing::error_of<std::invalid_argument>([] {
+              make("usac-fast", params({{"random_state", "7"}}));
+            }),
+            "solver 'usac-fast': random_state must be opencv or problem, got '7'");
+  EXPECT_EQ(testing::error_of<std::invalid_argument>([] {
+              make("magsac", params({{"random_state", "0"}}));
+            }),
+            "solver 'magsac': random_state must be opencv or problem, got '0'");
+  EXPECT_EQ(testing::error_of<std::invalid_argument>([] {
+              make("usac-accurate", params({{"neighbors", "knn"}}));
+            }),
+            "solver 'usac-accurate': neighbors must be grid or flann-knn, got 'knn'");
+}
+
+// Issue 37: magsac and usac-* default to what cv::solvePnPRansac runs for the matching USAC_* flag at its own
+// defaults (iterationsCount 100, reprojectionError 8, confidence 0.99), as read in OpenCV 4.6's
+// usac/ransac_solvers.cpp (setParameters and ModelImpl) and tabled in docs/solvers.md; pnpbench differs only
+// where OpenCV's setting is not deterministic (usac-parallel's parallel search, usac-accurate's FLANN graph).
+TEST(OpenCvFamily, UsacDefaultsAreOpenCvsForEachFlag) {
+  const struct {
+    const char* name;
+    const char* lo;
+    int lo_iterations, lo_sample_size;
+  } presets[] = {{"usac-default", "inner", 15, 16},  // INNER_AND_ITER_LO, its iterative part cut to 0 for PnP
+                 {"usac-parallel", "inner", 15, 16},
+                 {"usac-fast", "inner", 5, 16},  // INNER_AND_ITER_LO, 5 iterations, iterative part cut to 0
+                 {"usac-accurate", "gc", 15, 20}};  // 25 LO iterations, cut to 15 for PnP
+  for (const auto& x : presets) {
+    const UsacOptions o = UsacOptions::from_params(x.name, {});
+    EXPECT_EQ(o.threshold_px, 8.0) << x.name;
+    EXPECT_EQ(o.max_iterations, 100) << x.name;
+    EXPECT_EQ(o.confidence, 0.99) << x.name;
+    EXPECT_EQ(o.sampler, "uniform") << x.name;
+    EXPECT_EQ(o.score, "msac") << x.name;
+    EXPECT_EQ(o.lo, x.lo) << x.name;
+    EXPECT_EQ(o.lo_iterations, x.lo_iterations) << x.name;
+    EXPECT_EQ(o.lo_sample_size, x.lo_sample_size) << x.name;
+    EXPECT_EQ(o.random_state, "opencv") << x.name;
+    EXPECT_FALSE(o.parallel) << x.name << ": OpenCV's USAC_PARALLEL is parallel; pnpbench only when asked";
+    EXPECT_EQ(o.neighbors, "grid") << x.name << ": OpenCV's is flann-knn; pnpbench's only when asked";
+  }
+  const MagsacOptions m = MagsacOptions::from_params({});
+  EXPECT_EQ(m.threshold_px, 8.0);
+  EXPECT_EQ(m.max_iterations, 100);
+  EXPECT_EQ(m.confidence, 0.99);
+  EXPECT_EQ(m.lo_iterations, 10);
+  EXPECT_EQ(m.lo_sample_size, 50);
+  EXPECT_EQ(m.random_state, "opencv");
+}
+
+// And the check that those settings are the flags' own: where no setting differs (no parallel search, no
+// neighbourhood graph) the defaults give cv::solvePnPRansac's pose with the flag itself at its defaults.
+TEST(OpenCvFamily, UsacDefaultsGiveTheFlagsOwnPoses) {
+  const struct {
+    const char* name;
+    int flag;
+  } flags[] = {{"usac-default", cv::USAC_DEFAULT}, {"usac-fast", cv::USAC_FAST}, {"magsac", cv::USAC_MAGSAC}};
+  for (const auto& f : flags) {
+    const auto solver = make(f.name);
+    for (uint64_t i = 0; i < 8; ++i) {
+      const Problem p = make_problem(5.0, i % 2 ? 0.5 : 0.1, 6000 + i);
+      std::vector<cv::Point3d> obj;
+      std::vector<cv::Point2d> img;
+      point_pairs(p, &obj, &img);
+      cv::Mat rvec, tvec;
+      std::vector<int> inliers;
+      ASSERT_TRUE(cv::solvePnPRansac(obj, img, camera_matrix(p.camera), cv::noArray(), rvec, tvec, false, 100,
+                                     8.0f, 0.99, inliers, f.flag))
+          << f.name;
+      rvec.convertTo(rvec, CV_64F);
+      tvec.convertTo(tvec, CV_64F);
+      const Estimate opencv = estimate_from_rvec(rvec, tvec);
+      const Estimate ours = timed_solve(*solver, p);
+      ASSERT_TRUE(ours.success) << f.name << ": " << ours.message;
+      EXPECT_LT(p.pose_distance(ours.pose(), opencv.pose()), 1e-12) << f.name << ", problem " << i;
+      EXPECT_EQ(ours.inliers, static_cast<int>(inliers.size())) << f.name << ", problem " << i;
+    }
   }
 }
 

@@ -332,7 +332,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"ransac-epnp", 15, 0.1, 0.0748, 0.0599},   // measured 0.05992 at 7d94af0
                       Regression{"ransac-p3p", 15, 0.1, 0.103, 0.0824},     // measured 0.08242 at 7d94af0
                       Regression{"ransac-epnp", 5, 0.3, 0.018, 0.0144},     // measured 0.01445 at 7d94af0
-                      Regression{"magsac", 5, 0.1, 0.0134, 0.0107},         // measured 0.01074 at 7d94af0
+                      Regression{"magsac", 5, 0.1, 0.0126,
+                                 0.0101},  // measured 0.01012, OpenCV's USAC defaults (issue 37)
                       Regression{"opengv-p3p", 5, 0.1, 0.0203, 0.0163},     // measured 0.01631 at 7d94af0
                       Regression{"ransac-epnp+lm", 5, 0.1, 0.00259, 0.00208},  // measured 0.002079 at 7d94af0
                       Regression{"ransac-epnp+lm", 15, 0.3, 0.00967, 0.00774},  // measured 0.00774 at 7d94af0
@@ -347,10 +348,10 @@ INSTANTIATE_TEST_SUITE_P(
                                  testing::kQuickSamples},  // measured 0.06975 at 7d94af0
                       Regression{"ransac-p3p", 15, 0.3, 0.129, 0.103, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.1033 at 7d94af0
-                      Regression{"magsac", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 5.171e-06 at 7d94af0
-                      Regression{"magsac", 15, 0.3, 0.0542, 0.0434, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.04337 at 7d94af0
+                      Regression{"magsac", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                      Regression{"magsac", 15, 0.3, 0.0814, 0.0651, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.06515, OpenCV's USAC defaults (issue 37)
                       Regression{"opengv-p3p", 0, 0, 2.44e-08, 1.96e-08, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 1.959e-08 at 7d94af0
                       Regression{"opengv-p3p", 15, 0.3, 0.0649, 0.052, CorrType::kPoint,
@@ -459,48 +460,48 @@ INSTANTIATE_TEST_SUITE_P(
                                  testing::kQuickSamples},  // measured 0.1503 at 9e50fd3
                       Regression{"ransac-ippe+lm", 15, 0.1, 0.293, 0.235, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.2345 at 9e50fd3
-                      Regression{"usac-default", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
-                      Regression{"usac-default", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
-                      Regression{"usac-default", 15, 0.3, 0.0489, 0.0391, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.03913 at 9e50fd3
+                      Regression{"usac-default", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-default", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-default", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
                       Regression{"usac-default+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-default+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
                       Regression{"usac-default+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
-                      Regression{"usac-parallel", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
-                      Regression{"usac-parallel", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
-                      Regression{"usac-parallel", 15, 0.3, 0.0575, 0.046, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.04605 at 9e50fd3
+                      Regression{"usac-parallel", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-parallel", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-parallel", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
                       Regression{"usac-parallel+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-parallel+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
                       Regression{"usac-parallel+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
-                      Regression{"usac-fast", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
-                      Regression{"usac-fast", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
-                      Regression{"usac-fast", 15, 0.3, 0.0512, 0.041, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.04099 at 9e50fd3
+                      Regression{"usac-fast", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-fast", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-fast", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
                       Regression{"usac-fast+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-fast+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.002306 at 9e50fd3
                       Regression{"usac-fast+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
-                      Regression{"usac-accurate", 0, 0, 6.46e-06, 5.17e-06, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 5.171e-06 at 9e50fd3
-                      Regression{"usac-accurate", 5, 0.1, 0.0155, 0.0125, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.01246 at 9e50fd3
-                      Regression{"usac-accurate", 15, 0.3, 0.054, 0.0433, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.04326 at 9e50fd3
+                      Regression{"usac-accurate", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-accurate", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                      Regression{"usac-accurate", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
+                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
                       Regression{"usac-accurate+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-accurate+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
