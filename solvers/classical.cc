@@ -38,8 +38,9 @@ void register_classical_solvers(SolverRegistry& registry) {
        1e-5});
   registry.add(
       {"ransac-epnp-tuned",
-       "RANSAC-EPnP with iterations in {100, 300, 1000} and threshold in {1, 2, 4, 8, 16} px tuned per "
-       "sweep level on a separate tuning set (choice in solver_note)",
+       "RANSAC-EPnP with iterations in {100, ..., 10000} and threshold in {1, 2, 4, 8, 16} px and {1.5, 2, "
+       "3, 4, 6} sigma tuned per sweep level on 500 problems of the tuning stream; OpenCV's default pair "
+       "kept unless another beats it by a paired margin (choice in solver_note)",
        RansacTuningOptions::keys(),
        [](const SolverParams& p) { return make_ransac_epnp_tuned(RansacTuningOptions::from_params(p)); },
        1e-6, false, nullptr,

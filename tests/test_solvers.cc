@@ -2,16 +2,25 @@
 // data, returns a proper rotation, reports failure instead of a made-up pose, and is deterministic.
 #include <gtest/gtest.h>
 
+#include <opencv2/calib3d.hpp>
+
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <new>
+#include <random>
 #include <set>
 
 #include "experiments/metrics.h"
 #include "experiments/register_all.h"
 #include "solvers/lm_refine.h"
+#include "solvers/opencv_pnp.h"
+#include "solvers/ransac_epnp_tuned.h"
 #include "solvers/registry.h"
+#include "synth/generator.h"
+#include "synth/rng.h"
 #include "tests/accuracy_regression.h"
 #include "tests/expect_error.h"
 #include "tests/planar_problems.h"
@@ -315,7 +324,9 @@ TEST(TimedSolve, OutOfMemoryIsSaidInWords) {
 // (0, 0), (5 px, 10 %) and (15 px, 30 %) at least (epnp-all, not robust, without outliers): each bound at
 // most 1.25x the value measured, written beside it with its commit; values at rounding (+lm, epnp-all at
 // sigma 0, measured ~1e-15) are bounded at 1e-9. ransac-epnp-tuned is tuned per level first, as a sweep
-// does (on kTuningSamples problems); ransac-epnp-tuned+lm is not tuned, as in a sweep.
+// does (on kTuningSamples problems, too few for its rule to leave OpenCV's default pair: these are the
+// default's numbers, TunedRansacSlow below tests the tuning); ransac-epnp-tuned+lm is not tuned, as in a
+// sweep.
 using testing::Regression;
 
 class AccuracyRegression : public ::testing::TestWithParam<Regression> {};
@@ -332,8 +343,7 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"ransac-epnp", 15, 0.1, 0.0748, 0.0599},   // measured 0.05992 at 7d94af0
                       Regression{"ransac-p3p", 15, 0.1, 0.103, 0.0824},     // measured 0.08242 at 7d94af0
                       Regression{"ransac-epnp", 5, 0.3, 0.018, 0.0144},     // measured 0.01445 at 7d94af0
-                      Regression{"magsac", 5, 0.1, 0.0126,
-                                 0.0101},  // measured 0.01012, OpenCV's USAC defaults (issue 37)
+                      Regression{"magsac", 5, 0.1, 0.0126, 0.0101},         // measured 0.01012 at 98d873a
                       Regression{"opengv-p3p", 5, 0.1, 0.0203, 0.0163},     // measured 0.01631 at 7d94af0
                       Regression{"ransac-epnp+lm", 5, 0.1, 0.00259, 0.00208},  // measured 0.002079 at 7d94af0
                       Regression{"ransac-epnp+lm", 15, 0.3, 0.00967, 0.00774},  // measured 0.00774 at 7d94af0
@@ -349,19 +359,19 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"ransac-p3p", 15, 0.3, 0.129, 0.103, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.1033 at 7d94af0
                       Regression{"magsac", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 5.385e-06 at 98d873a
                       Regression{"magsac", 15, 0.3, 0.0814, 0.0651, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.06515, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.06515 at 98d873a
                       Regression{"opengv-p3p", 0, 0, 2.44e-08, 1.96e-08, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 1.959e-08 at 7d94af0
                       Regression{"opengv-p3p", 15, 0.3, 0.0649, 0.052, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.05197 at 7d94af0
                       Regression{"ransac-epnp-tuned", 0, 0, 6.81e-08, 5.45e-08, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 5.453e-08 at 7d94af0
-                      Regression{"ransac-epnp-tuned", 5, 0.1, 0.0044, 0.00352, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.003523 at 7d94af0
-                      Regression{"ransac-epnp-tuned", 15, 0.3, 0.0741, 0.0593, CorrType::kPoint,
-                                 testing::kQuickSamples},  // measured 0.05933 at 7d94af0
+                      Regression{"ransac-epnp-tuned", 5, 0.1, 0.0165, 0.0132, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.01317 (issue 37)
+                      Regression{"ransac-epnp-tuned", 15, 0.3, 0.0872, 0.0698, CorrType::kPoint,
+                                 testing::kQuickSamples},  // measured 0.06975 (issue 37)
                       Regression{"ransac-epnp+lm", 0, 0, 1e-09, 1.06e-15, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 1.063e-15 at 7d94af0
                       Regression{"ransac-p3p+lm", 0, 0, 1e-09, 1.06e-15, CorrType::kPoint,
@@ -461,11 +471,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"ransac-ippe+lm", 15, 0.1, 0.293, 0.235, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.2345 at 9e50fd3
                       Regression{"usac-default", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 5.385e-06 at 98d873a
                       Regression{"usac-default", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.01199 at 98d873a
                       Regression{"usac-default", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.07766 at 98d873a
                       Regression{"usac-default+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-default+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
@@ -473,11 +483,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"usac-default+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
                       Regression{"usac-parallel", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 5.385e-06 at 98d873a
                       Regression{"usac-parallel", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.01199 at 98d873a
                       Regression{"usac-parallel", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.07766 at 98d873a
                       Regression{"usac-parallel+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-parallel+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
@@ -485,11 +495,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"usac-parallel+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
                       Regression{"usac-fast", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 5.385e-06 at 98d873a
                       Regression{"usac-fast", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.01199 at 98d873a
                       Regression{"usac-fast", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.07766 at 98d873a
                       Regression{"usac-fast+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-fast+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
@@ -497,11 +507,11 @@ INSTANTIATE_TEST_SUITE_P(
                       Regression{"usac-fast+lm", 15, 0.3, 0.00959, 0.00767, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 0.007672 at 9e50fd3
                       Regression{"usac-accurate", 0, 0, 6.73e-06, 5.39e-06, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 5.385e-06, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 5.385e-06 at 98d873a
                       Regression{"usac-accurate", 5, 0.1, 0.015, 0.012, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.01199, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.01199 at 98d873a
                       Regression{"usac-accurate", 15, 0.3, 0.0971, 0.0777, CorrType::kPoint,
-                   testing::kQuickSamples},  // measured 0.07766, OpenCV's USAC defaults (issue 37)
+                                 testing::kQuickSamples},  // measured 0.07766 at 98d873a
                       Regression{"usac-accurate+lm", 0, 0, 1e-09, 7.33e-16, CorrType::kPoint,
                                  testing::kQuickSamples},  // measured 7.326e-16 at 9e50fd3
                       Regression{"usac-accurate+lm", 5, 0.1, 0.00288, 0.00231, CorrType::kPoint,
@@ -612,6 +622,167 @@ INSTANTIATE_TEST_SUITE_P(
         Regression{"net-generic", 5, 0.1, 0.134, 0.1076, CorrType::kPoint, 200, Preset::kReference},
         Regression{"net-generic", 20, 0.1, 0.169, 0.13546, CorrType::kPoint, 200, Preset::kReference}),
     testing::regression_test_name);
+
+}  // namespace
+}  // namespace pnpbench
+
+namespace pnpbench {
+namespace {
+
+// err3d per problem, NaN where the solve failed.
+std::vector<double> err3d_or_nan(const Solver& solver, const std::vector<Problem>& problems) {
+  std::vector<const Problem*> ptrs;
+  for (const Problem& p : problems) ptrs.push_back(&p);
+  const std::vector<Estimate> est = solver.solve_batch(ptrs, 2);
+  std::vector<double> out;
+  for (size_t i = 0; i < problems.size(); ++i)
+    out.push_back(est[i].success ? pose_errors(problems[i], est[i].pose()).err3d
+                                 : std::numeric_limits<double>::quiet_NaN());
+  return out;
+}
+
+// plots/paired.py's rule for mean(A)/mean(B) on the problems both solve: a 95 % percentile bootstrap
+// interval, the problems resampled with replacement, the same resample for both.
+struct PairedRatio {
+  double ratio = NAN, lo = NAN, hi = NAN;
+  int paired = 0;
+};
+
+PairedRatio paired_mean_ratio(const std::vector<double>& a, const std::vector<double>& b) {
+  std::vector<double> x, y;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (!std::isnan(a[i]) && !std::isnan(b[i])) x.push_back(a[i]), y.push_back(b[i]);
+  PairedRatio r;
+  r.paired = static_cast<int>(x.size());
+  if (x.empty()) return r;
+  const auto ratio_of = [&](const std::vector<size_t>& idx) {
+    double sa = 0, sb = 0;
+    for (size_t i : idx) sa += x[i], sb += y[i];
+    return sa / sb;
+  };
+  std::vector<size_t> all(x.size());
+  for (size_t i = 0; i < all.size(); ++i) all[i] = i;
+  r.ratio = ratio_of(all);
+  std::mt19937_64 rng(2020);
+  std::uniform_int_distribution<size_t> pick(0, x.size() - 1);
+  std::vector<double> ratios;
+  std::vector<size_t> idx(x.size());
+  for (int k = 0; k < 2000; ++k) {
+    for (size_t& i : idx) i = pick(rng);
+    ratios.push_back(ratio_of(idx));
+  }
+  std::sort(ratios.begin(), ratios.end());
+  r.lo = ratios[static_cast<size_t>(0.025 * (ratios.size() - 1))];
+  r.hi = ratios[static_cast<size_t>(0.975 * (ratios.size() - 1))];
+  return r;
+}
+
+// The rule (solvers/ransac_epnp_tuned.h): the default is kept unless a candidate beats it by a paired margin,
+// and never for more bad problems.
+TEST(TunedRansac, TheDefaultIsKeptUnlessBeatenByAPairedMargin) {
+  const auto score = [](const std::vector<double>& err) {
+    TuningScore s;
+    s.err = err;
+    for (double v : err) s.bad += v > kTuningGrossErr3d;
+    return s;
+  };
+  // 100 problems, the default's errors 0.010 to 0.0199, bad on the last `bad` of them.
+  const auto errors = [](double scale, int bad) {
+    std::vector<double> e;
+    for (int i = 0; i < 100; ++i) e.push_back(i >= 100 - bad ? 1.0 : scale * (0.01 + 1e-4 * i));
+    return e;
+  };
+  const TuningScore d = score(errors(1.0, 10));
+  EXPECT_FALSE(beats_default(d, d));
+  EXPECT_TRUE(beats_default(score(errors(1.0, 0)), d));    // 10 fewer bad, none more: beyond chance
+  EXPECT_FALSE(beats_default(score(errors(1.0, 8)), d));   // 2 fewer: within chance
+  EXPECT_FALSE(beats_default(score(errors(1.01, 0)), d));  // fewer bad, but worse where both are good
+  EXPECT_FALSE(beats_default(score(errors(0.9, 11)), d));  // better errors, one bad more
+  EXPECT_TRUE(beats_default(score(errors(0.9, 10)), d));   // every good error 10 % lower
+  // Better on half the problems, worse on the other half, lower on the whole by less than the margin.
+  std::vector<double> mixed = errors(1.0, 10);
+  for (int i = 0; i < 90; ++i) mixed[i] *= i % 2 ? 1.05 : 0.949;
+  EXPECT_FALSE(beats_default(score(mixed), d));
+}
+
+// The tuning's saving (ransac_stopped_early): where solvePnPRansac stopped before its cap, a higher cap gives
+// the same pose; where it did not, it may differ.
+TEST(TunedRansac, ARunThatStoppedBeforeItsCapIsTheRunOfAnyHigherCap) {
+  GeneratorOptions level;
+  level.noise_px = 5;
+  level.cluster_size = 50;
+  OpenCvRansacOptions low, high;
+  high.iterations = 300;
+  int early = 0, capped = 0, changed = 0;
+  for (uint64_t i = 0; i < 40; ++i) {
+    level.outlier_ratio = i % 2 ? 0.5 : 0.1;  // mostly capped at 100 iterations, and mostly not
+    const Problem p = generate_problem(level, 41, 0, i);
+    const Estimate a = opencv_ransac_pnp(p, cv::SOLVEPNP_EPNP, low),
+                   b = opencv_ransac_pnp(p, cv::SOLVEPNP_EPNP, high);
+    ASSERT_TRUE(a.success && b.success);
+    if (ransac_stopped_early(low, a.inliers, static_cast<int>(p.corrs.size()))) {
+      ++early;
+      EXPECT_EQ(a.R, b.R) << "problem " << i;
+      EXPECT_EQ(a.t, b.t) << "problem " << i;
+      EXPECT_EQ(a.inliers, b.inliers) << "problem " << i;
+    } else {
+      ++capped;
+      changed += a.t != b.t;
+    }
+  }
+  std::printf("stopped early %d, capped %d (of which the higher cap changed %d)\n", early, capped, changed);
+  EXPECT_GT(early, 5);
+  EXPECT_GT(changed, 0);
+}
+
+// Evaluation problems per level: enough for the paired interval to see a tuned choice a few percent worse.
+constexpr uint64_t kTunedEvaluationSamples = 300;
+
+// Issue 37: ransac-epnp-tuned, tuned as a sweep tunes it (the tuning stream, its default 500 problems), is
+// no worse than ransac-epnp at fixed levels on evaluation problems: its mean err3d on the problems both solve
+// is not above the default's by the paired interval, and it does not fail significantly more often (of the
+// problems exactly one of them fails, the tuned one's share not above one half by more than two standard
+// errors).
+TEST(TunedRansacSlow, NoWorseThanItsDefaultOnEvaluationProblems) {
+  register_all_solvers();
+  const SolverRegistry& registry = SolverRegistry::instance();
+  const auto fallback = registry.make("ransac-epnp");
+  const struct { double noise_px, outlier_ratio; } levels[] = {{5, 0.1}, {5, 0.5}, {20, 0.1}};
+  for (const auto& lv : levels) {
+    GeneratorOptions level;
+    level.noise_px = lv.noise_px;
+    level.outlier_ratio = lv.outlier_ratio;
+    // 50 candidates a keypoint, not the protocol's 200: a quarter of the time a RANSAC iteration costs, the
+    // tuning's grid and rule unchanged.
+    level.cluster_size = 50;
+    const auto start = std::chrono::steady_clock::now();
+    const LevelTuning tuning = registry.info("ransac-epnp-tuned").tune({}, level, derive_seed(37, 1), 2);
+    SCOPED_TRACE(tuning.note);
+    std::printf("%g px, %g outliers: %s (tuned in %.1f s)\n", lv.noise_px, lv.outlier_ratio,
+                tuning.note.c_str(),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    std::fflush(stdout);
+    const auto tuned = registry.make(tuning.solver, tuning.params);
+    std::vector<Problem> problems;
+    for (uint64_t i = 0; i < kTunedEvaluationSamples; ++i)
+      problems.push_back(generate_problem(level, 37, 0, i));
+    const std::vector<double> t = err3d_or_nan(*tuned, problems), d = err3d_or_nan(*fallback, problems);
+    int only_t = 0, only_d = 0;
+    for (size_t i = 0; i < t.size(); ++i) {
+      only_t += std::isnan(t[i]) && !std::isnan(d[i]);
+      only_d += std::isnan(d[i]) && !std::isnan(t[i]);
+    }
+    EXPECT_LE(only_t - only_d, 2 * std::sqrt(static_cast<double>(only_t + only_d)))
+        << "the tuned one fails on " << only_t << " the default solves, the default on " << only_d;
+    const PairedRatio r = paired_mean_ratio(t, d);
+    ASSERT_GT(r.paired, static_cast<int>(kTunedEvaluationSamples) / 2);
+    std::printf("  failures only tuned %d, only default %d; mean err3d ratio %.4f [%.4f, %.4f] on %d\n",
+                only_t, only_d, r.ratio, r.lo, r.hi, r.paired);
+    std::fflush(stdout);
+    EXPECT_LE(r.lo, 1.0) << "tuned/default mean err3d " << r.ratio << ", 95 % interval [" << r.lo << ", "
+                         << r.hi << "]";
+  }
+}
 
 }  // namespace
 }  // namespace pnpbench

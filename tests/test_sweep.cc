@@ -545,8 +545,12 @@ TEST(Tuning, TheSolverIsStatelessAndTheSweepTunesThroughTheRegistry) {
   params.values["tuning_samples"] = "4";
   const LevelTuning tuning = info.tune(params, level, 11, 1);
   EXPECT_EQ(tuning.solver, "ransac-epnp");
-  EXPECT_EQ(tuning.note, "iterations=" + tuning.params.values.at("iterations") +
-                             ";reprojection_px=" + tuning.params.values.at("reprojection_px"));
+  EXPECT_EQ(tuning.note.rfind("iterations=" + tuning.params.values.at("iterations") +
+                                  ";reprojection_px=" + tuning.params.values.at("reprojection_px") + ";bad=",
+                              0),
+            0u)
+      << tuning.note;
+  EXPECT_NE(tuning.note.find("/4;default_bad="), std::string::npos) << tuning.note;
   EXPECT_NO_THROW(SolverRegistry::instance().make(tuning.solver, tuning.params));
   // The same level and seed give the same choice whatever the thread count.
   EXPECT_EQ(info.tune(params, level, 11, 2).note, tuning.note);
