@@ -271,9 +271,9 @@ TEST(Registry, EveryNumericOptionHasARangeCheckedWhenMade) {
             "solver 'ransac-epnp+lm': solver option 'lm_iterations' '1e9' is not an integer");
   // Every numeric key of every solver: 2 * 10^9 is beyond each range (the string-valued keys say why not
   // otherwise). hybrid-lm passes its net_KEY and ransac_KEY to its bases, which check them (below).
-  const std::set<std::string> text_keys = {"refine",     "start",   "lm_loss",   "lm_final",
-                                           "lm_backend", "weights", "precision", "sampler",
-                                           "score",      "lo",      "parallel",  "cluster_point"};
+  const std::set<std::string> text_keys = {
+      "refine",  "start", "lm_loss", "lm_final", "lm_backend",   "weights",   "precision",
+      "sampler", "score", "lo",      "parallel", "random_state", "neighbors", "cluster_point"};
   int checked = 0;
   for (const SolverInfo& info : registry.list()) {
     const std::string& solver = info.name;
