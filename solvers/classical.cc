@@ -29,16 +29,18 @@ void register_classical_solvers(SolverRegistry& registry) {
                 [](const SolverParams&) { return make_epnp_all(); }});
   registry.add(
       {"magsac",
-       "OpenCV USAC with MAGSAC++ scoring, sigma-consensus LO and P3P (defaults: 8 px max scale, 1000 it, "
-       "0.99)",
+       "OpenCV USAC with USAC_MAGSAC's settings: MAGSAC++ scoring, sigma-consensus LO (10 iterations, "
+       "50-point samples) and P3P (defaults: solvePnPRansac's 8 px max scale, 100 it, 0.99; OpenCV's "
+       "generator state 0, or random_state = problem)",
        MagsacOptions::keys(),
        [](const SolverParams& p) { return make_magsac(MagsacOptions::from_params(p)); },
        // Its sigma-consensus final fit weights exact inliers slightly unevenly: ~2e-6 measured.
        1e-5});
   registry.add(
       {"ransac-epnp-tuned",
-       "RANSAC-EPnP with iterations in {100, 300, 1000} and threshold in {1, 2, 4, 8, 16} px tuned per "
-       "sweep level on a separate tuning set (choice in solver_note)",
+       "RANSAC-EPnP with iterations in {100, ..., 10000} and threshold in {1, 2, 4, 8, 16} px and {1.5, 2, "
+       "3, 4, 6} sigma tuned per sweep level on 500 problems of the tuning stream; OpenCV's default pair "
+       "kept unless another beats it by a paired margin (choice in solver_note)",
        RansacTuningOptions::keys(),
        [](const SolverParams& p) { return make_ransac_epnp_tuned(RansacTuningOptions::from_params(p)); },
        1e-6, false, nullptr,
