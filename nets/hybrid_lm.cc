@@ -6,6 +6,7 @@
 #include <limits>
 #include <set>
 #include <stdexcept>
+#include <utility>
 
 #include "solvers/lm_refine.h"
 
@@ -163,6 +164,10 @@ void register_hybrid_lm(SolverRegistry& registry) {
       "robust LM of +lm; keeps the pose of lower robust cost over all correspondences; net_KEY and "
       "ransac_KEY pass KEY to that base, lm_* as for +lm; fails only when both bases fail",
       keys, [&registry](const SolverParams& p) { return make_hybrid_lm(registry, p); }};
+  // Its RANSAC base is its robust estimator: a sweep's [budget] reaches it as ransac_KEY.
+  info.budget_base = [](const SolverParams& p) {
+    return std::make_pair(std::string(kRansacPrefix), split_params(p).ransac_name);
+  };
   // Learned through its network base: `reproduce --cache` keys its rows by that base's weights.
   info.learned = true;
   info.weights_digest = [&registry](const SolverParams& p) {

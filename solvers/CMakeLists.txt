@@ -1,5 +1,5 @@
 add_library(pnpbench_solvers
-  solver.cc pose_validity.cc registry.cc opencv_pnp.cc opencv_family.cc ransac_epnp.cc ransac_p3p.cc epnp_all.cc classical.cc magsac.cc opengv_p3p.cc lm_refine.cc ransac_epnp_tuned.cc
+  solver.cc pose_validity.cc registry.cc opencv_pnp.cc opencv_family.cc ransac_epnp.cc ransac_p3p.cc epnp_all.cc classical.cc magsac.cc opengv_p3p.cc lm_refine.cc ransac_epnp_tuned.cc budget.cc
   pvnet_voting.cc pvnet_uncertainty.cc pvnet_solvers.cc plugin.cc)
 # opencv_core is public: solvers/opencv_pnp.h includes its header (a consumer of the installed package gets its
 # include path through the exported target); the rest of OpenCV is the library's own business.

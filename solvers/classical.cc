@@ -11,30 +11,29 @@
 namespace pnpbench {
 
 void register_classical_solvers(SolverRegistry& registry) {
-  registry.add(
-      {"ransac-epnp",
-       "OpenCV solvePnPRansac + EPnP on all correspondences (defaults: 100 it, 8 px, 0.99), the paper's "
-       "baseline",
+  registry.add(robust_estimator(
+      {"ransac-epnp", "OpenCV solvePnPRansac + EPnP on all correspondences, the paper's baseline",
        OpenCvRansacOptions::keys(),
-       [](const SolverParams& p) { return make_ransac_epnp(OpenCvRansacOptions::from_params(p)); }});
-  registry.add(
-      {"ransac-p3p",
-       "OpenCV solvePnPRansac + P3P on all correspondences (defaults: 100 it, 8 px, 0.99), the paper's "
-       "baseline",
+       [](const SolverParams& p) { return make_ransac_epnp(OpenCvRansacOptions::from_params(p)); }},
+      OpenCvRansacOptions{}.budget()));
+  registry.add(robust_estimator(
+      {"ransac-p3p", "OpenCV solvePnPRansac + P3P on all correspondences, the paper's baseline",
        OpenCvRansacOptions::keys(),
-       [](const SolverParams& p) { return make_ransac_p3p(OpenCvRansacOptions::from_params(p)); }});
+       [](const SolverParams& p) { return make_ransac_p3p(OpenCvRansacOptions::from_params(p)); }},
+      OpenCvRansacOptions{}.budget()));
   registry.add({"epnp-all",
                 "EPnP on all correspondences without RANSAC (non-robust reference)",
                 {},
                 [](const SolverParams&) { return make_epnp_all(); }});
-  registry.add(
+  registry.add(robust_estimator(
       {"magsac",
-       "OpenCV USAC with MAGSAC++ scoring, sigma-consensus LO and P3P (defaults: 8 px max scale, 1000 it, "
-       "0.99)",
+       "OpenCV USAC with MAGSAC++ scoring, sigma-consensus LO and P3P (threshold_px: the largest noise "
+       "scale)",
        MagsacOptions::keys(),
        [](const SolverParams& p) { return make_magsac(MagsacOptions::from_params(p)); },
        // Its sigma-consensus final fit weights exact inliers slightly unevenly: ~2e-6 measured.
-       1e-5});
+       1e-5},
+      MagsacOptions{}.budget()));
   registry.add(
       {"ransac-epnp-tuned",
        "RANSAC-EPnP with iterations in {100, 300, 1000} and threshold in {1, 2, 4, 8, 16} px tuned per "
@@ -45,11 +44,12 @@ void register_classical_solvers(SolverRegistry& registry) {
        [](const SolverParams& p, const GeneratorOptions& level, uint64_t seed, int threads) {
          return tune_ransac_epnp(RansacTuningOptions::from_params(p), level, seed, threads);
        }});
-  registry.add({"opengv-p3p",
-                "OpenGV RANSAC + Kneip P3P on bearing vectors, then non-linear optimisation on the inliers "
-                "(defaults: 8 px, 1000 it, 0.99)",
-                OpenGvP3pOptions::keys(),
-                [](const SolverParams& p) { return make_opengv_p3p(OpenGvP3pOptions::from_params(p)); }});
+  registry.add(robust_estimator(
+      {"opengv-p3p",
+       "OpenGV RANSAC + Kneip P3P on bearing vectors, then non-linear optimisation on the inliers",
+       OpenGvP3pOptions::keys(),
+       [](const SolverParams& p) { return make_opengv_p3p(OpenGvP3pOptions::from_params(p)); }},
+      OpenGvP3pOptions{}.budget()));
   register_opencv_family(registry);
 }
 

@@ -16,9 +16,10 @@ std::string MagsacOptions::check() const {
 
 MagsacOptions MagsacOptions::from_params(const SolverParams& params) {
   MagsacOptions o;
-  o.threshold_px = params.get_double("threshold_px", o.threshold_px, 0, kMaxThresholdPx);
-  o.max_iterations = params.get_int("max_iterations", o.max_iterations, 1, kMaxRansacIterations);
-  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
+  const Budget b = read_budget(params, o.budget());
+  o.threshold_px = b.threshold_px;
+  o.max_iterations = b.max_iterations;
+  o.confidence = b.confidence;
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;

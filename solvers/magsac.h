@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "solvers/budget.h"
 #include "solvers/solver.h"
 
 namespace pnpbench {
@@ -17,8 +18,9 @@ struct MagsacOptions {
   int max_iterations = 1000;
   double confidence = 0.99;
   std::string check() const;
-  static std::vector<std::string> keys() { return {"threshold_px", "max_iterations", "confidence"}; }
+  static std::vector<std::string> keys() { return budget_option_keys(); }
   static MagsacOptions from_params(const SolverParams& params);
+  Budget budget() const { return {max_iterations, confidence, threshold_px}; }
 };
 
 std::unique_ptr<Solver> make_magsac(const MagsacOptions& options);

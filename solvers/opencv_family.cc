@@ -339,9 +339,10 @@ UsacOptions usac_preset_options(const std::string& preset) {
 
 UsacOptions UsacOptions::from_params(const std::string& preset, const SolverParams& params) {
   UsacOptions o = usac_preset_options(preset);
-  o.threshold_px = params.get_double("threshold_px", o.threshold_px, 0, kMaxThresholdPx);
-  o.max_iterations = params.get_int("max_iterations", o.max_iterations, 1, kMaxRansacIterations);
-  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
+  const Budget b = read_budget(params, o.budget());
+  o.threshold_px = b.threshold_px;
+  o.max_iterations = b.max_iterations;
+  o.confidence = b.confidence;
   o.sampler = params.get_string("sampler", o.sampler);
   o.score = params.get_string("score", o.score);
   o.lo = params.get_string("lo", o.lo);
@@ -397,10 +398,12 @@ void register_opencv_family(SolverRegistry& registry) {
   for (const auto& r : ransacs) {
     const std::string name = r.name;
     const int flag = r.flag;
-    registry.add({name, "OpenCV solvePnPRansac, " + std::string(r.what) + " (defaults: 100 it, 8 px, 0.99)",
-                  OpenCvRansacOptions::keys(), [name, flag](const SolverParams& p) {
-                    return make_opencv_ransac(name, flag, OpenCvRansacOptions::from_params(p));
-                  }});
+    registry.add(
+        robust_estimator({name, "OpenCV solvePnPRansac, " + std::string(r.what), OpenCvRansacOptions::keys(),
+                          [name, flag](const SolverParams& p) {
+                            return make_opencv_ransac(name, flag, OpenCvRansacOptions::from_params(p));
+                          }},
+                         OpenCvRansacOptions{}.budget()));
   }
   const struct {
     const char* name;
@@ -414,15 +417,14 @@ void register_opencv_family(SolverRegistry& registry) {
   };
   for (const auto& u : usacs) {
     const std::string name = u.name;
-    registry.add(
-        {name,
-         "OpenCV USAC (UsacParams, P3P), " + std::string(u.what) +
-             ", seeded by the problem (defaults: 8 px, 1000 it, 0.99)",
+    registry.add(robust_estimator(
+        {name, "OpenCV USAC (UsacParams, P3P), " + std::string(u.what) + ", seeded by the problem",
          UsacOptions::keys(),
          [name](const SolverParams& p) { return make_usac(name, UsacOptions::from_params(name, p)); },
          // USAC's final polish stops short of exact, as magsac's: up to 2.6e-6 measured on noiseless
          // inliers (SolverProperties), 7.9e-5 on OpenCV's own test problems (test_opencv_family.cc).
-         1e-5});
+         1e-5},
+        usac_preset_options(name).budget()));
   }
 }
 

@@ -67,9 +67,12 @@ struct UsacOptions {
   bool parallel = false;
   std::string check() const;
   static std::vector<std::string> keys() {
-    return {"threshold_px", "max_iterations", "confidence",     "sampler", "score",
-            "lo",           "lo_iterations",  "lo_sample_size", "parallel"};
+    std::vector<std::string> keys = budget_option_keys();
+    for (const char* k : {"sampler", "score", "lo", "lo_iterations", "lo_sample_size", "parallel"})
+      keys.push_back(k);
+    return keys;
   }
+  Budget budget() const { return {max_iterations, confidence, threshold_px}; }
   // `preset` (usac-default, usac-parallel, usac-fast, usac-accurate) gives the defaults; `params` the rest.
   static UsacOptions from_params(const std::string& preset, const SolverParams& params);
 };

@@ -14,9 +14,10 @@ std::string OpenCvRansacOptions::check() const {
 
 OpenCvRansacOptions OpenCvRansacOptions::from_params(const SolverParams& params) {
   OpenCvRansacOptions o;
-  o.iterations = params.get_int("iterations", o.iterations, 1, kMaxRansacIterations);
-  o.reprojection_px = params.get_double("reprojection_px", o.reprojection_px, 0, kMaxThresholdPx);
-  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
+  const Budget b = read_budget(params, o.budget());
+  o.iterations = b.max_iterations;
+  o.reprojection_px = b.threshold_px;
+  o.confidence = b.confidence;
   const std::string err = o.check();
   if (!err.empty()) throw std::invalid_argument(err);
   return o;

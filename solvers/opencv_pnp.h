@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "solvers/budget.h"
 #include "solvers/solver.h"
 
 namespace pnpbench {
@@ -15,8 +16,10 @@ struct OpenCvRansacOptions {
   double reprojection_px = 8.0;
   double confidence = 0.99;
   std::string check() const;
-  static std::vector<std::string> keys() { return {"iterations", "reprojection_px", "confidence"}; }
+  // The budget options (solvers/budget.h), with their older names `iterations` and `reprojection_px`.
+  static std::vector<std::string> keys() { return budget_option_keys({"iterations", "reprojection_px"}); }
   static OpenCvRansacOptions from_params(const SolverParams& params);
+  Budget budget() const { return {iterations, confidence, reprojection_px}; }
 };
 
 // All point correspondences of a problem, flattened in cluster order.

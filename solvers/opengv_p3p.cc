@@ -14,16 +14,18 @@ namespace pnpbench {
 
 std::string OpenGvP3pOptions::check() const {
   if (!(reprojection_px > 0)) return "reprojection_px must be > 0";
-  if (max_iterations < 1) return "max_iterations must be at least 1";
+  if (max_iterations < 2)
+    return "max_iterations must be at least 2 (OpenGV's loop cannot stop after one hypothesis)";
   if (!(confidence > 0 && confidence < 1)) return "confidence must lie in (0, 1)";
   return "";
 }
 
 OpenGvP3pOptions OpenGvP3pOptions::from_params(const SolverParams& params) {
   OpenGvP3pOptions o;
-  o.reprojection_px = params.get_double("reprojection_px", o.reprojection_px, 0, kMaxThresholdPx);
-  o.max_iterations = params.get_int("max_iterations", o.max_iterations, 1, kMaxRansacIterations);
-  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
+  const Budget b = read_budget(params, o.budget());
+  o.reprojection_px = b.threshold_px;
+  o.max_iterations = b.max_iterations;
+  o.confidence = b.confidence;
   const std::string refine = params.get_string("refine", "true");
   if (refine != "true" && refine != "false") throw std::invalid_argument("refine must be true or false");
   o.refine = refine == "true";
@@ -72,10 +74,12 @@ class OpenGvP3pSolver final : public Solver {
     opengv::sac::Ransac<SacProblem> ransac;
     ransac.sac_model_ = sac_problem;
     ransac.threshold_ = 1.0 - std::cos(std::atan(options_.reprojection_px / cam.fx));
-    ransac.max_iterations_ = options_.max_iterations;
+    ransac.max_iterations_ = options_.max_iterations - 1;  // OpenGV's loop breaks once it drew one more
     ransac.probability_ = options_.confidence;
     Estimate est;
-    if (!ransac.computeModel() || ransac.inliers_.size() < 4) {
+    const bool found = ransac.computeModel();
+    est.hypotheses = ransac.iterations_;
+    if (!found || ransac.inliers_.size() < 4) {
       est.message = "OpenGV RANSAC found no model with 4 inliers";
       return est;
     }

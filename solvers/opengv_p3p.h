@@ -8,19 +8,26 @@
 #include <string>
 #include <vector>
 
+#include "solvers/budget.h"
 #include "solvers/solver.h"
 
 namespace pnpbench {
 
 struct OpenGvP3pOptions {
   double reprojection_px = 8.0;
-  int max_iterations = 1000;
+  // Hypotheses drawn, exactly: OpenGV's loop draws one more than its own max_iterations_, which is set to
+  // this less one. 1001, the hypotheses it drew when pnpbench passed 1000 to OpenGV, so that results made
+  // then stand; at least 2, since OpenGV's loop cannot stop after one.
+  int max_iterations = 1001;
   double confidence = 0.99;
   bool refine = true;  // non-linear optimisation over the inliers
   std::string check() const;
   static std::vector<std::string> keys() {
-    return {"reprojection_px", "max_iterations", "confidence", "refine"};
+    std::vector<std::string> keys = budget_option_keys({"reprojection_px"});
+    keys.push_back("refine");
+    return keys;
   }
+  Budget budget() const { return {max_iterations, confidence, reprojection_px}; }
   static OpenGvP3pOptions from_params(const SolverParams& params);
 };
 

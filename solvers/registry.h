@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "solvers/budget.h"
 #include "solvers/solver.h"
 #include "synth/generator.h"
 
@@ -44,7 +45,20 @@ struct SolverInfo {
   // entries of the built-in solvers need not name them.)
   std::string plugin = "";
   std::string plugin_digest = "";
+  // A robust estimator, one that samples pose hypotheses: its default budget (solvers/budget.h). It declares
+  // budget_option_keys() and reads them with read_budget, and a sweep's [budget] table sets them. Unset for
+  // every other solver, which a [budget] table leaves alone.
+  std::optional<Budget> budget = std::nullopt;
+  // A composite whose robust estimator is one of its bases (hybrid-lm): from its options, the prefix of that
+  // base's options among its own and the base's name. Unset otherwise.
+  std::function<std::pair<std::string, std::string>(const SolverParams&)> budget_base = nullptr;
 };
+
+// `info` as a robust estimator's entry, with its default budget (SolverInfo::budget).
+inline SolverInfo robust_estimator(SolverInfo info, const Budget& defaults) {
+  info.budget = defaults;
+  return info;
+}
 
 class PluginLoader;
 

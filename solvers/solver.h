@@ -27,6 +27,8 @@ struct Estimate {
   // PoseValidity::kChecked, kept as a success under kRaw. A solver that makes a new pose from another's
   // estimate (+lm) judges it afresh.
   bool invalid = false;
+  // Pose hypotheses a robust estimator drew, where it reports them (opengv-p3p), else -1.
+  int hypotheses = -1;
   Pose pose() const { return {R, t}; }  // meaningful only when success
 };
 

@@ -233,7 +233,8 @@ TEST(Registry, RejectsUnknownSolversAndOptions) {
   };
   EXPECT_EQ(
       make_error("iteratons", "5"),
-      "solver 'ransac-epnp' has no option 'iteratons' (options: iterations, reprojection_px, confidence)");
+      "solver 'ransac-epnp' has no option 'iteratons' (options: max_iterations, confidence, threshold_px, "
+      "iterations, reprojection_px)");
   EXPECT_EQ(make_error("iterations", "many"),
             "solver 'ransac-epnp': solver option 'iterations' 'many' is not an integer");
   EXPECT_EQ(make_error("iterations", "0"),

@@ -2,6 +2,7 @@
 // of any solver (an estimates CSV) scored into a summary CSV.
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "experiments/score.h"
 #include "experiments/solve.h"
 #include "experiments/summary.h"
+#include "solvers/budget.h"
 #include "solvers/registry.h"
 
 namespace pnpbench {
@@ -27,6 +29,16 @@ int run_list() {
       std::cout << "    options:";
       for (const std::string& k : info.option_keys) std::cout << ' ' << k;
       std::cout << '\n';
+    }
+    // Every robust estimator's defaults in the one form of the summary's params column.
+    if (info.budget) {
+      std::cout << "    budget defaults: " << budget_text(*info.budget) << '\n';
+    } else if (info.budget_base) {
+      const auto [prefix, base] = info.budget_base({});
+      const std::optional<Budget> b = effective_budget(SolverRegistry::instance(), info.name, {});
+      if (b)
+        std::cout << "    budget defaults: " << budget_text(*b) << " (its " << base << " base's, options "
+                  << prefix << "KEY)\n";
     }
   }
   std::cout
