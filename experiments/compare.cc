@@ -79,7 +79,9 @@ std::string format_compare_report(const CompareReport& r) {
         << "change\n";
     for (const Regression& g : r.regressions) {
       out << pad(std::get<0>(g.key), 20) << pad(std::get<1>(g.key), 10) << pad(std::get<2>(g.key), 10)
-          << pad(fmt(std::get<3>(g.key)), 9) << pad(fmt(std::get<4>(g.key)), 14) << pad(g.metric, 14);
+          << pad(fmt(std::get<3>(g.key)), 9) << pad(fmt(std::get<4>(g.key)), 14);
+      if (!std::get<5>(g.key).empty()) out << pad(std::get<5>(g.key), 21);
+      out << pad(g.metric, 14);
       if (g.metric == "row") {
         out << "missing from the new CSV\n";
         continue;

@@ -3,14 +3,17 @@
 #include "common/file_io.h"
 #include "common/parse.h"
 #include "common/toml_config.h"
+#include "experiments/csv.h"
 #include "synth/scene_toml.h"
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace pnpbench {
 namespace {
@@ -31,13 +34,38 @@ std::string node_to_param(const toml::node& node, const std::string& name, const
   fail(source, "solver option '" + name + "' must be a string, number or boolean");
 }
 
+// The [budget] table (experiments/sweep.h, SweepConfig::budget), its values as solver options.
+void read_budget_table(const toml::table& root, const std::string& source, SweepConfig* c) {
+  const toml::node* node = root.get("budget");
+  if (!node) return;
+  if (!node->is_table()) fail(source, "'budget' must be a table (max_iterations, confidence, threshold_px)");
+  const toml::table& budget = *node->as_table();
+  reject_unknown_keys(budget, {"max_iterations", "confidence", "threshold_px"}, "budget.", source);
+  if (budget.get("max_iterations"))
+    c->budget.values["max_iterations"] = std::to_string(toml_config::integer_value(
+        budget, "max_iterations", "budget.", source, nullptr, 1, kMaxRansacIterations));
+  const auto real = [&](const char* key, auto in_range, const char* allowed) {
+    const toml::node* v = budget.get(key);
+    if (!v) return;
+    const double x = toml_config::number(*v, std::string("budget.") + key, source);
+    if (!in_range(x))
+      fail(source, std::string("budget.") + key + " " + format_exact(x) +
+                       " is out of range (allowed: " + allowed + ")");
+    c->budget.values[key] = node_to_param(*v, key, source);
+  };
+  real(
+      "confidence", [](double x) { return x > 0 && x < 1; }, "strictly between 0 and 1");
+  real(
+      "threshold_px", [](double x) { return x > 0 && x <= kMaxThresholdPx; }, "more than 0, at most 10000");
+}
+
 }  // namespace
 
 SweepConfig parse_sweep_config(const std::string& text, const std::string& source) {
   const toml::table root = toml_config::parse(text, source);
   reject_unknown_keys(root,
                       {"name", "preset", "corr_type", "cluster_size", "samples", "seed", "failure_policy",
-                       "pose_validity", "solvers", "solver_options", "sweep", "repeats", "scene"},
+                       "pose_validity", "solvers", "solver_options", "sweep", "repeats", "scene", "budget"},
                       "", source);
   SweepConfig c;
   const std::string point = "point", exclude = "exclude", checked = "checked", empty;
@@ -95,33 +123,47 @@ SweepConfig parse_sweep_config(const std::string& text, const std::string& sourc
     }
   }
 
+  read_budget_table(root, source, &c);
+
   const toml::node* sweep_node = root.get("sweep");
   if (!sweep_node) fail(source, "missing table '[sweep]'");
   if (!sweep_node->is_table()) fail(source, "'sweep' must be a table");
   const toml::table& sweep = *sweep_node->as_table();
   reject_unknown_keys(sweep, {"variable", "values", "noise_px", "outlier_ratio"}, "sweep.", source);
   const std::string variable = toml_config::string_value(sweep, "variable", "sweep.", source, nullptr);
-  std::string fixed_key;
-  if (variable == "noise_px") {
-    c.axis.variable = SweepVariable::kNoise;
-    fixed_key = "outlier_ratio";
-  } else if (variable == "outlier_ratio") {
-    c.axis.variable = SweepVariable::kOutliers;
-    fixed_key = "noise_px";
-  } else {
-    fail(source, "sweep.variable must be 'noise_px' or 'outlier_ratio', got '" + variable + "'");
+  const auto& variables = sweep_variables();
+  const auto known =
+      std::find_if(variables.begin(), variables.end(), [&](const auto& v) { return variable == v.first; });
+  if (known == variables.end()) {
+    std::string names;
+    for (const auto& v : variables) names += (names.empty() ? "'" : ", '") + v.first + "'";
+    fail(source, "sweep.variable must be one of " + names + ", got " + quoted_excerpt(variable));
   }
+  c.axis.variable = known->second;
   if (sweep.get(variable))
     fail(source, "sweep." + variable + " is the swept variable: give its levels in sweep.values only");
+  // The swept variable has its levels in sweep.values only; elsewhere in the file it would be a second value.
+  if (c.axis.variable == SweepVariable::kClusterSize && root.get("cluster_size"))
+    fail(source,
+         "cluster_size is the swept variable: give its levels in sweep.values only, not as the "
+         "top-level key cluster_size");
+  if (c.axis.variable == SweepVariable::kMaxIterations && c.budget.has("max_iterations"))
+    fail(source,
+         "max_iterations is the swept variable: give its levels in sweep.values only, not as "
+         "budget.max_iterations");
   const toml::node* values = sweep.get("values");
   if (!values) fail(source, "missing key 'sweep.values'");
   c.axis.values = toml_config::numbers(*values, "sweep.values", source);
-  const toml::node* fixed = sweep.get(fixed_key);
-  if (!fixed)
-    fail(source, "missing key 'sweep." + fixed_key + "' (the fixed level while " + variable + " is swept)");
-  // The fixed level lives in the base options; level(l) sets the swept one.
-  (c.axis.variable == SweepVariable::kNoise ? c.base.outlier_ratio : c.base.noise_px) =
-      toml_config::number(*fixed, "sweep." + fixed_key, source);
+  // The levels that are not swept live in the base options; level(l) sets the swept one.
+  for (const auto& [key, field] : {std::make_pair("noise_px", &GeneratorOptions::noise_px),
+                                   std::make_pair("outlier_ratio", &GeneratorOptions::outlier_ratio)}) {
+    if (variable == key) continue;
+    const toml::node* fixed = sweep.get(key);
+    if (!fixed)
+      fail(source,
+           "missing key 'sweep." + std::string(key) + "' (the fixed level while " + variable + " is swept)");
+    c.base.*field = toml_config::number(*fixed, "sweep." + std::string(key), source);
+  }
 
   const std::string err = c.check();
   if (!err.empty()) fail(source, err);

@@ -155,6 +155,11 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
   s.ms_per_solve = s.samples ? ms / n : kNaN;
   s.repeat_spread = spreads ? spread / static_cast<double>(spreads) : kNaN;
   s.flipped = judged ? static_cast<double>(flipped) / static_cast<double>(judged) : kNaN;
+
+  std::vector<double> times;
+  times.reserve(results.size());
+  for (const SampleResult& r : results) times.push_back(r.ms);
+  s.ms_median = quantile(std::move(times), 0.5);
   return s;
 }
 

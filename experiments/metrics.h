@@ -70,6 +70,10 @@ struct LevelSummary {
   // The fraction of the solved problems that are flipped (SampleResult::flipped); NaN when none was judged
   // (not a planar target, or nothing solved).
   double flipped = 0;
+
+  // Accuracy against time (issue 37): the median wall time per solve, over every solve of the level (failures
+  // included, as ms_per_solve); NaN without problems.
+  double ms_median = 0;
 };
 
 // `results` must be sorted by index; the sums run in that order so that the numbers do not depend on how

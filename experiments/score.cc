@@ -127,12 +127,24 @@ std::vector<SummaryRow> score_rows(const std::vector<const ProblemRecord*>& prob
   }
   std::vector<SummaryRow> rows = summary_rows(results);
   // What GeneratorOptions cannot carry: a preset or swept variable that the level records do not name.
+  // Nor the options the poses were made with (no params), and a cluster size only where the group's problems
+  // share one.
+  std::vector<int64_t> cluster_sizes;
+  for (const auto& kv : by_level) {
+    std::set<int> sizes;
+    for (const size_t i : kv.second.members)
+      for (int k = 0; k < problems[i]->problem.num_keypoints(); ++k)
+        sizes.insert(problems[i]->problem.cluster_size(k));
+    cluster_sizes.push_back(sizes.size() == 1 ? *sizes.begin() : -1);
+  }
   for (size_t s = 0; s < solvers.size(); ++s) {
     size_t l = 0;
     for (const auto& kv : by_level) {
-      SummaryRow& row = rows[s * by_level.size() + l++];
+      SummaryRow& row = rows[s * by_level.size() + l];
       row.preset = kv.second.preset;
       row.swept = swept.size() == 1 ? *swept.begin() : "";
+      row.params.clear();
+      row.cluster_size = cluster_sizes[l++];
     }
   }
   return rows;

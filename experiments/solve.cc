@@ -9,6 +9,13 @@
 namespace pnpbench {
 
 ProblemRecord generate_problem_record(const SweepConfig& config, int level, int64_t index) {
+  // A level record holds noise_px and outlier_ratio: `score` could not tell these sweeps' levels apart.
+  if (config.axis.variable == SweepVariable::kMaxIterations ||
+      config.axis.variable == SweepVariable::kClusterSize)
+    throw std::invalid_argument(
+        "a problems file's level records hold noise_px and outlier_ratio only: a sweep "
+        "over " +
+        to_string(config.axis.variable) + " cannot be written as one (run `sweep`)");
   const GeneratorOptions options = config.level(level);
   ProblemRecord r;
   r.id = level * config.samples + index;

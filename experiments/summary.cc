@@ -122,6 +122,11 @@ const std::vector<Column>& columns() {
       text("swept", &SummaryRow::swept),
       optional_count("invalid", &SummaryRow::invalid),
       number("flipped", &SummaryRow::flipped, Domain::kFraction),
+      // Budgets and cluster sizes (issue 37, 42).
+      text("params", &SummaryRow::params),
+      optional_count("max_iterations", &SummaryRow::max_iterations),
+      optional_count("cluster_size", &SummaryRow::cluster_size),
+      number("ms_median", &SummaryRow::ms_median, Domain::kMeasure, 4),
   };
   return kColumns;
 }
@@ -134,16 +139,28 @@ const Column* find_column(const std::string& name) {
 
 }  // namespace
 
+namespace {
+
+// The key's level beyond noise_px and outlier_ratio: that of a sweep over the budget or the cluster size.
+std::string swept_level(const std::string& swept, int64_t max_iterations, int64_t cluster_size) {
+  if (swept == "max_iterations") return swept + "=" + std::to_string(max_iterations);
+  if (swept == "cluster_size") return swept + "=" + std::to_string(cluster_size);
+  return "";
+}
+
+}  // namespace
+
 SummaryKey summary_key(const SummaryRow& row) {
-  return {row.solver, row.corr_type, row.preset, row.noise_px, row.outlier_ratio};
+  return {row.solver,   row.corr_type,     row.preset,
+          row.noise_px, row.outlier_ratio, swept_level(row.swept, row.max_iterations, row.cluster_size)};
 }
 
 bool SummaryKeyLess::operator()(const SummaryKey& a, const SummaryKey& b) const {
   const auto level = [](double v) { return std::isnan(v) ? std::make_pair(0, 0.0) : std::make_pair(1, v); };
   return std::forward_as_tuple(std::get<0>(a), std::get<1>(a), std::get<2>(a), level(std::get<3>(a)),
-                               level(std::get<4>(a))) <
+                               level(std::get<4>(a)), std::get<5>(a)) <
          std::forward_as_tuple(std::get<0>(b), std::get<1>(b), std::get<2>(b), level(std::get<3>(b)),
-                               level(std::get<4>(b)));
+                               level(std::get<4>(b)), std::get<5>(b));
 }
 
 std::string SummaryRow::cell(const std::string& column) const {
@@ -207,6 +224,10 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.swept = to_string(c.axis.variable);
       row.invalid = m.invalid;
       row.flipped = m.flipped;
+      row.params = c.level_budget_text(s, static_cast<int>(l));
+      row.max_iterations = c.level_max_iterations(static_cast<int>(l));
+      row.cluster_size = level.cluster_size;
+      row.ms_median = m.ms_median;
       rows.push_back(std::move(row));
     }
   }
@@ -244,9 +265,8 @@ std::string errors_csv_text(const SweepResults& r) {
                     "\n# failure_policy " + to_string(c.failure_policy) + "\nlevel,index";
   for (const std::string& solver : c.solvers) out += "," + csv_cell(solver);
   out += '\n';
-  const bool noise = c.axis.variable == SweepVariable::kNoise;
   for (size_t l = 0; l < r.levels.size(); ++l) {
-    const std::string x = format_number(noise ? r.levels[l].noise_px : r.levels[l].outlier_ratio);
+    const std::string x = format_number(c.axis.values.at(l));
     for (int64_t i = 0; i < c.samples; ++i) {
       out += x + "," + std::to_string(i);
       for (const auto& per_level : r.results) {
@@ -340,9 +360,12 @@ SummaryTable read_summary_csv(const std::string& path) {
     if (std::isnan(row.failure_rate) && row.samples > 0)
       throw fail("column 'failure_rate' is nan at a level of " + std::to_string(row.samples) + " samples");
     if (swept_given && row.swept.empty()) swept_given = false;
-    if (!keys.insert(summary_key(row)).second)
+    if (!keys.insert(summary_key(row)).second) {
+      const std::string more = std::get<5>(summary_key(row));
       throw fail("a second row for solver " + quoted_excerpt(row.solver) + " at noise_px " +
-                 format_number(row.noise_px, 6) + ", outlier_ratio " + format_number(row.outlier_ratio, 6));
+                 format_number(row.noise_px, 6) + ", outlier_ratio " + format_number(row.outlier_ratio, 6) +
+                 (more.empty() ? "" : ", " + more));
+    }
     table.rows.push_back(std::move(row));
   }
   if (!swept_given) {
@@ -369,8 +392,9 @@ std::vector<SummaryRow> join_summaries(const SweepConfig& config, const std::vec
     }
   }
   // A level as the writer keys it (9 significant digits), so that a level read back is the level written.
-  const auto key = [](double noise, double outliers) {
-    return format_number(noise) + "," + format_number(outliers);
+  const auto key = [&config](double noise, double outliers, int64_t max_iterations, int64_t cluster_size) {
+    const std::string more = swept_level(to_string(config.axis.variable), max_iterations, cluster_size);
+    return format_number(noise) + "," + format_number(outliers) + (more.empty() ? "" : "," + more);
   };
   const std::string swept = to_string(config.axis.variable);
   std::vector<SummaryRow> joined;
@@ -382,14 +406,16 @@ std::vector<SummaryRow> join_summaries(const SweepConfig& config, const std::vec
     const SummaryTable& table = tables[it->second];
     std::map<std::string, const SummaryRow*> rows;
     for (const SummaryRow& row : table.rows)
-      if (row.solver == solver) rows[key(row.noise_px, row.outlier_ratio)] = &row;
+      if (row.solver == solver)
+        rows[key(row.noise_px, row.outlier_ratio, row.max_iterations, row.cluster_size)] = &row;
     const std::string where = table.path + ": solver " + quoted_excerpt(solver) + ": ";
     if (static_cast<int>(rows.size()) != config.num_levels())
       throw std::invalid_argument(where + std::to_string(rows.size()) + " levels, the sweep has " +
                                   std::to_string(config.num_levels()));
     for (int l = 0; l < config.num_levels(); ++l) {
       const GeneratorOptions level = config.level(l);
-      const std::string k = key(level.noise_px, level.outlier_ratio);
+      const std::string k =
+          key(level.noise_px, level.outlier_ratio, config.level_max_iterations(l), level.cluster_size);
       const auto r = rows.find(k);
       if (r == rows.end()) throw std::invalid_argument(where + "no row at the sweep's level " + k);
       const SummaryRow& row = *r->second;

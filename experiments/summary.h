@@ -34,6 +34,20 @@ struct SummaryRow {
   // than the truth (experiments/metrics.h, planar_mirror_pose); `nan` for other scenes and in a file written
   // before the column existed.
   double flipped = NAN;
+
+  // Budgets and cluster sizes (issue 37, 42): their columns follow the others'.
+  // The budget the row's robust estimator ran with (solvers/budget.h, budget_text:
+  // "max_iterations=100;confidence=0.99;threshold_px=8"); empty for a solver without one and in a file
+  // written before the column.
+  std::string params;
+  // The level's declared max_iterations (the swept value, or the [budget] table's); -1, an empty cell, where
+  // the sweep declares none.
+  int64_t max_iterations = -1;
+  // Correspondences per keypoint at the level; -1, an empty cell, where unknown (`score`, older files).
+  int64_t cluster_size = -1;
+  // The median wall time per solve, ms; nan in a file written before the column.
+  double ms_median = NAN;
+
   // The cell of `column` (one of summary_columns()) as the writer writes it.
   std::string cell(const std::string& column) const;
 };
@@ -66,10 +80,11 @@ std::string join_errors_csv(const std::vector<std::string>& texts);
 void write_summary_csv(const std::vector<SummaryRow>& rows, const std::string& path);
 void write_summary_csv(const SweepResults& results, const std::string& path);
 
-// A row's key, (solver, corr_type, preset, noise_px, outlier_ratio). A level is nan in the rows that `score`
-// writes for problems without level records: SummaryKeyLess orders nan before every number and as equal to
-// itself, so that such rows key a map as any other.
-using SummaryKey = std::tuple<std::string, std::string, std::string, double, double>;
+// A row's key, (solver, corr_type, preset, noise_px, outlier_ratio, the level of a max_iterations or
+// cluster_size sweep as "max_iterations=100" or "cluster_size=25", else empty). A level is nan in the rows
+// that `score` writes for problems without level records: SummaryKeyLess orders nan before every number and
+// as equal to itself, so that such rows key a map as any other.
+using SummaryKey = std::tuple<std::string, std::string, std::string, double, double, std::string>;
 SummaryKey summary_key(const SummaryRow& row);
 struct SummaryKeyLess {
   bool operator()(const SummaryKey& a, const SummaryKey& b) const;

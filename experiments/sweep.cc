@@ -11,12 +11,14 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 
 #include "common/parse.h"
 #include "experiments/csv.h"
+#include "solvers/budget.h"
 #include "solvers/lm_refine.h"
 #include "solvers/registry.h"
 #include "synth/generator.h"
@@ -101,8 +103,19 @@ void add_repeat_spreads(const Solver& solver, const std::vector<Problem>& proble
 
 }  // namespace
 
+const std::vector<std::pair<std::string, SweepVariable>>& sweep_variables() {
+  static const std::vector<std::pair<std::string, SweepVariable>> kVariables = {
+      {"noise_px", SweepVariable::kNoise},
+      {"outlier_ratio", SweepVariable::kOutliers},
+      {"max_iterations", SweepVariable::kMaxIterations},
+      {"cluster_size", SweepVariable::kClusterSize}};
+  return kVariables;
+}
+
 std::string to_string(SweepVariable variable) {
-  return variable == SweepVariable::kNoise ? "noise_px" : "outlier_ratio";
+  for (const auto& [name, v] : sweep_variables())
+    if (v == variable) return name;
+  throw std::logic_error("no such sweep variable");
 }
 
 std::string SweepConfig::check() const {
@@ -115,6 +128,14 @@ std::string SweepConfig::check() const {
   if (base.cluster_size < 1 || base.cluster_size > kMaxSweepClusterSize)
     return integer_range_message("cluster_size", std::to_string(base.cluster_size), 1, kMaxSweepClusterSize);
   if (axis.values.empty()) return "sweep.values must hold at least one level";
+  if (axis.variable == SweepVariable::kMaxIterations || axis.variable == SweepVariable::kClusterSize) {
+    const int64_t most =
+        axis.variable == SweepVariable::kMaxIterations ? kMaxRansacIterations : kMaxSweepClusterSize;
+    for (double v : axis.values)
+      if (!(v >= 1 && v <= static_cast<double>(most) && v == std::floor(v)))
+        return "sweep.values: " + to_string(axis.variable) + " level " + format_exact(v) +
+               " is not an integer from 1 to " + std::to_string(most);
+  }
   // samples <= 10^7, and levels and solvers are bounded by the file's size: no overflow in the product.
   const double results = static_cast<double>(samples) * num_levels() * static_cast<double>(solvers.size());
   if (results > static_cast<double>(kMaxSweepResults))
@@ -151,8 +172,70 @@ std::string SweepConfig::check() const {
 
 GeneratorOptions SweepConfig::level(int l) const {
   GeneratorOptions o = base;
-  (axis.variable == SweepVariable::kNoise ? o.noise_px : o.outlier_ratio) = axis.values.at(l);
+  const double v = axis.values.at(l);
+  switch (axis.variable) {
+    case SweepVariable::kNoise:
+      o.noise_px = v;
+      break;
+    case SweepVariable::kOutliers:
+      o.outlier_ratio = v;
+      break;
+    case SweepVariable::kMaxIterations:
+      break;
+    case SweepVariable::kClusterSize:
+      o.cluster_size = static_cast<int>(v);
+      break;
+  }
   return o;
+}
+
+int SweepConfig::problem_level(int l) const { return axis.variable == SweepVariable::kMaxIterations ? 0 : l; }
+
+SolverParams SweepConfig::level_params(const std::string& solver, int l) const {
+  SolverParams params = solver_params(solver);
+  const bool swept = axis.variable == SweepVariable::kMaxIterations;
+  const SolverRegistry& registry = SolverRegistry::instance();
+  if ((budget.values.empty() && !swept) || !registry.contains(solver)) return params;
+  const std::optional<BudgetTarget> target = budget_target(registry, solver, params);
+  if (!target) return params;  // no robust estimator: the budget is none of its business
+  SolverParams own;
+  try {
+    own = canonical_budget_params(target->own);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("solver " + quoted_excerpt(solver) + ": " + e.what());
+  }
+  SolverParams declared = budget;
+  if (swept) {
+    if (own.has("max_iterations"))
+      throw std::invalid_argument("solver " + quoted_excerpt(solver) +
+                                  ": max_iterations is the swept variable: give it in sweep.values only, not "
+                                  "in the solver's options");
+    declared.values["max_iterations"] = std::to_string(static_cast<int64_t>(axis.values.at(l)));
+  }
+  for (const auto& [key, value] : declared.values)
+    if (!own.has(key)) params.values[target->prefix + key] = value;
+  return params;
+}
+
+std::string SweepConfig::level_budget_text(size_t s, int l) const {
+  const std::string& name = solvers.at(s);
+  const SolverRegistry& registry = SolverRegistry::instance();
+  if (!registry.contains(name)) return "";
+  try {
+    const std::optional<Budget> b = effective_budget(registry, name, level_params(name, l));
+    return b ? budget_text(*b) : "";
+  } catch (const std::invalid_argument&) {
+    // Options that cannot make the solver: run_sweep refuses them before any row exists.
+    return "";
+  }
+}
+
+int64_t SweepConfig::level_max_iterations(int l) const {
+  if (axis.variable == SweepVariable::kMaxIterations) return static_cast<int64_t>(axis.values.at(l));
+  if (budget.has("max_iterations"))
+    return parse_integer(budget.values.at("max_iterations"), "budget.max_iterations", 1,
+                         kMaxRansacIterations);
+  return -1;
 }
 
 double SweepConfig::fixed_value() const {
@@ -170,6 +253,13 @@ std::string SweepConfig::fingerprint() const {
   os << base.scene.canonical() << '|' << to_string(base.corr_type) << '|' << base.cluster_size << '|'
      << samples << '|' << seed << '|' << to_string(failure_policy) << '|' << static_cast<int>(axis.variable)
      << '|' << fixed_value();
+  // Appended only where a config has them, so that every earlier config keeps its fingerprint.
+  if (axis.variable == SweepVariable::kMaxIterations || axis.variable == SweepVariable::kClusterSize)
+    os << '|' << base.outlier_ratio;
+  if (!budget.values.empty()) {
+    os << "|budget";
+    for (const auto& kv : budget.values) os << ';' << kv.first << '=' << kv.second;
+  }
   if (repeats != 1) os << "|repeats=" << repeats;
   if (pose_validity != PoseValidity::kChecked) os << "|pose_validity=" << to_string(pose_validity);
   for (double v : axis.values) os << '|' << v;
@@ -196,8 +286,8 @@ bool in_shard(int64_t index, int shard_index, int shard_count) {
   return index % shard_count == shard_index - 1;
 }
 
-std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name) {
-  std::unique_ptr<Solver> solver = SolverRegistry::instance().make(name, config.solver_params(name));
+std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name, int level) {
+  std::unique_ptr<Solver> solver = SolverRegistry::instance().make(name, config.level_params(name, level));
   if (!solver->accepts(config.base.corr_type))
     throw std::invalid_argument("solver '" + name + "' does not accept " + to_string(config.base.corr_type) +
                                 " correspondences");
@@ -207,7 +297,7 @@ std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::
 // For each solver, the index of the solver whose estimates it refines in the same sweep, or -1: NAME+lm
 // with NAME before it, both the registry's, and NAME's options those of NAME+lm but its lm_* ones. Such a
 // NAME+lm refines NAME's estimates instead of computing them again (not at a level where NAME is tuned).
-std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions& options) {
+std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions& options, int level) {
   std::vector<int> base(config.solvers.size(), -1);
   for (size_t s = 0; s < config.solvers.size(); ++s) {
     const std::string& name = config.solvers[s];
@@ -218,8 +308,8 @@ std::vector<int> refined_bases(const SweepConfig& config, const SweepRunOptions&
         options.extra_solvers.count(of))
       continue;
     SolverParams base_params, lm_params;
-    split_lm_params(config.solver_params(name), &base_params, &lm_params);
-    if (base_params.values == config.solver_params(of).values)
+    split_lm_params(config.level_params(name, level), &base_params, &lm_params);
+    if (base_params.values == config.level_params(of, level).values)
       base[s] = static_cast<int>(it - config.solvers.begin());
   }
   return base;
@@ -238,6 +328,10 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
     const auto extra = options.extra_solvers.find(name);
     if (extra == options.extra_solvers.end()) {
       solvers.push_back(make_sweep_solver(config, name));
+      // Every level's budget is checked before the first problem is solved.
+      for (int l = 1; l < config.num_levels(); ++l)
+        if (config.level_params(name, l).values != config.level_params(name, 0).values)
+          make_sweep_solver(config, name, l);
       continue;
     }
     solvers.push_back(extra->second(config.solver_params(name)));
@@ -267,13 +361,21 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   Progress progress(options.progress, config.name.empty() ? "sweep" : config.name,
                     per_level * config.num_levels());
 
-  const std::vector<int> refines = refined_bases(config, options);
   int64_t done = 0;
   const auto check_stop = [&] {
     if (options.stop && options.stop->load()) throw SweepInterrupted();
   };
   for (int level = 0; level < config.num_levels(); ++level) {
     const GeneratorOptions& gen = out.levels[level];
+    const int problem_level = config.problem_level(level);
+    const std::vector<int> refines = refined_bases(config, options, level);
+    // A swept budget: a robust estimator is made anew for each level, with that level's max_iterations.
+    if (level > 0 && config.axis.variable == SweepVariable::kMaxIterations)
+      for (size_t s = 0; s < solvers.size(); ++s)
+        if (!options.extra_solvers.count(config.solvers[s]) &&
+            config.level_params(config.solvers[s], level).values !=
+                config.level_params(config.solvers[s], level - 1).values)
+          solvers[s] = make_sweep_solver(config, config.solvers[s], level);
     // A solver that tunes per level (ransac-epnp-tuned) is replaced, for this level, by the plain solver
     // its tuning chose; the others solve every level as made.
     std::vector<std::unique_ptr<Solver>> tuned(solvers.size());
@@ -282,13 +384,17 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
       const SolverInfo& info = registry.info(config.solvers[s]);
       if (!info.tune || info.name != config.solvers[s]) continue;  // NAME+lm is not tuned
       const LevelTuning tuning = info.tune(config.solver_params(config.solvers[s]), gen,
-                                           derive_seed(config.seed ^ kTuningSalt, level), threads);
+                                           derive_seed(config.seed ^ kTuningSalt, problem_level), threads);
       tuned[s] = registry.make(tuning.solver, tuning.params);
       out.notes[s][level] = tuning.note;
     }
     auto level_solver = [&](size_t s) -> const Solver& { return tuned[s] ? *tuned[s] : *solvers[s]; };
-    const std::string level_text = "noise_px=" + format_number(gen.noise_px, 6) +
-                                   ", outlier_ratio=" + format_number(gen.outlier_ratio, 6);
+    std::string level_text = "noise_px=" + format_number(gen.noise_px, 6) +
+                             ", outlier_ratio=" + format_number(gen.outlier_ratio, 6);
+    if (config.axis.variable == SweepVariable::kMaxIterations ||
+        config.axis.variable == SweepVariable::kClusterSize)
+      level_text +=
+          ", " + to_string(config.axis.variable) + "=" + format_number(config.axis.values[level], 9);
     for (int64_t begin = 0; begin < per_level; begin += options.chunk) {
       const int64_t end = std::min(per_level, begin + options.chunk);
       check_stop();
@@ -297,7 +403,7 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
 #pragma omp parallel for schedule(dynamic, 4) num_threads(threads)
       for (int64_t i = begin; i < end; ++i) {
         try {
-          problems[i - begin] = generate_problem(gen, config.seed, level, indices[i]);
+          problems[i - begin] = generate_problem(gen, config.seed, problem_level, indices[i]);
         } catch (const std::exception& e) {
 #pragma omp critical
           if (gen_error.empty()) gen_error = e.what();

@@ -1,7 +1,7 @@
 // The sweep engine: every solver of a config on the same problems at every level. Problem i of level l is
-// generate_problem(config.level(l), seed, l, i), so neither the thread count nor a split into shards can
-// change a number; sums run in problem order for the same reason. The engine takes and returns data only:
-// configs come from experiments/config.h, the files it feeds from summary.h and parts.h.
+// generate_problem(config.level(l), seed, config.problem_level(l), i), so neither the thread count nor a
+// split into shards can change a number; sums run in problem order for the same reason. The engine takes and
+// returns data only: configs come from experiments/config.h, the files it feeds from summary.h and parts.h.
 #pragma once
 
 #include <atomic>
@@ -11,6 +11,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "experiments/metrics.h"
@@ -19,11 +20,16 @@
 
 namespace pnpbench {
 
-enum class SweepVariable { kNoise, kOutliers };
-// "noise_px" or "outlier_ratio": the GeneratorOptions field and summary column each names.
+// The data's noise or outlier ratio, the robust estimators' budget (solvers/budget.h) or the correspondences
+// per keypoint.
+enum class SweepVariable { kNoise, kOutliers, kMaxIterations, kClusterSize };
+// "noise_px", "outlier_ratio", "max_iterations" or "cluster_size": the config key and summary column each
+// names.
 std::string to_string(SweepVariable variable);
+// Every variable with its name, in the enum's order.
+const std::vector<std::pair<std::string, SweepVariable>>& sweep_variables();
 
-// The swept axis: which GeneratorOptions field varies, and its levels.
+// The swept axis: which variable varies, and its levels (integers for max_iterations and cluster_size).
 struct SweepAxis {
   SweepVariable variable = SweepVariable::kNoise;
   std::vector<double> values;
@@ -51,13 +57,31 @@ struct SweepConfig {
   PoseValidity pose_validity = PoseValidity::kChecked;
   std::vector<std::string> solvers;
   std::map<std::string, SolverParams> solver_options;  // [solver_options."name"] tables
+  // The [budget] table: max_iterations, confidence and threshold_px, as option values, for every robust
+  // estimator of the sweep (solvers/budget.h, SolverInfo::budget); a key that a solver's own
+  // [solver_options] table gives (or its older name) is the solver's. Empty: each solver's own defaults.
+  SolverParams budget;
   int repeats = 1;        // solves per problem, shuffled (repeatability: the repeat_spread column)
   std::string toml_text;  // the file as read, so that part files can carry it to `merge`
   std::string check() const;
   int num_levels() const { return static_cast<int>(axis.values.size()); }
-  // The generator options of level l: the base with the swept variable at axis.values[l].
+  // The generator options of level l: the base with the swept variable at axis.values[l] (max_iterations:
+  // the base itself).
   GeneratorOptions level(int l) const;
-  // The value of the variable that is not swept.
+  // The level whose problems level l solves: l, but 0 at every level of a max_iterations sweep, whose levels
+  // differ in the solvers' budget only and so solve the same problems.
+  int problem_level(int l) const;
+  // The options solver `solver` runs with at level l: its [solver_options] table, and where it takes a
+  // budget the [budget] table's keys it does not set itself and the swept max_iterations. Throws
+  // std::invalid_argument when its own options set the swept max_iterations, or give an option and its
+  // older name.
+  SolverParams level_params(const std::string& solver, int l) const;
+  // The `params` column of solver s at level l: budget_text of the budget it runs with; empty for a solver
+  // without one (and one the registry does not hold).
+  std::string level_budget_text(size_t s, int l) const;
+  // The `max_iterations` column at level l: the swept value, else the [budget] table's; -1 where neither.
+  int64_t level_max_iterations(int l) const;
+  // The value of the noise or outlier ratio that is not swept (noise_px when neither is).
   double fixed_value() const;
   // A stable digest of everything that determines the numbers (not samples-per-shard, threads or timing).
   std::string fingerprint() const;
@@ -99,9 +123,10 @@ struct SweepResults {
   std::vector<std::string> digests;
 };
 
-// Solver `name` of the config, with its options. Throws std::invalid_argument for an unknown solver or
-// option, or a solver that does not accept the config's correspondence type.
-std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name);
+// Solver `name` of the config, with its options at `level` (SweepConfig::level_params). Throws
+// std::invalid_argument for an unknown solver or option, or a solver that does not accept the config's
+// correspondence type.
+std::unique_ptr<Solver> make_sweep_solver(const SweepConfig& config, const std::string& name, int level = 0);
 
 // Throws what make_sweep_solver throws, for any solver of the config.
 SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options);

@@ -147,6 +147,9 @@ def title_of(path, rows, variable):
 
 
 def x_label(rows, variable):
+    if variable == "cluster_size":
+        return (f"correspondences per keypoint, at σ = {number(rows[0]['noise_px']):g} px and "
+                f"{100 * number(rows[0]['outlier_ratio']):g} % outliers")
     if variable == "noise_px":
         fixed = number(rows[0]["outlier_ratio"])
         return f"noise σ (px), at {100 * fixed:g} % outliers"
@@ -180,6 +183,10 @@ def draw(path, out_dir, names=None, rows=None):
     to draw (default: all). Returns the files written."""
     rows = read_summary(path) if rows is None else rows
     variable = swept_variable(rows)
+    if variable == "max_iterations":  # accuracy against time (plot_tradeoff.py)
+        import plot_tradeoff
+
+        return plot_tradeoff.draw(path, out_dir, rows, names)
     solvers = chosen_solvers(path, rows, variable, names)
     failing = any(number(r["failure_rate"]) > 0 for rs in solvers.values() for r in rs)
     # A planar scene's `flipped` column (empty or nan elsewhere, absent in older CSVs): a panel of its own
@@ -287,6 +294,12 @@ def draw(path, out_dir, names=None, rows=None):
     legend_width = box.width / fig.dpi / width
     fig.tight_layout(rect=(0, 0, 1 - legend_width - 0.01, 1))
     legend.set_bbox_to_anchor((1 - legend_width - 0.005, 0.5), transform=fig.transFigure)
+    return save_figure(fig, path, out_dir)
+
+
+def save_figure(fig, path, out_dir):
+    """Writes `fig` as STEM.png and STEM.svg of the CSV `path`, into out_dir (default: beside it), closes it
+    and returns the files written."""
     stem = os.path.splitext(os.path.basename(path))[0]
     target = out_dir or os.path.dirname(path) or "."
     os.makedirs(target, exist_ok=True)
@@ -347,15 +360,25 @@ def main(argv=None):
             listing = "; ".join(f"{p} has {', '.join(names)}" for p, names in has.items())
             usage_error(f"--solvers: no solver {', '.join(repr(n) for n in unknown)} in "
                         f"{'the CSV' if len(has) == 1 else 'any of the CSVs'} ({listing})")
+
+    def draw_read(path):
+        if isinstance(read[path], Exception):
+            raise read[path]
+        return draw(path, args.out_dir, args.solvers, read[path])
+
+    return draw_each(args.csv, "plot_sweep", draw_read)
+
+
+def draw_each(paths, prog, draw_one):
+    """Draws each CSV by draw_one(path), which returns the files it wrote, naming each file and each error
+    (an OSError or ValueError, the other CSVs still drawn) on stderr; returns the exit status."""
     status = 0
-    for path in args.csv:
+    for path in paths:
         try:
-            if isinstance(read[path], Exception):
-                raise read[path]
-            for out in draw(path, args.out_dir, args.solvers, read[path]):
-                print(f"plot_sweep: wrote {out}", file=sys.stderr)
+            for out in draw_one(path):
+                print(f"{prog}: wrote {out}", file=sys.stderr)
         except (OSError, ValueError) as e:
-            print(f"plot_sweep: error: {e}", file=sys.stderr)
+            print(f"{prog}: error: {e}", file=sys.stderr)
             status = 1
     return status
 

@@ -7,14 +7,17 @@ import csv
 import math
 
 # Every column, in the order pnpbench writes them. "swept" (the axis the sweep varied), "invalid" (poses that
-# broke the validity rule; empty where not recorded) and "flipped" (planar targets: the fraction of solved
-# problems nearer the mirror pose; nan elsewhere) are missing from files written before they existed; the
-# others before them are what the scripts read.
+# broke the validity rule; empty where not recorded), "flipped" (planar targets: the fraction of solved
+# problems nearer the mirror pose; nan elsewhere) and the budget block ("params", the budget a robust
+# estimator ran with; "max_iterations" and "cluster_size", empty where unknown; "ms_median") are missing
+# from files written before they existed; the others before them are what the scripts read.
 COLUMNS = ["solver", "corr_type", "preset", "noise_px", "outlier_ratio", "samples", "failures", "failure_rate",
            "err3d_mean", "err3d_median", "err3d_q25", "err3d_q75", "err2d_mean_px", "err2d_median_px",
            "rot_deg_median", "trans_pct_median", "add_01d", "rep_5px", "ms_per_solve", "seed", "repeat_spread",
-           "solver_note", "swept", "invalid", "flipped"]
-AXES = ("noise_px", "outlier_ratio")
+           "solver_note", "swept", "invalid", "flipped",
+           # Budgets and cluster sizes (issue 37, 42); missing from files written before them.
+           "params", "max_iterations", "cluster_size", "ms_median"]
+AXES = ("noise_px", "outlier_ratio", "max_iterations", "cluster_size")
 REQUIRED = COLUMNS[:COLUMNS.index("err3d_q75") + 1]
 
 
@@ -41,7 +44,7 @@ def swept_variable(rows):
     given = {r.get("swept") for r in rows}
     if len(given) == 1 and next(iter(given)) in AXES:
         return next(iter(given))
-    for column in AXES:
+    for column in AXES[:2]:  # files without the column predate the other axes
         if len({number(r[column]) for r in rows}) > 1:
             return column
     return "noise_px"

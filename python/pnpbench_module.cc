@@ -448,8 +448,8 @@ py::dict row_dict(const SummaryRow& row) {
       case SummaryColumnKind::kNumber:
         d[column.c_str()] = std::strtod(cell.c_str(), nullptr);
         break;
-      case SummaryColumnKind::kInteger:
-        d[column.c_str()] = py::int_(py::str(cell));
+      case SummaryColumnKind::kInteger:  // an empty cell: a count not recorded (invalid, max_iterations)
+        d[column.c_str()] = cell.empty() ? py::object(py::none()) : py::object(py::int_(py::str(cell)));
         break;
     }
   }

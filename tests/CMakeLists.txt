@@ -31,6 +31,12 @@ pnpbench_add_test(test_opencv_family test_opencv_family.cc)
 pnpbench_add_test(test_validity test_validity.cc)
 pnpbench_add_test(test_sweep test_sweep.cc LIBS OpenMP::OpenMP_CXX)
 pnpbench_add_test(test_cli test_cli.cc)
+# One budget for every robust estimator (issue 37); it counts solvePnPRansac's hypotheses by taking OpenCV's own
+# calls to cv::solvePnP (dlsym).
+pnpbench_add_test(test_budget test_budget.cc LIBS OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+add_dependencies(test_budget pnpbench_cli)
+# hybrid-lm (its RANSAC base takes the budget) is registered where LibTorch is built.
+target_compile_definitions(test_budget PRIVATE PNPBENCH_WITH_TORCH=$<BOOL:${PNPBENCH_WITH_TORCH}>)
 add_dependencies(test_cli pnpbench_cli)
 # Solver plugins (solvers/plugin.h) through the command line: the test plugins of plugins/test_plugins.cc, a
 # MODULE library per kind, built against pnpbench::plugin as an installed plugin is.

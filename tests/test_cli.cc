@@ -735,12 +735,16 @@ TEST_F(ProblemFiles, IdenticalCorrespondencesAreADegenerateProblemAndRawKeepsThe
 std::string without_timing(const std::string& csv) {
   std::istringstream in(csv);
   std::string out, line;
+  std::vector<size_t> timing;  // ms_per_solve and ms_median, by the header
   while (std::getline(in, line)) {
     std::vector<std::string> f;
     std::stringstream ls(line);
     for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    if (timing.empty())
+      for (size_t i = 0; i < f.size(); ++i)
+        if (f[i] == "ms_per_solve" || f[i] == "ms_median") timing.push_back(i);
     for (size_t i = 0; i < f.size(); ++i)
-      if (i != 18) out += f[i] + ",";  // column 18 is ms_per_solve
+      if (std::find(timing.begin(), timing.end(), i) == timing.end()) out += f[i] + ",";
     out += "\n";
   }
   return out;

@@ -799,6 +799,86 @@ class PlotSweepTest(unittest.TestCase):
             self.assertEqual(self.plot(tmp, path).returncode, 0)
             self.assertIn("linear scale", svg_texts(svg))
 
+    def tradeoff_csv(self, path):
+        """A max_iterations sweep's summary CSV: two robust estimators over three budgets, a network and a
+        non-robust solver (no params) at each."""
+        import summary_csv
+
+        rows = []
+        for solver, robust, ms0, err0 in (("ransac-epnp", True, 0.5, 0.4), ("magsac", True, 1.0, 0.2),
+                                          ("net-grouped", False, 0.05, 0.03), ("epnp-all", False, 0.2, 3.0)):
+            for k, its in enumerate((10, 100, 1000)):
+                r = {c: "nan" for c in summary_csv.COLUMNS}
+                r.update(solver=solver, corr_type="point", preset="paper", noise_px="5", outlier_ratio="0.5",
+                         samples="20", failures="0", failure_rate=repr(0.3 / (k + 1) if robust else 0.0),
+                         err3d_mean=repr(err0 / (4 ** k) if robust else err0), err3d_median="0.01",
+                         err3d_q25="0.01", err3d_q75="0.02", ms_per_solve="1", seed="1", solver_note="",
+                         swept="max_iterations", invalid="0", max_iterations=str(its), cluster_size="200",
+                         params=f"max_iterations={its};confidence=0.99;threshold_px=8" if robust else "",
+                         ms_median=repr(ms0 * (10 ** k) if robust else ms0 * (1 + 0.01 * k)))
+                rows.append(r)
+        write_csv(path, summary_csv.COLUMNS, rows)
+        return path
+
+    def test_a_max_iterations_sweep_is_drawn_as_error_against_time(self):
+        import matplotlib.image
+        import plot_sweep
+        import plot_tradeoff
+
+        with tempfile.TemporaryDirectory() as tmp:
+            csv_path = self.tradeoff_csv(os.path.join(tmp, "trade.csv"))
+            robust, points = plot_tradeoff.curves(summary_csv_rows(csv_path))
+            self.assertEqual(list(robust), ["ransac-epnp", "magsac"])
+            self.assertEqual([lv[0] for lv in robust["magsac"]], [10, 100, 1000])
+            self.assertEqual(sorted(points), ["epnp-all", "net-grouped"])
+            self.assertAlmostEqual(points["net-grouped"][0], 0.0505)  # the median of its median times
+            # plot_sweep.py draws it so too, as reproduce does.
+            for script in ("plot_tradeoff.py", "plot_sweep.py"):
+                out = os.path.join(tmp, script)
+                os.mkdir(out)
+                r = run(script, csv_path, "--out-dir", out)
+                self.assertEqual(r.returncode, 0, r.stderr)
+                self.assertEqual(sorted(os.listdir(out)), ["trade.png", "trade.svg"])
+            png = os.path.join(tmp, "plot_tradeoff.py", "trade.png")
+            pixels = matplotlib.image.imread(png)[:, :, :3].reshape(-1, 3) * 255
+            style = plot_sweep.style_of(["ransac-epnp", "magsac", "net-grouped", "epnp-all"])
+            for name in ("ransac-epnp", "magsac", "net-grouped"):
+                exact = int((abs(pixels - rgb(style[name][0])) < 2).all(axis=1).sum())
+                self.assertGreater(exact, 30, f"colour of {name}")
+            texts = svg_texts(os.path.join(tmp, "plot_tradeoff.py", "trade.svg"))
+            self.assertIn("net-grouped (no budget)", texts)
+            self.assertIn("Pareto front (no failures)", texts)
+            self.assertIn("median time per solve (ms, log)", texts)
+
+    def test_the_pareto_front_keeps_the_points_no_faster_one_beats(self):
+        import plot_tradeoff
+
+        self.assertEqual(plot_tradeoff.pareto([(1, 0.5), (2, 0.6), (3, 0.1), (0.5, 2), (4, 0.1)]),
+                         [(0.5, 2), (1, 0.5), (3, 0.1)])
+
+    def test_a_sweep_over_another_variable_or_without_budget_columns_is_an_error(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            r = run("plot_tradeoff.py", data("table_noise.csv"), "--out-dir", tmp)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("no column(s) params, max_iterations, ms_median", r.stderr)
+            import summary_csv
+
+            path = self.tradeoff_csv(os.path.join(tmp, "noise.csv"))
+            rows = summary_csv.read_summary(path)
+            for row in rows:
+                row["swept"] = "noise_px"
+            write_csv(path, summary_csv.COLUMNS, rows)
+            r = run("plot_tradeoff.py", path, "--out-dir", tmp)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("swept over noise_px, not max_iterations", r.stderr)
+            self.assertEqual(os.listdir(tmp), ["noise.csv"])
+
+
+def summary_csv_rows(path):
+    import summary_csv
+
+    return summary_csv.read_summary(path)
+
 
 HEAD = ["# pnpbench errors v1", "# name test_noise", "# swept noise_px", "# failure_policy exclude"]
 

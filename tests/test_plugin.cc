@@ -42,16 +42,20 @@ std::string config(const std::string& solvers, const std::string& flip) {
          flip + "\n";
 }
 
-// The summary CSV without its timing column (ms_per_solve, column 18), row by row.
+// The summary CSV without its timing columns (ms_per_solve and ms_median, found by the header), row by row.
 std::vector<std::string> rows_without_timing(const std::string& csv) {
   std::istringstream in(csv);
   std::vector<std::string> rows;
+  std::vector<int> timing;
   for (std::string line; std::getline(in, line);) {
     std::stringstream ls(line);
     std::string row;
     int i = 0;
-    for (std::string cell; std::getline(ls, cell, ','); ++i)
-      if (i != 18) row += cell + ",";
+    const bool header = rows.empty();
+    for (std::string cell; std::getline(ls, cell, ','); ++i) {
+      if (header && (cell == "ms_per_solve" || cell == "ms_median")) timing.push_back(i);
+      if (std::find(timing.begin(), timing.end(), i) == timing.end()) row += cell + ",";
+    }
     rows.push_back(row);
   }
   return rows;

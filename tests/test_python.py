@@ -80,7 +80,8 @@ def read_estimates(path):
 
 
 def summary_rows_from_csv(path):
-    """A summary CSV as the module's dicts type it: text, float or int by column (seed, samples, failures)."""
+    """A summary CSV as the module's dicts type it: text, float or int by column (seed, samples, failures;
+    max_iterations and cluster_size, None where empty)."""
     with open(path) as f:
         reader = csv.DictReader(f)
         header = reader.fieldnames
@@ -89,10 +90,12 @@ def summary_rows_from_csv(path):
             typed = {}
             for k in header:
                 v = r[k]
-                if k in ("solver", "corr_type", "preset", "solver_note", "swept"):
+                if k in ("solver", "corr_type", "preset", "solver_note", "swept", "params"):
                     typed[k] = v
                 elif k in ("samples", "failures", "seed"):
                     typed[k] = int(v)
+                elif k in ("max_iterations", "cluster_size"):  # empty: not recorded
+                    typed[k] = int(v) if v else None
                 else:
                     typed[k] = float(v)
             rows.append(typed)
@@ -123,7 +126,7 @@ class TempDirTest(unittest.TestCase):
             f.write(text)
         return path
 
-    def assertRowsEqual(self, a, b, skip=("ms_per_solve",)):
+    def assertRowsEqual(self, a, b, skip=("ms_per_solve", "ms_median")):
         self.assertEqual(list(a.keys()), list(b.keys()))
         for k in a:
             if k not in skip:
@@ -480,7 +483,7 @@ class ScoreTest(TempDirTest):
         b = pnpbench.score(problems, poses)
         # A None is a plain failure: the poses that `solve` failed as invalid count as failures in both, but
         # as invalid poses only where the estimates say so.
-        self.assertRowsEqual(a, b, skip=("solver", "ms_per_solve", "invalid"))
+        self.assertRowsEqual(a, b, skip=("solver", "ms_per_solve", "ms_median", "invalid"))
         self.assertEqual(b["invalid"], 0)
         self.assertEqual(a["invalid"], sum(1 for e in estimates if e.invalid))
         self.assertEqual(b["solver"], "")

@@ -89,7 +89,7 @@ TEST_F(Reproduce, LeavesOutWhatCannotRunAndWritesThePlainSweepsNumbers) {
   ASSERT_EQ(got.rows.size(), want.rows.size());
   for (size_t i = 0; i < got.rows.size(); ++i) {
     for (const std::string& column : want.columns) {
-      if (column == "ms_per_solve") continue;
+      if (column == "ms_per_solve" || column == "ms_median") continue;
       EXPECT_EQ(got.rows[i].cell(column), want.rows[i].cell(column)) << column;
     }
   }
@@ -101,7 +101,7 @@ void expect_same_numbers(const std::string& a, const std::string& b) {
   ASSERT_EQ(x.rows.size(), y.rows.size());
   for (size_t i = 0; i < x.rows.size(); ++i) {
     for (const std::string& column : x.columns) {
-      if (column == "ms_per_solve") continue;
+      if (column == "ms_per_solve" || column == "ms_median") continue;
       EXPECT_EQ(x.rows[i].cell(column), y.rows[i].cell(column)) << column << " of row " << i;
     }
   }

@@ -31,7 +31,8 @@ using pnpbench::testing::file_contents;
 
 using testing::expect_error;
 
-// Every column of the rows of `solver` in the two files but ms_per_solve (timing) and `skip`, cell by cell.
+// Every column of the rows of `solver` in the two files but the timing (ms_per_solve, ms_median), params and
+// `skip`, cell by cell.
 void expect_rows_equal_but_timing(const std::string& sweep_csv, const std::string& score_csv,
                                   const std::string& solver, const std::string& skip = "") {
   const SummaryTable sweep = read_summary_csv(sweep_csv), score = read_summary_csv(score_csv);
@@ -44,7 +45,8 @@ void expect_rows_equal_but_timing(const std::string& sweep_csv, const std::strin
   ASSERT_EQ(b.size(), a.size()) << solver;
   for (size_t i = 0; i < a.size(); ++i)
     for (const std::string& c : summary_columns()) {
-      if (c == "ms_per_solve" || c == skip) continue;
+      // A problems file does not record the options the poses were made with: score writes no params.
+      if (c == "ms_per_solve" || c == "ms_median" || c == "params" || c == skip) continue;
       EXPECT_EQ(a[i]->cell(c), b[i]->cell(c)) << solver << " row " << i << " " << c;
     }
 }

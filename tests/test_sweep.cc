@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include <Eigen/Geometry>
@@ -48,20 +49,23 @@ SweepRunOptions quiet() {
 
 using pnpbench::testing::file_contents;
 
-// The summary CSV without its timing column, which is the only one allowed to differ between runs.
+// The summary CSV without its timing columns (ms_per_solve, ms_median), the only ones allowed to differ
+// between runs.
 std::string without_timing(const std::string& csv) {
   std::istringstream in(csv);
   std::string out, line;
-  int ms_col = -1;
+  std::set<size_t> timing;
+  bool header = true;
   while (std::getline(in, line)) {
     std::vector<std::string> f;
     std::stringstream ls(line);
     for (std::string cell; std::getline(ls, cell, ',');) f.push_back(cell);
-    if (ms_col < 0)
+    if (header)
       for (size_t i = 0; i < f.size(); ++i)
-        if (f[i] == "ms_per_solve") ms_col = static_cast<int>(i);
+        if (f[i] == "ms_per_solve" || f[i] == "ms_median") timing.insert(i);
+    header = false;
     for (size_t i = 0; i < f.size(); ++i)
-      if (static_cast<int>(i) != ms_col) out += f[i] + ",";
+      if (!timing.count(i)) out += f[i] + ",";
     out += "\n";
   }
   return out;

@@ -2,7 +2,8 @@
 # A sharded sweep on a real single-node Slurm cluster: starts munged, slurmctld and slurmd from Debian's
 # packages (slurm-wlm, munge) with a minimal slurm.conf in a temporary directory, submits a 3-shard sweep
 # through scripts/slurm/submit.sh (sbatch --array, then a merge job with --dependency=afterok), waits, and
-# checks that the merged summary equals the unsharded run in every column but ms_per_solve. Stops every
+# checks that the merged summary equals the unsharded run in every column but the timing (ms_per_solve,
+# ms_median). Stops every
 # daemon it started and removes its directory, also on failure.
 #   tests/slurm/test_slurm.sh PNPBENCH_EXE SOURCE_DIR
 # Exit 0: passed; 1: failed; 77: skipped (Slurm or munge not installed).
@@ -113,8 +114,8 @@ done
 
 # Every column but the timing must be equal.
 strip() {
-  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "ms_per_solve") skip = i }
-           !/^#/ { line = ""; for (i = 1; i <= NF; i++) if (i != skip) line = line (i > 1 ? "," : "") $i; print line }' "$1"
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "ms_per_solve" || $i == "ms_median") skip[i] = 1 }
+           !/^#/ { line = ""; for (i = 1; i <= NF; i++) if (!(i in skip)) line = line (i > 1 ? "," : "") $i; print line }' "$1"
 }
 if ! diff <(strip "$work/unsharded.csv") <(strip "$work/merged.csv") > "$work/diff.txt"; then
   cat "$work/diff.txt"
