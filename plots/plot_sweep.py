@@ -8,7 +8,8 @@ variable (the one of noise_px and outlier_ratio that varies), y the 3D error ove
 linear on the left and log on the right; per solver the median as a line, the interquartile range as a
 band and the mean dashed. A lower panel shows the failure rate where a solver failed at all. One legend,
 right of the panels, with one entry per solver. Where any solver returned the mirror pose of a planar target
-(the `flipped` column), a last panel shows that fraction. Columns are looked up by name. Needs matplotlib (Debian:
+(the `flipped` column), a last panel shows that fraction. A sweep over max_iterations is drawn as accuracy
+against time instead (plot_tradeoff.py). Columns are looked up by name. Needs matplotlib (Debian:
 python3-matplotlib).
 
 --solvers draws only the solvers named, in that order (each must be in at least one of the CSVs; a CSV

@@ -65,7 +65,9 @@ constexpr const char* kPluginEntryPoint = "pnpbench_register_solvers";
 constexpr int kPluginCallVersion = 1;
 // Bumped whenever a type that crosses the boundary changes within a pnpbench version (Solver, SolverInfo,
 // SolverRegistry, SolverParams, Estimate, Problem, LevelTuning).
-constexpr int kPluginAbiVersion = 2;  // 2: Solver::solve_batch_from_base, refines_a_base, do_refine_batch
+// 2: Solver::solve_batch_from_base, refines_a_base, do_refine_batch; 3: SolverInfo::budget, budget_base and
+// Estimate::hypotheses.
+constexpr int kPluginAbiVersion = 3;
 constexpr int kPluginOk = 0;
 constexpr int kPluginAbiMismatch = 1;
 constexpr int kPluginFailed = 2;

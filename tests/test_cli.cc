@@ -854,8 +854,9 @@ TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
       run("sweep --quiet --pose-validity raw --config " + tmp("pv.toml") + " --out " + tmp("pv.csv"));
   ASSERT_EQ(raw.rc, 0) << raw.out;
   const std::string csv = file_contents(tmp("pv.csv"));
-  EXPECT_NE(csv.find(",swept,invalid,flipped\n"), std::string::npos) << csv;
-  EXPECT_NE(csv.find(",outlier_ratio,0,nan\n"), std::string::npos)
+  // The budget block's columns follow flipped.
+  EXPECT_NE(csv.find(",swept,invalid,flipped,params,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",outlier_ratio,0,nan,"), std::string::npos)
       << "invalid = 0 at these levels, flipped nan (not a planar target): " << csv;
   // The flag travels in the part files: their merge is the raw sweep, and a checked part is foreign to it.
   const std::string cfg = "sweep --quiet --config " + tmp("pv.toml");

@@ -76,6 +76,9 @@ listed=$("$pnpbench" --plugin "$plugin" list)
 echo "$listed" | grep -q "^example-sqpnp$" || { echo "FAIL: the plugin's solver is not listed: $listed"; exit 1; }
 echo "$listed" | grep -qF "    from plugin $plugin (version example-sqpnp 1.0)" ||
   { echo "FAIL: list does not name the plugin: $listed"; exit 1; }
+# A robust estimator of a plugin declares its budget as the built-in ones do.
+echo "$listed" | grep -A3 "^example-sqpnp$" | grep -qF "    budget defaults: max_iterations=100;confidence=0.99;threshold_px=8" ||
+  { echo "FAIL: list gives no budget of the plugin's solver: $listed"; exit 1; }
 cat >"$tmp/plugged.toml" <<'TOML'
 name = "plugged"
 seed = 5
@@ -92,8 +95,12 @@ sweep() { "$pnpbench" --plugin "$1" sweep --quiet --config "$tmp/plugged.toml" "
 sweep "$plugin" --out "$tmp/whole.csv"
 for k in 1 2 3; do sweep "$plugin" --shard $k/3 --out "$tmp/part$k.csv" 2>/dev/null; done
 "$pnpbench" merge --out "$tmp/merged.csv" "$tmp"/part{1,2,3}.csv 2>/dev/null
-# Column 19 is ms_per_solve, the one column that may differ between runs.
-diff <(cut -d, -f1-18,20- "$tmp/whole.csv") <(cut -d, -f1-18,20- "$tmp/merged.csv") ||
+# ms_per_solve and ms_median (found by the header) are the columns that may differ between runs.
+untimed() {
+  awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == "ms_per_solve" || $i == "ms_median") skip[i] = 1 }
+           { line = ""; for (i = 1; i <= NF; i++) if (!(i in skip)) line = line (i > 1 ? "," : "") $i; print line }' "$1"
+}
+diff <(untimed "$tmp/whole.csv") <(untimed "$tmp/merged.csv") ||
   { echo "FAIL: the merged shards differ from the unsharded sweep"; exit 1; }
 # Its numbers are a solver's: two levels each of it and its +lm, and at 2 px every problem solved with err3d
 # under 1 % of the diameter.

@@ -470,7 +470,8 @@ class ScoreTest(TempDirTest):
                     problems = self.by_level(level)
                     row = pnpbench.score(problems, pnpbench.solve(solver, problems), failure_policy=policy)
                     expected = [r for r in rows if r["solver"] == solver][level]
-                    self.assertRowsEqual(row, expected)
+                    # A problems file does not record a solver's options: score has no params.
+                    self.assertRowsEqual(row, expected, skip=("ms_per_solve", "ms_median", "params"))
         failures = sum(r["failures"] for r in self.sweeps["exclude"])
         self.assertGreater(failures, 0, "the test needs failures to tell the policies apart")
 
@@ -511,7 +512,7 @@ class ScoreTest(TempDirTest):
         rows = pnpbench.score_rows(self.problems, estimates)
         self.assertEqual(len(rows), 4)
         for a, b in zip(rows, self.sweeps["exclude"]):
-            self.assertRowsEqual(a, b)
+            self.assertRowsEqual(a, b, skip=("ms_per_solve", "ms_median", "params"))
         problems_csv = os.path.join(self.tmp, "score_problems.csv")
         estimates_csv = os.path.join(self.tmp, "score_estimates.csv")
         summary_csv = os.path.join(self.tmp, "score_summary.csv")

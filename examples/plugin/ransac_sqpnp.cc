@@ -34,10 +34,13 @@ void register_solvers(pnpbench::SolverRegistry& registry) {
   info.name = "example-sqpnp";
   info.description =
       "OpenCV solvePnPRansac with SOLVEPNP_SQPNP, as ransac-sqpnp: EPnP samples, SQPnP on the inliers "
-      "(defaults: 100 it, 8 px, 0.99; example plugin, examples/plugin/)";
-  // The same options as ransac-epnp, with their ranges: from_params throws "solver option 'iterations' ... is
-  // out of range (allowed: 1 to 1000000)" for a bad one, and the registry refuses keys not listed here.
+      "(example plugin, examples/plugin/)";
+  // The same options as ransac-epnp, with their ranges: from_params throws "solver option 'max_iterations'
+  // ... is out of range (allowed: 1 to 1000000)" for a bad one, and the registry refuses keys not listed
+  // here.
   info.option_keys = pnpbench::OpenCvRansacOptions::keys();
+  // A robust estimator: it takes a sweep's [budget], and `pnpbench list` states these defaults.
+  info.budget = pnpbench::OpenCvRansacOptions{}.budget();
   info.make = [](const pnpbench::SolverParams& params) -> std::unique_ptr<pnpbench::Solver> {
     return std::make_unique<RansacSqpnp>(pnpbench::OpenCvRansacOptions::from_params(params));
   };
