@@ -261,6 +261,11 @@ LevelSummary summarize(const std::vector<SampleResult>& results, FailurePolicy p
   s.adds_surf_01d = surface ? static_cast<double>(adds_surf) / n : kNaN;
   s.add_surf_auc = surface ? add_auc / n : kNaN;
   s.adds_surf_auc = surface ? adds_auc / n : kNaN;
+
+  std::vector<double> times;
+  times.reserve(results.size());
+  for (const SampleResult& r : results) times.push_back(r.ms);
+  s.ms_median = quantile(std::move(times), 0.5);
   return s;
 }
 

@@ -130,6 +130,10 @@ struct LevelSummary {
   double trans_mean = 0, trans_median = 0, trans_p90 = 0;
   double trans_pct_mean = 0, trans_pct_p90 = 0;
   double add_surf_01d = 0, adds_surf_01d = 0, add_surf_auc = 0, adds_surf_auc = 0;
+
+  // Accuracy against time (issue 37): the median wall time per solve, over every solve of the level (failures
+  // included, as ms_per_solve); NaN without problems.
+  double ms_median = 0;
 };
 
 // `results` must be sorted by index; the sums run in that order so that the numbers do not depend on how

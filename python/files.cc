@@ -51,7 +51,7 @@ std::string cell_arg(const py::handle& v, const std::string& column, const std::
       return buf;
     }
     case SummaryColumnKind::kInteger:
-      if (column == "invalid" && v.is_none()) return "";
+      if (v.is_none()) return "";  // a count not recorded; set_summary_cell refuses it where one is required
       if (PyBool_Check(v.ptr()) || !PyLong_Check(v.ptr()))
         throw py::type_error(name + " must be an int, got " + short_repr(v));
       return py::str(v).cast<std::string>();

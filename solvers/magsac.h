@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "solvers/budget.h"
 #include "solvers/solver.h"
 
 namespace pnpbench {
@@ -25,9 +26,12 @@ struct MagsacOptions {
   std::string random_state = "opencv";  // opencv (0 for every problem, as the flag) | problem (its seed)
   std::string check() const;
   static std::vector<std::string> keys() {
-    return {"threshold_px", "max_iterations", "confidence", "random_state"};
+    std::vector<std::string> keys = budget_option_keys();
+    keys.push_back("random_state");
+    return keys;
   }
   static MagsacOptions from_params(const SolverParams& params);
+  Budget budget() const { return {max_iterations, confidence, threshold_px}; }
 };
 
 std::unique_ptr<Solver> make_magsac(const MagsacOptions& options);

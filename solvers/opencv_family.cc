@@ -346,9 +346,10 @@ UsacOptions usac_preset_options(const std::string& preset) {
 
 UsacOptions UsacOptions::from_params(const std::string& preset, const SolverParams& params) {
   UsacOptions o = usac_preset_options(preset);
-  o.threshold_px = params.get_double("threshold_px", o.threshold_px, 0, kMaxThresholdPx);
-  o.max_iterations = params.get_int("max_iterations", o.max_iterations, 1, kMaxRansacIterations);
-  o.confidence = params.get_double("confidence", o.confidence, 0, 1);
+  const Budget b = read_budget(params, o.budget());
+  o.threshold_px = b.threshold_px;
+  o.max_iterations = b.max_iterations;
+  o.confidence = b.confidence;
   o.sampler = params.get_string("sampler", o.sampler);
   o.score = params.get_string("score", o.score);
   o.lo = params.get_string("lo", o.lo);
@@ -406,10 +407,12 @@ void register_opencv_family(SolverRegistry& registry) {
   for (const auto& r : ransacs) {
     const std::string name = r.name;
     const int flag = r.flag;
-    registry.add({name, "OpenCV solvePnPRansac, " + std::string(r.what) + " (defaults: 100 it, 8 px, 0.99)",
-                  OpenCvRansacOptions::keys(), [name, flag](const SolverParams& p) {
-                    return make_opencv_ransac(name, flag, OpenCvRansacOptions::from_params(p));
-                  }});
+    registry.add(
+        robust_estimator({name, "OpenCV solvePnPRansac, " + std::string(r.what), OpenCvRansacOptions::keys(),
+                          [name, flag](const SolverParams& p) {
+                            return make_opencv_ransac(name, flag, OpenCvRansacOptions::from_params(p));
+                          }},
+                         OpenCvRansacOptions{}.budget()));
   }
   const struct {
     const char* name;
@@ -425,7 +428,7 @@ void register_opencv_family(SolverRegistry& registry) {
   };
   for (const auto& u : usacs) {
     const std::string name = u.name;
-    registry.add(
+    registry.add(robust_estimator(
         {name,
          "OpenCV USAC (UsacParams, P3P), " + std::string(u.what) +
              " (defaults: solvePnPRansac's 8 px, 100 it, 0.99; OpenCV's generator state 0, or random_state "
@@ -434,7 +437,8 @@ void register_opencv_family(SolverRegistry& registry) {
          [name](const SolverParams& p) { return make_usac(name, UsacOptions::from_params(name, p)); },
          // USAC's final polish stops short of exact, as magsac's: up to 2.6e-6 measured on noiseless
          // inliers (SolverProperties), 7.9e-5 on OpenCV's own test problems (test_opencv_family.cc).
-         1e-5});
+         1e-5},
+        usac_preset_options(name).budget()));
   }
 }
 

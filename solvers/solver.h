@@ -32,6 +32,8 @@ struct Estimate {
   // tag per level, and the summary's solver_note gives each tag's share of the level's problems, so that a
   // base that never contributes shows in the numbers' own file.
   std::vector<std::string> tags;
+  // Pose hypotheses a robust estimator drew, where it reports them (opengv-p3p), else -1.
+  int hypotheses = -1;
   Pose pose() const { return {R, t}; }  // meaningful only when success
 };
 

@@ -783,12 +783,16 @@ TEST_F(ProblemFiles, IdenticalCorrespondencesAreADegenerateProblemAndRawKeepsThe
 std::string without_timing(const std::string& csv) {
   std::istringstream in(csv);
   std::string out, line;
+  std::vector<size_t> timing;  // ms_per_solve and ms_median, by the header
   while (std::getline(in, line)) {
     std::vector<std::string> f;
     std::stringstream ls(line);
     for (std::string c; std::getline(ls, c, ',');) f.push_back(c);
+    if (timing.empty())
+      for (size_t i = 0; i < f.size(); ++i)
+        if (f[i] == "ms_per_solve" || f[i] == "ms_median") timing.push_back(i);
     for (size_t i = 0; i < f.size(); ++i)
-      if (i != 18) out += f[i] + ",";  // column 18 is ms_per_solve
+      if (std::find(timing.begin(), timing.end(), i) == timing.end()) out += f[i] + ",";
     out += "\n";
   }
   return out;
@@ -959,7 +963,10 @@ TEST(Cli, PoseValidityIsAConfigKeyAndASweepFlag) {
       run("sweep --quiet --pose-validity raw --config " + tmp("pv.toml") + " --out " + tmp("pv.csv"));
   ASSERT_EQ(raw.rc, 0) << raw.out;
   const std::string csv = file_contents(tmp("pv.csv"));
+  // The standard metrics follow flipped, then the budget block.
   EXPECT_NE(csv.find(",swept,invalid,flipped,gross,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find(",adds_surf_auc,params,max_iterations,cluster_size,ms_median"), std::string::npos)
+      << csv;
   EXPECT_NE(csv.find(",outlier_ratio,0,nan,"), std::string::npos)
       << "invalid = 0 at these levels, flipped nan (not a planar target): " << csv;
   // The flag travels in the part files: their merge is the raw sweep, and a checked part is foreign to it.
