@@ -205,7 +205,7 @@ class PythonSolver : public Solver {
       try {
         returned = spec_->fn(batch);
       } catch (py::error_already_set& e) {
-        raised = failure_of(e);
+        raised = failure_of(e, problems.size());
       }
       const double ms = ms_since(start) / static_cast<double>(problems.size());
       if (returned) {
@@ -256,13 +256,16 @@ class PythonSolver : public Solver {
 
   // The failure message of an exception the function raised; one that is no Exception (KeyboardInterrupt,
   // SystemExit) ends the call instead.
-  std::string failure_of(py::error_already_set& e) const {
+  // `problems`: how many problems the raising call held (a batch fails all of them), so that the warning
+  // counts problems, not calls.
+  std::string failure_of(py::error_already_set& e, size_t problems = 1) const {
     if (!e.matches(PyExc_Exception)) {
       state_->abort = e.value();
       throw PythonAbort();
     }
     const std::string text = exception_text(e);
-    if (state_->raised++ == 0) state_->first_raise = name_ + ": " + text;
+    if (state_->raised == 0) state_->first_raise = name_ + ": " + text;
+    state_->raised += static_cast<int64_t>(problems);
     return text;
   }
 

@@ -19,8 +19,10 @@ cd "$(dirname "$0")/.."
 # path: SolverProperties.* runs every registered solver (the +lm ones included) through solve, failure and
 # batch on a few problems, and PvnetVoting.* / PvnetUncertainty.* / PvnetDegenerate.* run the PVNet solvers'
 # paths. Every one of them still runs in the plain build of scripts/test.sh.
+# The `slow` label too (suites named *Slow: TunedRansacSlow tunes on 500 problems a level, 7 minutes in the
+# plain build): a statistic over hundreds of solves, no code path the unit cases leave out.
 excluded='/(AccuracyRegression|PvnetAccuracy|LmBackendAccuracy)/'
-ctest_args=(-E "$excluded")
+ctest_args=(-E "$excluded" -LE slow)
 [ "${PNPBENCH_SANITIZE_ALL:-0}" = 1 ] && ctest_args=()
 
 t0=$(date +%s)

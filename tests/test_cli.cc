@@ -803,7 +803,7 @@ std::string without_timing(const std::string& csv) {
 TEST(Cli, BenchNetsReportsTheLatencyAtBatchOne) {
   if (!built_with_torch()) GTEST_SKIP() << "bench-nets needs LibTorch";
   const Result r = run("bench-nets --threads 1 --train-steps 1 --repeats 1 --problems 12");
-  ASSERT_EQ(r.rc, 0) << r.err;
+  ASSERT_EQ(r.rc, 0) << r.out;
   int lines = 0;  // one per precision, as the throughput lines
   for (size_t p = r.out.find("latency at batch 1 (precision "); p != std::string::npos;
        p = r.out.find("latency at batch 1 (precision ", p + 1))

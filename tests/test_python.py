@@ -1156,8 +1156,15 @@ class PythonSolverTest(TempDirTest):
         # A batch that raises fails all its problems with the message.
         def broken(problems):
             raise RuntimeError("out of ideas")
-        estimates = pnpbench.solve("b", self.problems[:3], solvers={"b": pnpbench.PythonSolver(broken, batch=True)})
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            estimates = pnpbench.solve("b", self.problems[:3],
+                                       solvers={"b": pnpbench.PythonSolver(broken, batch=True)})
         self.assertEqual([(e.success, e.message) for e in estimates], [(False, "RuntimeError: out of ideas")] * 3)
+        # ... and the warning counts those problems, not the one call.
+        messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
+        self.assertEqual(len(messages), 1, messages)
+        self.assertIn("Python solvers raised on 3 problem(s)", messages[0])
 
     def test_an_estimate_returned_keeps_its_inliers_and_message(self):
         def with_inliers(problem):
