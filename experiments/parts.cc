@@ -86,6 +86,8 @@ std::string part_fingerprint(const SweepConfig& config, const std::vector<std::s
 constexpr const char* kDigestPrefix = "# digest ";
 // "# tags S L COUNT TAG": SweepResults::tags, summed over the parts (parts from before them have none).
 constexpr const char* kTagsPrefix = "# tags ";
+// "# params S L TEXT": SweepResults::params, the same in every part (parts from before them have none).
+constexpr const char* kParamsPrefix = "# params ";
 
 }  // namespace
 
@@ -123,6 +125,9 @@ void write_part_csv(const SweepResults& r, const std::string& path) {
   for (size_t s = 0; s < r.notes.size(); ++s)
     for (size_t l = 0; l < r.notes[s].size(); ++l)
       if (!r.notes[s][l].empty()) out << "# note " << s << ' ' << l << ' ' << r.notes[s][l] << '\n';
+  for (size_t s = 0; s < r.params.size(); ++s)
+    for (size_t l = 0; l < r.params[s].size(); ++l)
+      if (!r.params[s][l].empty()) out << kParamsPrefix << s << ' ' << l << ' ' << r.params[s][l] << '\n';
   for (size_t s = 0; s < r.tags.size(); ++s)
     for (size_t l = 0; l < r.tags[s].size(); ++l)
       for (const auto& [tag, count] : r.tags[s][l])
@@ -176,7 +181,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
     std::map<std::string, std::string> header;
     std::vector<std::string> note_lines;
     std::vector<std::string> digest_lines;
-    std::vector<std::string> tag_lines;
+    std::vector<std::string> tag_lines, params_lines;
     std::string toml;
     while (in.next(&line)) {
       ++line_no;
@@ -187,6 +192,8 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         note_lines.push_back(line.substr(7));
       } else if (line.rfind(kTagsPrefix, 0) == 0) {
         tag_lines.push_back(line.substr(std::string(kTagsPrefix).size()));
+      } else if (line.rfind(kParamsPrefix, 0) == 0) {
+        params_lines.push_back(line.substr(std::string(kParamsPrefix).size()));
       } else if (line.rfind(kDigestPrefix, 0) == 0) {
         digest_lines.push_back(line.substr(std::string(kDigestPrefix).size()));
       } else if (line.rfind("# ", 0) == 0) {
@@ -240,6 +247,7 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
       merged.results.assign(config.solvers.size(),
                             std::vector<std::vector<SampleResult>>(config.num_levels()));
       merged.notes.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
+      merged.params.assign(config.solvers.size(), std::vector<std::string>(config.num_levels()));
       merged.tags.assign(config.solvers.size(),
                          std::vector<std::map<std::string, int64_t>>(config.num_levels()));
       merged.digests = digests;
@@ -277,6 +285,19 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
         throw fail("solver note of solver " + std::to_string(s) + ", level " + std::to_string(l) +
                    " differs between parts");
       merged.notes[s][l] = text;
+    }
+    for (const std::string& p : params_lines) {
+      std::istringstream ps(p);
+      size_t s = 0, l = 0;
+      std::string text;
+      if (!(ps >> s >> l) || s >= merged.params.size() || l >= merged.params[s].size() ||
+          !std::getline(ps >> std::ws, text) || text.empty())
+        throw fail("malformed params line " + quoted_excerpt(kParamsPrefix + p));
+      // The budget is the config's and the build's: parts that disagree are of mixed builds.
+      if (!merged.params[s][l].empty() && merged.params[s][l] != text)
+        throw fail("params of solver " + std::to_string(s) + ", level " + std::to_string(l) +
+                   " differ between parts");
+      merged.params[s][l] = text;
     }
     for (const std::string& t : tag_lines) {
       std::istringstream ts(t);

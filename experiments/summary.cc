@@ -272,7 +272,7 @@ std::vector<SummaryRow> summary_rows(const SweepResults& r) {
       row.adds_surf_01d = m.adds_surf_01d;
       row.add_surf_auc = m.add_surf_auc;
       row.adds_surf_auc = m.adds_surf_auc;
-      row.params = c.level_budget_text(s, static_cast<int>(l));
+      row.params = r.params.empty() ? "" : r.params[s][l];
       row.max_iterations = c.level_max_iterations(static_cast<int>(l));
       row.cluster_size = level.cluster_size;
       row.ms_median = m.ms_median;

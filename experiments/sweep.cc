@@ -370,6 +370,9 @@ SweepResults run_sweep(const SweepConfig& config, const SweepRunOptions& options
   out.shard_count = options.shard_count;
   out.results.assign(solvers.size(), std::vector<std::vector<SampleResult>>(config.num_levels()));
   out.notes.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
+  out.params.assign(solvers.size(), std::vector<std::string>(config.num_levels()));
+  for (size_t s = 0; s < solvers.size(); ++s)
+    for (int l = 0; l < config.num_levels(); ++l) out.params[s][l] = config.level_budget_text(s, l);
   out.tags.assign(solvers.size(), std::vector<std::map<std::string, int64_t>>(config.num_levels()));
   // A run's extra solvers (Python ones) are not in the registry: their version is their `python` option,
   // which the config and so the fingerprint carry already.

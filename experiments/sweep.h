@@ -125,6 +125,10 @@ struct SweepResults {
   std::vector<std::vector<std::vector<SampleResult>>> results;
   // notes[s][l]: what the tuning of solver s chose for level l (the solver_note column); often empty.
   std::vector<std::vector<std::string>> notes;
+  // params[s][l]: the budget solver s ran level l with (SweepConfig::level_budget_text, the summary's
+  // `params`), fixed when the sweep runs, so that `merge` needs neither the solver nor today's defaults;
+  // empty where it has none, or in results of parts written before it.
+  std::vector<std::vector<std::string>> params;
   // tags[s][l]: on how many of level l's problems solver s's estimate carried each tag (Estimate::tags);
   // summed over shards by merge, given as shares in the solver_note column.
   std::vector<std::vector<std::map<std::string, int64_t>>> tags;

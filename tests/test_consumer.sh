@@ -77,7 +77,7 @@ echo "$listed" | grep -q "^example-sqpnp$" || { echo "FAIL: the plugin's solver 
 echo "$listed" | grep -qF "    from plugin $plugin (version example-sqpnp 1.0)" ||
   { echo "FAIL: list does not name the plugin: $listed"; exit 1; }
 # A robust estimator of a plugin declares its budget as the built-in ones do.
-echo "$listed" | grep -A3 "^example-sqpnp$" | grep -qF "    budget defaults: max_iterations=100;confidence=0.99;threshold_px=8" ||
+echo "$listed" | grep -A4 "^example-sqpnp$" | grep -qF "    budget defaults: max_iterations=100;confidence=0.99;threshold_px=8" ||
   { echo "FAIL: list gives no budget of the plugin's solver: $listed"; exit 1; }
 cat >"$tmp/plugged.toml" <<'TOML'
 name = "plugged"

@@ -861,8 +861,8 @@ class WritingTest(TempDirTest):
         def strip(path):
             with open(path) as f:
                 lines = list(csv.reader(f))
-            col = lines[0].index("ms_per_solve")
-            return [r[:col] + r[col + 1:] for r in lines]
+            timing = {lines[0].index("ms_per_solve"), lines[0].index("ms_median")}
+            return [[c for i, c in enumerate(r) if i not in timing] for r in lines]
 
         self.assertEqual(strip(mine), strip(out))
         self.assertEqual(len(strip(mine)), 5)
@@ -1156,15 +1156,17 @@ class PythonSolverTest(TempDirTest):
         # A batch that raises fails all its problems with the message.
         def broken(problems):
             raise RuntimeError("out of ideas")
+        estimates = pnpbench.solve("b", self.problems[:3], solvers={"b": pnpbench.PythonSolver(broken, batch=True)})
+        self.assertEqual([(e.success, e.message) for e in estimates], [(False, "RuntimeError: out of ideas")] * 3)
+        # ... and a sweep's warning counts those problems, not the calls of the batches.
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            estimates = pnpbench.solve("b", self.problems[:3],
-                                       solvers={"b": pnpbench.PythonSolver(broken, batch=True)})
-        self.assertEqual([(e.success, e.message) for e in estimates], [(False, "RuntimeError: out of ideas")] * 3)
-        # ... and the warning counts those problems, not the one call.
+            rows = pnpbench.sweep(self.config, solvers={"b": pnpbench.PythonSolver(broken, batch=True)})
+        failed = sum(r["failures"] for r in self.rows_of(rows, "b"))
+        self.assertGreater(failed, len(self.rows_of(rows, "b")))  # more problems than batches
         messages = [str(w.message) for w in caught if issubclass(w.category, RuntimeWarning)]
         self.assertEqual(len(messages), 1, messages)
-        self.assertIn("Python solvers raised on 3 problem(s)", messages[0])
+        self.assertIn("Python solvers raised on %d problem(s)" % failed, messages[0])
 
     def test_an_estimate_returned_keeps_its_inliers_and_message(self):
         def with_inliers(problem):

@@ -58,6 +58,12 @@ uint64_t records_digest(const std::vector<ProblemRecord>& records, const std::st
 // The problems of `pnpbench generate --samples N CONFIG`, hashed.
 uint64_t generate_digest(SweepConfig config, int64_t samples) {
   config.samples = samples;
+  // Every level of a budget sweep solves level 0's problems, which a problems file cannot label by budget:
+  // they are the problems of the one-level sweep at its fixed noise and outlier ratio.
+  if (config.axis.variable == SweepVariable::kMaxIterations) {
+    config.axis.variable = SweepVariable::kNoise;
+    config.axis.values = {config.base.noise_px};
+  }
   return records_digest(generate_problem_records(config), temp_path("digest.csv"));
 }
 
@@ -155,6 +161,7 @@ const std::map<std::string, std::string> kExpected = {
     {"experiments/scenes/box12_hd_noise.toml", "37338e936bbc4a4b"},
     {"experiments/recipe/train_grouped_point_lr1e-3.toml", "3e655ece6d969a00"},
     {"experiments/recipe/train_grouped_point_lr1e-4.toml", "3e655ece6d969a00"},
+    {"experiments/tradeoff/paper_5px_50pct.toml", "3338f605e3e2dd83"},
     {"experiments/train_generic_point.toml", "c73ecaf9f22edc98"},  // issue 27: recorded when added
     {"experiments/train_grouped_planar_point.toml", "bf7637f229188b5f"},
     {"experiments/train_grouped_point.toml", "3e655ece6d969a00"},
