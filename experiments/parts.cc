@@ -273,32 +273,26 @@ SweepResults merge_parts(const std::vector<std::string>& paths) {
                  quoted_excerpt(merged.config.name));
     }
     if (!shards_seen.insert(k).second) throw fail("shard " + header["shard"] + " given twice");
-    for (const std::string& note : note_lines) {
-      std::istringstream ns(note);
+    // A note or params line, "S L TEXT", into table[S][L]: every part gives the same (each shard tunes on the
+    // same problems and runs the same budget), so a disagreement means parts of mixed builds.
+    const auto agree_into = [&](std::vector<std::vector<std::string>>& table, const std::string& line,
+                                const std::string& prefix, const std::string& what, bool allow_empty) {
+      const std::string kind = prefix.substr(2, prefix.size() - 3);  // "note", "params": the line's name
+      std::istringstream ls(line);
       size_t s = 0, l = 0;
       std::string text;
-      if (!(ns >> s >> l) || s >= merged.notes.size() || l >= merged.notes[s].size())
-        throw fail("malformed note line " + quoted_excerpt("# note " + note));
-      std::getline(ns >> std::ws, text);
-      // Every shard tunes on the same problems, so their notes agree; a disagreement means mixed builds.
-      if (!merged.notes[s][l].empty() && merged.notes[s][l] != text)
-        throw fail("solver note of solver " + std::to_string(s) + ", level " + std::to_string(l) +
+      if (!(ls >> s >> l) || s >= table.size() || l >= table[s].size())
+        throw fail("malformed " + kind + " line " + quoted_excerpt(prefix + line));
+      std::getline(ls >> std::ws, text);
+      if (text.empty() && !allow_empty)
+        throw fail("malformed " + kind + " line " + quoted_excerpt(prefix + line));
+      if (!table[s][l].empty() && table[s][l] != text)
+        throw fail(what + " of solver " + std::to_string(s) + ", level " + std::to_string(l) +
                    " differs between parts");
-      merged.notes[s][l] = text;
-    }
-    for (const std::string& p : params_lines) {
-      std::istringstream ps(p);
-      size_t s = 0, l = 0;
-      std::string text;
-      if (!(ps >> s >> l) || s >= merged.params.size() || l >= merged.params[s].size() ||
-          !std::getline(ps >> std::ws, text) || text.empty())
-        throw fail("malformed params line " + quoted_excerpt(kParamsPrefix + p));
-      // The budget is the config's and the build's: parts that disagree are of mixed builds.
-      if (!merged.params[s][l].empty() && merged.params[s][l] != text)
-        throw fail("params of solver " + std::to_string(s) + ", level " + std::to_string(l) +
-                   " differ between parts");
-      merged.params[s][l] = text;
-    }
+      table[s][l] = text;
+    };
+    for (const std::string& note : note_lines) agree_into(merged.notes, note, "# note ", "solver note", true);
+    for (const std::string& p : params_lines) agree_into(merged.params, p, kParamsPrefix, "params", false);
     for (const std::string& t : tag_lines) {
       std::istringstream ts(t);
       size_t s = 0, l = 0;

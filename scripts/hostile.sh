@@ -314,7 +314,7 @@ p = pnpbench.generate('$W/tiny.toml', samples=1)[0]
 o = p.offsets.copy(); c = p.cells
 pts = c + o
 pts[..., 1] = 240 + 1e-6 * np.random.default_rng(1).standard_normal(pts[..., 1].shape)
-q = pnpbench.Problem(p.keypoints, c, pts - c, pose=(p.R, p.t))
+q = pnpbench.Problem(p.keypoints, c, pts - c, pose=p.pose)
 e = pnpbench.solve('epnp-all', [q])[0]
 assert not e.success and 'degenerate' in e.message, (e.success, e.message, e.t)
 " > "$M/out" 2> "$M/err"

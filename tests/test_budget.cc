@@ -422,7 +422,10 @@ TEST_F(Budgets, ListStatesEachRobustSolversDefaultsInOneForm) {
             std::string::npos);
   // A solver without a budget has no budget line: epnp-all's entry (the list's first) ends before the next.
   ASSERT_EQ(r.out.rfind("epnp-all\n", 0), 0u) << r.out;
-  const std::string entry = r.out.substr(0, r.out.find("\nhybrid-lm\n"));
+  size_t next = r.out.find('\n');  // the entry ends where a line no longer starts with its indent
+  while (next != std::string::npos && next + 1 < r.out.size() && r.out[next + 1] == ' ')
+    next = r.out.find('\n', next + 1);
+  const std::string entry = r.out.substr(0, next);
   EXPECT_EQ(entry.find("budget"), std::string::npos) << entry;
 }
 

@@ -50,6 +50,21 @@ std::string config_with(const std::string& key, const std::string& replacement,
 
 using pnpbench::testing::expect_error;
 
+// A 4 GiB cap on the address space for a command that must not need more; AddressSanitizer reserves terabytes
+// of shadow memory up front, so its build (scripts/sanitize.sh) runs the command uncapped, its output checked
+// all the same.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr const char* kAddressSpaceCap4G = "";
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr const char* kAddressSpaceCap4G = "";
+#else
+constexpr const char* kAddressSpaceCap4G = "ulimit -v 4194304;";
+#endif
+#else
+constexpr const char* kAddressSpaceCap4G = "ulimit -v 4194304;";
+#endif
+
 // The learned solvers and the train commands exist only in a build with LibTorch (`list` says when not).
 bool built_with_torch() { return run("list").out.find("not in this build") == std::string::npos; }
 
@@ -843,7 +858,7 @@ TEST(Cli, SweepIsIdenticalAcrossThreadsAndShards) {
   // Issue 38: the list of the 2147483646 shards missing beside 1/2147483647 took about 23 GB; the count and
   // the first few take nothing (here under a 4 GiB cap on the address space).
   ASSERT_EQ(run(cfg + " --shard 1/2147483647 --out " + tmp("p_huge.csv")).rc, 0);
-  const Result huge = run("merge --out " + tmp("m4.csv") + " " + tmp("p_huge.csv"), "ulimit -v 4194304;");
+  const Result huge = run("merge --out " + tmp("m4.csv") + " " + tmp("p_huge.csv"), kAddressSpaceCap4G);
   EXPECT_EQ(huge.out,
             "pnpbench: error: merge: missing shard(s) 2, 3, 4, 5, 6, ... (2147483646 shards in all) of "
             "2147483647\n");

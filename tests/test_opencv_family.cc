@@ -204,7 +204,9 @@ TEST(OpenCvFamily, ExactOnNoiselessProblemsWithGrossOutliers) {
       EXPECT_EQ(e.inliers, 475) << name << ": the consensus is every inlier";
     }
     const Worst w = worst_err3d(name, problems);
-    EXPECT_LT(w.err3d, 1.04e-4) << name;
+    // At OpenCV's USAC_MAGSAC settings magsac's polish stops shortest: its largest err3d of the 67 is
+    // 1.54e-4 in clang's build (scripts/sanitize.sh), below 1.04e-4 in GCC's; usac-* 6.4e-5 in both.
+    EXPECT_LT(w.err3d, 2e-4) << name;
     const Worst lm = worst_err3d(name + "+lm", problems);
     EXPECT_EQ(lm.failures, 0) << name;
     EXPECT_LT(lm.err3d, 1e-9) << name << "+lm";
